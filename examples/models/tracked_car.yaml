@@ -1,0 +1,51 @@
+# The paper's tracked vehicle (section 5): a car that steers by its tracks, u in {-2, 0, 2}.
+#   x' = v cos(theta),  y' = v sin(theta),  theta' = v u
+# (x, y) is the centre of the rear axle; the body is the paper's 0.7 m x 0.4 m rectangle.
+name: tracked_car
+description: Tracked vehicle of the paper's maze demo (curvature u in {-2, 0, 2}, v in {-1, 0, 1}).
+
+states:
+  x:     {unit: m,   description: "rear-axle centre, east"}
+  y:     {unit: m,   description: "rear-axle centre, north"}
+  theta: {unit: rad, description: "heading, counter-clockwise from east"}
+
+inputs:                       # what each control function cf_i(x) sets
+  v: {unit: m/s, description: speed along the heading}
+  u: {unit: 1/m, description: curvature (turn rate per metre)}
+
+parameters:                   # defaults; a scenario may override them
+  goal_x: {default: 7, unit: m}
+  goal_y: {default: 2, unit: m}
+
+plant:                        # x' = f(x, u)
+  x: v*cos(theta)
+  y: v*sin(theta)
+  theta: v*u
+
+body:                         # the rectangle that must cross no wall
+  pose: [x, y, theta]
+  length: 0.7
+  width: 0.4
+  rear_offset: 0.2
+
+clock: {t_min: 0.1, t_max: 0.4}   # dwell bounds, seconds
+
+invariants:                   # shared by every mode
+  - no_collision
+
+modes:
+  - family: "{v}_{u}"         # a product of control values: 2 x 3 modes
+    values:
+      v: {forward: 1, reverse: -1}
+      u: {left: 2, straight: 0, right: -2}
+  - name: stop
+    inputs: {v: 0, u: 0}
+
+safe_mode: stop               # entered when no trace exists
+
+transitions:                  # delta; self transitions are implicit
+  - {from: "forward_*", to: ["forward_*", stop]}
+  - {from: "reverse_*", to: ["reverse_*", stop]}   # no direct forward <-> reverse
+  - {from: stop, to: "*"}
+
+cost: (x - goal_x)**2 + (y - goal_y)**2          # running cost g(x, u)

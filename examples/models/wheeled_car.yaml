@@ -1,0 +1,54 @@
+# The paper's wheeled car (section 5): the curvature u is a state limited to [-3, 3] and the
+# control is its rate du in {-5, 0, 5}.
+#   x' = v cos(theta),  y' = v sin(theta),  theta' = v u,  u' = du
+# Steering modes have theta quadratic in t, so x and y are Fresnel integrals.
+name: wheeled_car
+description: Wheeled car of the paper's maze demo (u in [-3, 3], du in {-5, 0, 5}, v in {-1, 0, 1}).
+
+states:
+  x:     {unit: m}
+  y:     {unit: m}
+  theta: {unit: rad}
+  u:     {unit: 1/m, description: curvature set by the steering wheel}
+
+inputs:
+  v:  {unit: m/s}
+  du: {unit: 1/(m s), description: steering rate}
+
+parameters:
+  goal_x: {default: 7, unit: m}
+  goal_y: {default: 2, unit: m}
+
+plant:
+  x: v*cos(theta)
+  y: v*sin(theta)
+  theta: v*u
+  u: du
+
+body: {pose: [x, y, theta], length: 0.7, width: 0.4, rear_offset: 0.2}
+
+clock: {t_min: 0.1, t_max: 0.4}
+
+invariants: [no_collision]
+
+modes:
+  - family: "{du}_{v}"        # 3 x 3 = 9 modes
+    values:
+      du:
+        steer_left:           # reaching u = 3 forces the hold mode of the same speed
+          value: 5
+          invariants: [{expr: "u <= 3", forced: "hold_{v}"}]
+        hold: 0
+        steer_right:
+          value: -5
+          invariants: [{expr: "u >= -3", forced: "hold_{v}"}]
+      v: {fwd: 1, stop: 0, rev: -1}
+
+safe_mode: hold_stop
+
+transitions:
+  - {from: "*_fwd", to: ["*_fwd", "*_stop"]}
+  - {from: "*_rev", to: ["*_rev", "*_stop"]}     # reverse only after a full stop
+  - {from: "*_stop", to: "*"}
+
+cost: (x - goal_x)**2 + (y - goal_y)**2

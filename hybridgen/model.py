@@ -1,0 +1,537 @@
+"""The controlled hybrid system (CHS) of a model file: states, modes, invariants, δ, cost.
+
+``load_model`` reads and validates a YAML model file into a :class:`Model`; every problem is a
+:class:`~hybridgen.errors.ModelError` naming the file, the key path and the line.
+"""
+
+import fnmatch
+import itertools
+import keyword
+import re
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from .errors import ModelError
+from .expr import ExprSyntaxError, parse_expr, parse_inequality
+from .source import format_keys, read_source
+
+__all__ = ["Model", "Mode", "Invariant", "Transition", "Body", "State", "Parameter", "load_model",
+           "NO_COLLISION", "TIME"]
+
+NO_COLLISION = "no_collision"
+TIME = sp.Symbol("t", real=True)
+MAX_MODES = 256
+
+_C_KEYWORDS = {
+    "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else", "enum",
+    "extern", "float", "for", "goto", "if", "inline", "int", "long", "register", "restrict", "return",
+    "short", "signed", "sizeof", "static", "struct", "switch", "typedef", "union", "unsigned", "void",
+    "volatile", "while", "_Bool", "_Complex", "_Imaginary",
+}
+# The dwell time, the expression language's constants and the C math library; the generated code's
+# own names all start with "hg_", which identifiers may not.
+_RESERVED = {"t", "pi", "main", "NAN", "INFINITY"} | set(dir(__import__("math")))
+_IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
+
+
+@dataclass(frozen=True)
+class State:
+    """A continuous state variable, with its unit and SymPy symbol."""
+    name: str
+    unit: str
+    symbol: sp.Symbol
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named constant with a default; scenarios may override it at run time."""
+    name: str
+    default: float
+    unit: str
+    symbol: sp.Symbol
+
+
+@dataclass(frozen=True)
+class Invariant:
+    """One constraint of a mode: it holds where ``margin >= 0``.
+
+    ``margin`` is None for the built-in body-vs-walls constraint ``no_collision``. ``forced`` names
+    the mode entered when this invariant becomes false (a forced transition); None means the
+    constraint is hard: the dwell ends at it and the supervisor chooses what follows, or the trace
+    is cut as blocked.
+    """
+    name: str
+    margin: object
+    forced: str | None
+    where: str
+    line: int | None
+
+    @property
+    def is_collision(self):
+        return self.margin is None
+
+
+@dataclass(frozen=True)
+class Mode:
+    """A mode q_i of the CHS: the control function ``u = cf_i(x)`` and the invariant I(q_i)."""
+    name: str
+    index: int
+    inputs: dict
+    invariants: tuple
+    line: int | None
+
+    def margin_names(self):
+        return [inv.name for inv in self.invariants]
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A transition of δ; its guard is the target's invariant plus an optional extra inequality."""
+    source: str
+    target: str
+    guard: object = None
+    reset: dict = field(default_factory=dict)
+    guard_text: str | None = None
+
+
+@dataclass(frozen=True)
+class Body:
+    """The rigid rectangle checked against the walls, in metres, posed by three states."""
+    pose: tuple
+    length: float
+    width: float
+    rear_offset: float
+
+    @property
+    def corners(self):
+        """Corners in the body frame, counter-clockwise from rear-right (m)."""
+        back, front = -self.rear_offset, self.length - self.rear_offset
+        half = self.width / 2
+        return ((back, -half), (front, -half), (front, half), (back, half))
+
+    @property
+    def radius(self):
+        """Largest distance from the pose point to a corner (m)."""
+        return max((cx * cx + cy * cy) ** 0.5 for cx, cy in self.corners)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A controlled hybrid system read from a model file (the paper's Definition 2.1 and section 3)."""
+    name: str
+    path: str
+    description: str
+    states: tuple
+    inputs: tuple
+    parameters: tuple
+    plant: tuple
+    modes: tuple
+    transitions: tuple
+    cost: object
+    body: Body | None
+    t_min: float
+    t_max: float
+    safe_mode: str | None
+    max_step: float
+    lines: dict = field(repr=False, compare=False, default_factory=dict)
+
+    @property
+    def state_symbols(self):
+        return [s.symbol for s in self.states]
+
+    @property
+    def parameter_symbols(self):
+        return [p.symbol for p in self.parameters]
+
+    def mode(self, name):
+        """Give the mode called ``name``."""
+        for m in self.modes:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def mode_index(self, name):
+        return self.mode(name).index
+
+    def successors(self, mode):
+        """Give the transitions leaving ``mode`` (name or Mode), the implicit self transition first."""
+        name = mode if isinstance(mode, str) else mode.name
+        own = [Transition(name, name)]
+        return own + [tr for tr in self.transitions if tr.source == name and tr.target != name]
+
+    def parameter_values(self, overrides=None):
+        """Give the parameter vector: defaults, replaced by ``overrides`` (a name -> value dict)."""
+        overrides = overrides or {}
+        return [float(overrides.get(p.name, p.default)) for p in self.parameters]
+
+    @property
+    def has_collision(self):
+        return any(inv.is_collision for m in self.modes for inv in m.invariants)
+
+
+# ---------------------------------------------------------------------------------------------
+# loading
+
+class _Reader:
+    """Validation helpers bound to one source file."""
+
+    def __init__(self, src):
+        self.src = src
+
+    def fail(self, keys, message):
+        self.src.fail(keys, message)
+
+    def mapping(self, value, keys, allowed=None, required=()):
+        if not isinstance(value, dict):
+            self.fail(keys, f"expected a mapping, got {_kind(value)}")
+        for key in required:
+            if key not in value:
+                self.fail(keys, f"missing required key {key!r}")
+        if allowed is not None:
+            for key in value:
+                if key not in allowed:
+                    self.fail(keys + (key,), f"unknown key {key!r} (allowed: {', '.join(allowed)})")
+        return value
+
+    def number(self, value, keys, positive=False, nonnegative=False):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(keys, f"expected a number, got {_kind(value)}")
+        value = float(value)
+        if positive and not value > 0:
+            self.fail(keys, f"expected a positive number, got {value:g}")
+        if nonnegative and value < 0:
+            self.fail(keys, f"expected a number >= 0, got {value:g}")
+        return value
+
+    def text(self, value, keys):
+        if not isinstance(value, str):
+            self.fail(keys, f"expected a string, got {_kind(value)}")
+        return value
+
+    def ident(self, value, keys, what):
+        if not isinstance(value, str) or not _IDENT.match(value):
+            self.fail(keys, f"{what} {value!r} is not a valid identifier "
+                            "(a letter, then letters, digits or '_', at most 48 characters)")
+        if (value in _C_KEYWORDS or keyword.iskeyword(value) or value in _RESERVED
+                or value.lower().startswith("hg_")):
+            self.fail(keys, f"{what} {value!r} is reserved (a C or Python keyword or a name the "
+                            "generated code uses)")
+        return value
+
+    def expr(self, value, keys, names):
+        try:
+            return parse_expr(value, names)
+        except ExprSyntaxError as exc:
+            self.fail(keys, str(exc))
+
+    def inequality(self, value, keys, names):
+        if not isinstance(value, str):
+            self.fail(keys, f"expected an inequality such as 'u <= 3', got {_kind(value)}")
+        try:
+            return parse_inequality(value, names)
+        except ExprSyntaxError as exc:
+            self.fail(keys, str(exc))
+
+
+def _kind(value):
+    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
+            type(None): "nothing"}.get(type(value), type(value).__name__)
+
+
+TOP_KEYS = ("name", "description", "states", "inputs", "parameters", "plant", "body", "clock",
+            "invariants", "modes", "transitions", "cost", "safe_mode", "numeric")
+
+
+def load_model(path):
+    """Read and validate the model file at ``path``.
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ModelError
+        With the file, key path and line of the first problem found.
+    """
+    src = read_source(path, ModelError)
+    r = _Reader(src)
+    top = r.mapping(src.data, (), TOP_KEYS, required=("name", "states", "plant", "modes", "cost"))
+    name = r.ident(top["name"], ("name",), "model name")
+    description = r.text(top.get("description", ""), ("description",))
+
+    states = _named_entries(r, top["states"], ("states",), "state")
+    inputs = _named_entries(r, top.get("inputs", {}) or {}, ("inputs",), "input")
+    params_raw = _named_entries(r, top.get("parameters", {}) or {}, ("parameters",), "parameter",
+                                with_default=True)
+    taken = {}
+    for group, entries in (("states", states), ("inputs", inputs), ("parameters", params_raw)):
+        for n in entries:
+            if n in taken:
+                r.fail((group, n), f"{n!r} is already declared under {taken[n]}")
+            taken[n] = group
+
+    state_objs = tuple(State(n, u, sp.Symbol(n, real=True)) for n, (u, _) in states.items())
+    input_syms = {n: sp.Symbol(n, real=True) for n in inputs}
+    param_objs = tuple(Parameter(n, d, u, sp.Symbol(n, real=True)) for n, (u, d) in params_raw.items())
+    state_names = {s.name: s.symbol for s in state_objs}
+    param_names = {p.name: p.symbol for p in param_objs}
+    in_state_param = {**state_names, **param_names}
+    everything = {**in_state_param, **input_syms}
+
+    plant_raw = r.mapping(top["plant"], ("plant",))
+    plant = []
+    for s in state_objs:
+        if s.name not in plant_raw:
+            r.fail(("plant",), f"missing the derivative of state {s.name!r}")
+        plant.append(r.expr(plant_raw[s.name], ("plant", s.name), everything))
+    for key in plant_raw:
+        if key not in state_names:
+            r.fail(("plant", key), f"{key!r} is not a declared state (states: {', '.join(state_names)})")
+
+    body = _body(r, top.get("body"), state_names)
+    t_min, t_max = _clock(r, top.get("clock", {}))
+    numeric = r.mapping(top.get("numeric", {}) or {}, ("numeric",), ("max_step",))
+    max_step = r.number(numeric.get("max_step", 1e-3), ("numeric", "max_step"), positive=True)
+
+    shared_raw = top.get("invariants", []) or []
+    if not isinstance(shared_raw, list):
+        r.fail(("invariants",), f"expected a list of invariants, got {_kind(shared_raw)}")
+    shared = [(item, ("invariants", i), {}) for i, item in enumerate(shared_raw)]
+
+    modes_raw = top["modes"]
+    if not isinstance(modes_raw, list) or not modes_raw:
+        r.fail(("modes",), "expected a non-empty list of modes and mode families")
+    specs = []  # (name, inputs {name: raw}, invariants [(raw, keys, subst)], keys)
+    for i, item in enumerate(modes_raw):
+        keys = ("modes", i)
+        r.mapping(item, keys)
+        if "family" in item:
+            specs.extend(_family(r, item, keys))
+        else:
+            r.mapping(item, keys, ("name", "inputs", "invariants"), required=("name",))
+            inv = item.get("invariants", []) or []
+            if not isinstance(inv, list):
+                r.fail(keys + ("invariants",), f"expected a list, got {_kind(inv)}")
+            ins = r.mapping(item.get("inputs", {}) or {}, keys + ("inputs",))
+            specs.append((item["name"], {k: (v, keys + ("inputs", k)) for k, v in ins.items()},
+                          [(x, keys + ("invariants", j), {}) for j, x in enumerate(inv)], keys))
+    if len(specs) > MAX_MODES:
+        r.fail(("modes",), f"the model declares {len(specs)} modes; at most {MAX_MODES} are supported")
+
+    seen = {}
+    for mname, _, _, keys in specs:
+        r.ident(mname, keys + ("name",), "mode name")
+        if mname in seen:
+            r.fail(keys, f"mode {mname!r} is declared twice")
+        seen[mname] = keys
+    mode_names = list(seen)
+
+    modes = []
+    for index, (mname, ins, invs, keys) in enumerate(specs):
+        values = {}
+        for k, (raw, kk) in ins.items():
+            if k not in input_syms:
+                r.fail(kk, f"{k!r} is not a declared input (inputs: {', '.join(input_syms) or 'none'})")
+            values[k] = r.expr(raw, kk, in_state_param)
+        for k in input_syms:
+            if k not in values:
+                r.fail(keys, f"mode {mname!r} gives no value for input {k!r}")
+        invariants = [_invariant(r, raw, kk, in_state_param, subst, mode_names, body)
+                      for raw, kk, subst in shared + invs]
+        modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys)))
+
+    transitions = _transitions(r, top.get("transitions", []) or [], mode_names, in_state_param,
+                               state_names)
+    # Forced transitions belong to δ even if the modeller did not list them.
+    listed = {(tr.source, tr.target) for tr in transitions}
+    for m in modes:
+        for inv in m.invariants:
+            if inv.forced and inv.forced != m.name and (m.name, inv.forced) not in listed:
+                transitions.append(Transition(m.name, inv.forced))
+                listed.add((m.name, inv.forced))
+
+    cost = r.expr(top["cost"], ("cost",), in_state_param)
+    safe_mode = top.get("safe_mode")
+    if safe_mode is not None and safe_mode not in mode_names:
+        r.fail(("safe_mode",), f"unknown mode {safe_mode!r} (modes: {', '.join(mode_names)})")
+
+    return Model(name=name, path=str(path), description=description, states=state_objs,
+                 inputs=tuple(input_syms.values()), parameters=param_objs, plant=tuple(plant),
+                 modes=tuple(modes), transitions=tuple(transitions), cost=cost, body=body,
+                 t_min=t_min, t_max=t_max, safe_mode=safe_mode, max_step=max_step,
+                 lines=dict(src.lines))
+
+
+def _named_entries(r, raw, keys, what, with_default=False):
+    """Read ``{name: {unit:, default:}}`` (or ``{name: number}`` for parameters)."""
+    r.mapping(raw, keys)
+    out = {}
+    for n, spec in raw.items():
+        r.ident(n, keys + (n,), what)
+        if with_default:
+            if isinstance(spec, dict):
+                r.mapping(spec, keys + (n,), ("default", "unit", "description"), required=("default",))
+                out[n] = (str(spec.get("unit", "")), r.number(spec["default"], keys + (n, "default")))
+            else:
+                out[n] = ("", r.number(spec, keys + (n,)))
+        else:
+            spec = {} if spec is None else spec
+            r.mapping(spec, keys + (n,), ("unit", "description"))
+            out[n] = (str(spec.get("unit", "")), None)
+    if not out and what == "state":
+        r.fail(keys, "a model needs at least one state")
+    return out
+
+
+def _body(r, raw, state_names):
+    if raw is None:
+        return None
+    keys = ("body",)
+    r.mapping(raw, keys, ("pose", "length", "width", "rear_offset"),
+              required=("pose", "length", "width"))
+    pose = raw["pose"]
+    if not isinstance(pose, list) or len(pose) != 3:
+        r.fail(keys + ("pose",), "expected three state names [x, y, heading]")
+    for i, n in enumerate(pose):
+        if n not in state_names:
+            r.fail(keys + ("pose", i), f"{n!r} is not a declared state")
+    length = r.number(raw["length"], keys + ("length",), positive=True)
+    width = r.number(raw["width"], keys + ("width",), positive=True)
+    rear = r.number(raw.get("rear_offset", 0.0), keys + ("rear_offset",), nonnegative=True)
+    if rear > length:
+        r.fail(keys + ("rear_offset",), f"expected at most the length ({length:g} m), got {rear:g}")
+    return Body(tuple(pose), length, width, rear)
+
+
+def _clock(r, raw):
+    r.mapping(raw or {}, ("clock",), ("t_min", "t_max"))
+    raw = raw or {}
+    t_min = r.number(raw.get("t_min", 0.1), ("clock", "t_min"), positive=True)
+    t_max = r.number(raw.get("t_max", 0.4), ("clock", "t_max"), positive=True)
+    if t_min > t_max:
+        r.fail(("clock", "t_min"), f"t_min ({t_min:g} s) must not exceed t_max ({t_max:g} s)")
+    return t_min, t_max
+
+
+def _fill(template, subst):
+    try:
+        return template.format(**subst)
+    except (KeyError, IndexError, ValueError):
+        return None
+
+
+def _family(r, item, keys):
+    """Expand ``{family: "{a}_{b}", values: {a: {label: value}, ...}}`` into mode specs."""
+    r.mapping(item, keys, ("family", "values", "inputs", "invariants"), required=("family", "values"))
+    template = r.text(item["family"], keys + ("family",))
+    values = r.mapping(item["values"], keys + ("values",))
+    if not values:
+        r.fail(keys + ("values",), "expected at least one input with labelled values")
+    axes = []
+    for inp, labelled in values.items():
+        vk = keys + ("values", inp)
+        r.mapping(labelled, vk)
+        if not labelled:
+            r.fail(vk, "expected at least one labelled value")
+        axis = []
+        for label, spec in labelled.items():
+            lk = vk + (label,)
+            if not re.match(r"^[A-Za-z0-9_]+$", str(label)):
+                r.fail(lk, f"label {label!r} must be letters, digits or '_'")
+            invs = []
+            if isinstance(spec, dict):
+                r.mapping(spec, lk, ("value", "invariants"), required=("value",))
+                raw_inv = spec.get("invariants", []) or []
+                if not isinstance(raw_inv, list):
+                    r.fail(lk + ("invariants",), f"expected a list, got {_kind(raw_inv)}")
+                invs = [(x, lk + ("invariants", j)) for j, x in enumerate(raw_inv)]
+                spec = spec["value"]
+            axis.append((label, spec, lk, invs))
+        axes.append((inp, axis))
+    for placeholder in re.findall(r"{([^{}]*)}", template):
+        if placeholder not in values:
+            r.fail(keys + ("family",), f"placeholder {{{placeholder}}} names no input under 'values'")
+    fixed = r.mapping(item.get("inputs", {}) or {}, keys + ("inputs",))
+    common = item.get("invariants", []) or []
+    if not isinstance(common, list):
+        r.fail(keys + ("invariants",), f"expected a list, got {_kind(common)}")
+    specs = []
+    for combo in itertools.product(*[axis for _, axis in axes]):
+        subst = {inp: label for (inp, _), (label, *_rest) in zip(axes, combo)}
+        mname = _fill(template, subst)
+        if mname is None:
+            r.fail(keys + ("family",), "malformed name template")
+        ins = {k: (v, keys + ("inputs", k)) for k, v in fixed.items()}
+        invs = [(x, keys + ("invariants", j), subst) for j, x in enumerate(common)]
+        for (inp, _), (label, value, lk, own) in zip(axes, combo):
+            if inp in ins:
+                r.fail(lk, f"input {inp!r} is given both as a family value and under 'inputs'")
+            ins[inp] = (value, lk)
+            invs.extend((x, k, subst) for x, k in own)
+        specs.append((mname, ins, invs, keys))
+    return specs
+
+
+def _invariant(r, raw, keys, names, subst, mode_names, body):
+    forced = None
+    if isinstance(raw, dict):
+        r.mapping(raw, keys, ("expr", "forced"), required=("expr",))
+        if "forced" in raw:
+            target = r.text(raw["forced"], keys + ("forced",))
+            forced = _fill(target, subst) if subst else target
+            if forced is None or forced not in mode_names:
+                r.fail(keys + ("forced",), f"forced transition to unknown mode {target!r}")
+        raw = raw["expr"]
+    if raw == NO_COLLISION:
+        if body is None:
+            r.fail(keys, "'no_collision' needs a 'body' section (the rectangle checked against walls)")
+        if forced:
+            r.fail(keys, "'no_collision' is a hard constraint and takes no forced transition")
+        return Invariant(NO_COLLISION, None, None, format_keys(keys), r.src.line(keys))
+    margin = r.inequality(raw, keys, names)
+    if not margin.free_symbols:
+        r.fail(keys, "an invariant must depend on the state")
+    return Invariant(" ".join(str(raw).split()), margin, forced, format_keys(keys), r.src.line(keys))
+
+
+def _patterns(r, raw, keys, mode_names):
+    items = raw if isinstance(raw, list) else [raw]
+    out = []
+    for j, pat in enumerate(items):
+        kk = keys + (j,) if isinstance(raw, list) else keys
+        if not isinstance(pat, str):
+            r.fail(kk, f"expected a mode name or pattern, got {_kind(pat)}")
+        hits = [m for m in mode_names if fnmatch.fnmatchcase(m, pat)]
+        if not hits:
+            r.fail(kk, f"{pat!r} matches no mode (modes: {', '.join(mode_names)})")
+        out.extend(h for h in hits if h not in out)
+    return out
+
+
+def _transitions(r, raw, mode_names, names, state_names):
+    if not isinstance(raw, list):
+        r.fail(("transitions",), f"expected a list of transitions, got {_kind(raw)}")
+    out, seen = [], set()
+    for i, item in enumerate(raw):
+        keys = ("transitions", i)
+        r.mapping(item, keys, ("from", "to", "guard", "reset"), required=("from", "to"))
+        sources = _patterns(r, item["from"], keys + ("from",), mode_names)
+        targets = _patterns(r, item["to"], keys + ("to",), mode_names)
+        guard = guard_text = None
+        if "guard" in item:
+            guard = r.inequality(item["guard"], keys + ("guard",), names)
+            guard_text = " ".join(item["guard"].split())
+        reset = {}
+        for k, v in r.mapping(item.get("reset", {}) or {}, keys + ("reset",)).items():
+            if k not in state_names:
+                r.fail(keys + ("reset", k), f"{k!r} is not a declared state")
+            reset[k] = r.expr(v, keys + ("reset", k), names)
+        for s in sources:
+            for t in targets:
+                if s == t or (s, t) in seen:
+                    continue  # self transitions are implicit; the first listing wins
+                seen.add((s, t))
+                out.append(Transition(s, t, guard, reset, guard_text))
+    return out
