@@ -111,6 +111,14 @@ class Body:
         return ((back, -half), (front, -half), (front, half), (back, half))
 
     @property
+    def exact_corners(self):
+        """The corners as exact SymPy rationals of the decimals in the model file."""
+        back = -sp.Rational(repr(self.rear_offset))
+        front = sp.Rational(repr(self.length)) + back
+        half = sp.Rational(repr(self.width)) / 2
+        return ((back, -half), (front, -half), (front, half), (back, half))
+
+    @property
     def radius(self):
         """Largest distance from the pose point to a corner (m)."""
         return max((cx * cx + cy * cy) ** 0.5 for cx, cy in self.corners)

@@ -1,0 +1,206 @@
+"""Build the emitted C into a Python extension with cffi (API mode), through a content-keyed cache.
+
+The cache key hashes the model file, every template, hybridgen's own sources, the compiler flags
+and the compiler's version, so a changed input is never served a stale module. Builds happen in
+a private temporary folder and are moved into place with one ``rename``; a lock file serialises
+builders of the same key, and a build killed halfway leaves only a temporary folder behind.
+"""
+
+import fcntl
+import hashlib
+import importlib.util
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import __version__
+from .emit import TEMPLATE_DIR, emit_model
+from .errors import BuildError
+from .model import load_model
+from .solve import solve_model
+
+__all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "write_generated"]
+
+STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
+MODULE_FLAGS = ["-O2", "-std=c99"]
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+@dataclass
+class BuildResult:
+    """Where a model's kernels live and how long each stage took (s; 0 on a cache hit)."""
+    name: str
+    key: str
+    directory: Path
+    module: object
+    cached: bool
+    timings: dict
+
+
+def cache_root():
+    """Give the cache folder: $HYBRIDGEN_CACHE, else $XDG_CACHE_HOME/hybridgen, else ~/.cache/hybridgen."""
+    if os.environ.get("HYBRIDGEN_CACHE"):
+        return Path(os.environ["HYBRIDGEN_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "hybridgen"
+
+
+def _compiler():
+    return os.environ.get("CC", "cc")
+
+
+_COMPILER_IDS = {}
+
+
+def _compiler_id():
+    cc = _compiler()
+    if cc not in _COMPILER_IDS:
+        try:
+            out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
+            _COMPILER_IDS[cc] = out.stdout.splitlines()[0] if out.stdout else cc
+        except (OSError, subprocess.SubprocessError):
+            raise BuildError(f"no C compiler found (tried {cc!r}); install gcc or set CC") from None
+    return _COMPILER_IDS[cc]
+
+
+def build_key(model_path, extra_flags=()):
+    """Give the cache key of a model file: a SHA-256 over everything the build depends on."""
+    h = hashlib.sha256()
+    h.update(f"hybridgen {__version__}\n".encode())
+    h.update(Path(model_path).read_bytes())
+    for folder in (TEMPLATE_DIR, _PACKAGE_DIR):
+        for f in sorted(folder.iterdir()):
+            if f.is_file() and f.suffix in (".jinja", ".h", ".py"):
+                h.update(f.name.encode() + b"\0" + f.read_bytes())
+    h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS + list(extra_flags)).encode())
+    h.update(_compiler_id().encode())
+    return h.hexdigest()
+
+
+def write_generated(code, out_dir):
+    """Write the emitted files into ``out_dir`` atomically (each file replaced whole)."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for fname, text in sorted(code.items()):
+        target = out_dir / fname
+        if target.exists() and target.read_text() == text:
+            continue
+        fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{fname}.", suffix=".tmp")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, target)
+
+
+def _strict_check(src_dir, name):
+    """Compile the emitted C with the strict flags; raise BuildError naming file and line."""
+    cmd = [_compiler(), *STRICT_FLAGS, "-fsyntax-only", str(src_dir / f"{name}.c")]
+    out = subprocess.run(cmd, capture_output=True, text=True, cwd=src_dir)
+    if out.returncode != 0:
+        first = next((ln for ln in out.stderr.splitlines() if "error" in ln), out.stderr.strip())
+        match = re.match(r"(.*?):(\d+):(?:\d+:)?\s*(.*)", first)
+        if match:
+            raise BuildError(f"C compiler: {match.group(3)}", file=match.group(1), line=int(match.group(2)))
+        raise BuildError(f"C compiler failed: {first}", file=str(src_dir / f"{name}.c"))
+
+
+def _load(directory, module_name):
+    so = next(iter(sorted(directory.glob(f"{module_name}*.so"))), None)
+    if so is None:
+        return None
+    if module_name in sys.modules:
+        return sys.modules[module_name]
+    spec = importlib.util.spec_from_file_location(module_name, so)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    sys.modules[module_name] = module
+    return module
+
+
+def build_model(model_or_path, generated_dir=None, progress=None):
+    """Compile a model's kernels, or take them from the cache.
+
+    Parameters
+    ----------
+    model_or_path : Model or path
+        The model; a Model is rebuilt from its file (the file is the cache key).
+    generated_dir : path, optional
+        Also write the emitted C there (``generated/<name>/``).
+    progress : callable, optional
+        Called with a short message before each stage.
+
+    Returns
+    -------
+    BuildResult
+    """
+    path = Path(model_or_path.path if hasattr(model_or_path, "path") else model_or_path)
+    say = progress or (lambda message: None)
+    timings = {"solve": 0.0, "emit": 0.0, "compile": 0.0}
+    model = model_or_path if hasattr(model_or_path, "modes") else load_model(path)
+    key = build_key(path)
+    root = cache_root()
+    root.mkdir(parents=True, exist_ok=True)
+    final = root / f"{model.name}-{key[:20]}"
+    module_name = f"_hg_{model.name}_{key[:20]}"
+    module = _load(final, module_name) if final.is_dir() else None
+    if module is None:
+        with open(root / f".{model.name}-{key[:20]}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            module = _load(final, module_name) if final.is_dir() else None
+            if module is None:
+                _build_into(model, final, module_name, timings, say)
+                module = _load(final, module_name)
+    cached = sum(timings.values()) == 0.0
+    if module is None:
+        raise BuildError("the build produced no extension module", file=str(final))
+    if generated_dir is not None:
+        sources = {f.name: f.read_text() for f in sorted((final / "src").iterdir())}
+        write_generated(sources, Path(generated_dir) / model.name)
+    return BuildResult(model.name, key, final, module, cached, timings)
+
+
+def _build_into(model, final, module_name, timings, say):
+    import cffi  # imported here: only a real build needs it
+
+    t0 = time.perf_counter()
+    say(f"solving {len(model.modes)} modes of {model.name} with SymPy")
+    solution = solve_model(model)
+    t1 = time.perf_counter()
+    say("emitting C")
+    code = emit_model(solution)
+    t2 = time.perf_counter()
+    timings["solve"], timings["emit"] = t1 - t0, t2 - t1
+    work = Path(tempfile.mkdtemp(prefix=f".build-{model.name}-", dir=final.parent))
+    try:
+        src = work / "src"
+        write_generated(code.files, src)
+        say("compiling C (strict check, then the cffi module)")
+        _strict_check(src, model.name)
+        ffi = cffi.FFI()
+        ffi.cdef(code.cdef)
+        ffi.set_source(module_name, f'#include "{model.name}.h"', sources=[str(src / f"{model.name}.c")],
+                       include_dirs=[str(src)], extra_compile_args=MODULE_FLAGS, libraries=["m"])
+        try:
+            ffi.compile(tmpdir=str(work), verbose=False)
+        except Exception as exc:  # cffi wraps compiler failures in several exception types
+            raise BuildError(f"building the cffi module failed: {' '.join(str(exc).split())[:300]}",
+                             file=str(src / f"{model.name}.c")) from None
+        for junk in work.iterdir():
+            if junk.is_file() and not junk.name.endswith(".so"):
+                junk.unlink()
+            elif junk.is_dir() and junk.name != "src":
+                shutil.rmtree(junk, ignore_errors=True)
+        timings["compile"] = time.perf_counter() - t2
+        try:
+            os.rename(work, final)
+        except OSError:
+            if not final.is_dir():
+                raise
+    finally:
+        if work.exists():
+            shutil.rmtree(work, ignore_errors=True)

@@ -1,0 +1,307 @@
+"""Emit C99 for a solved model from the Jinja2 templates in ``templates/``.
+
+Expressions are printed by SymPy's C99 printer with three changes: numbers are printed losslessly
+(the shortest decimal that reads back as the same double), ``pi`` is a literal (``M_PI`` is not C99),
+and ``sinc``/``fresnelc``/``fresnels`` call the small runtime in ``templates/hg_runtime.h``.
+Each function body is split into inputs, common subexpressions (``hg_cN``) and outputs.
+"""
+
+import math
+import re
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+
+import jinja2
+import numpy as np
+import sympy as sp
+from sympy.printing.c import C99CodePrinter
+
+from . import __version__
+from .model import TIME
+
+__all__ = ["TEMPLATE_DIR", "emit_model", "GeneratedCode", "c_expression", "QUADRATURE_NODES"]
+
+TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
+if not TEMPLATE_DIR.is_dir():  # installed without the source tree
+    TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+RUNTIME = "hg_runtime.h"
+QUADRATURE_NODES = 8
+MAX_SEGMENTS = 64
+
+
+class _Printer(C99CodePrinter):
+    """SymPy's C99 printer, with lossless numbers and hybridgen's runtime functions."""
+
+    def _number(self, value):
+        text = repr(float(value))
+        if text in ("inf", "-inf", "nan"):
+            raise ValueError(f"non-finite constant {value} in an expression")
+        return text if ("." in text or "e" in text) else text + ".0"
+
+    def _print_Integer(self, expr):
+        return self._number(expr)
+
+    def _print_Rational(self, expr):
+        return self._number(expr)
+
+    def _print_Float(self, expr):
+        return self._number(expr)
+
+    def _print_Pi(self, expr):
+        return self._number(math.pi)
+
+    def _print_Exp1(self, expr):
+        return self._number(math.e)
+
+    def _print_sinc(self, expr):
+        return f"hg_sinc({self._print(expr.args[0])})"
+
+    def _print_fresnelc(self, expr):
+        return f"hg_fresnel_c({self._print(expr.args[0])})"
+
+    def _print_fresnels(self, expr):
+        return f"hg_fresnel_s({self._print(expr.args[0])})"
+
+
+_PRINTER = _Printer()
+_PRINTER.math_macros = {}  # no M_PI_4 and friends: they are not C99
+
+
+def c_expression(expr):
+    """Give the C99 text of a SymPy expression."""
+    return _PRINTER.doprint(expr)
+
+
+def formula(expr, initial=()):
+    """Give a one-line SymPy rendering of ``expr`` safe inside a C comment.
+
+    Symbols in ``initial`` are shown with a trailing 0 (initial values of a dwell).
+    """
+    expr = sp.sympify(expr)
+    if initial:
+        expr = expr.xreplace({s: sp.Symbol(s.name + "0") for s in initial})
+    return sp.sstr(expr).replace("*/", "* /").replace("/*", "/ *")
+
+
+def wrap_comment(text, indent=" * ", width=100):
+    """Wrap ``text`` into comment lines."""
+    return "\n".join(textwrap.wrap(text, width=width, initial_indent=indent,
+                                   subsequent_indent=indent + "    ", break_long_words=True,
+                                   break_on_hyphens=False)) or indent.rstrip()
+
+
+@dataclass
+class Body:
+    """A function body: unpacked inputs, CSE temporaries and output assignments, as C lines.
+
+    ``unused`` lists the function's array arguments the body never reads (cast to void).
+    """
+    lines: list
+    ops: int
+    unused: list
+
+
+def function_body(outputs, targets, unpack, out="hg_out"):
+    """Print ``targets[i] = outputs[i]`` with common subexpressions eliminated.
+
+    ``unpack`` maps each symbol that may appear to the C expression that reads it
+    (e.g. ``x -> hg_x0[0]``); only the symbols used are unpacked.
+    """
+    outputs = [sp.sympify(e) for e in outputs]
+    temps, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("hg_c"), optimizations=None,
+                            order="canonical")
+    used = set()
+    for e in reduced:
+        used |= e.free_symbols
+    for _, e in temps:
+        used |= e.free_symbols
+    lines = []
+    inputs = [s for s in unpack if s in used and unpack[s] != s.name]
+    if inputs:
+        lines.append("/* inputs */")
+        lines.extend(f"const double {s.name} = {unpack[s]};" for s in inputs)
+    if temps:
+        lines.append("/* intermediate terms */")
+        lines.extend(f"const double {sym.name} = {c_expression(e)};" for sym, e in temps)
+    ops = int(sum(sp.count_ops(e) for _, e in temps) + sum(sp.count_ops(e) for e in reduced))
+    lines.append(f"/* outputs ({ops} operations) */")
+    lines.extend(f"{target} = {c_expression(e)};" for target, e in zip(targets, reduced))
+    sources = sorted({unpack[s].split("[")[0] for s in unpack})
+    read = {unpack[s].split("[")[0] for s in inputs} | ({"t"} if any(s.name == "t" for s in used) else set())
+    unused = [f"(void){name};" for name in sources if name not in read]
+    if not targets:
+        unused.append(f"(void){out};")
+    return Body(unused + lines, ops, unused)
+
+
+def _margin_body(rows, scalar_exprs, scalar_targets, read_x, params):
+    """The body of ``margins_<mode>(hg_x, env, hg_out)``: wall clearances, then scalar margins."""
+    read_env_p = {p: f"env->params[{i}]" for i, p in enumerate(params)}
+    scalar = function_body(scalar_exprs, scalar_targets, {**read_x, **read_env_p})
+    collision = [f"hg_out[{r['k']}] = body_margin(hg_x, env);" for r in rows if r["collision"]]
+    lines = [ln for ln in scalar.lines if not ln.startswith("(void)")]
+    voids = []
+    if not collision:
+        voids += [ln for ln in scalar.unused if ln == "(void)hg_x;"]
+        if all(ln.startswith("(void)") or "env->" not in ln for ln in lines):
+            voids.append("(void)env;")
+    if not rows:
+        voids.append("(void)hg_out;")
+    return Body(voids + collision + lines, scalar.ops, voids)
+
+
+@dataclass
+class GeneratedCode:
+    """The emitted files of one model: name -> text."""
+    name: str
+    files: dict
+    cdef: str
+
+
+def _safe_filename(path):
+    return re.sub(r"[^A-Za-z0-9_.-]", "?", Path(path).name)
+
+
+def _segment_crossings(body):
+    """The paper's "4 linear systems": where a wall P + a (Q - P) meets each side of the body.
+
+    Solved once with SymPy for the sides A + b (B - A) of the rectangle in the body frame; the
+    wall crosses that side when the determinant is nonzero and 0 <= a, b <= 1.
+    """
+    px, py, qx, qy, a, b = sp.symbols("px py qx qy a b", real=True)
+    corners = body.exact_corners
+    systems = []
+    for k in range(4):
+        (ax, ay), (bx, by) = corners[k], corners[(k + 1) % 4]
+        eqs = [px + a * (qx - px) - (ax + b * (bx - ax)), py + a * (qy - py) - (ay + b * (by - ay))]
+        mat, rhs = sp.linear_eq_to_matrix(eqs, [a, b])
+        det = sp.expand(mat.det())  # Cramer's rule
+        col_a, col_b = mat.copy(), mat.copy()
+        col_a[:, 0] = rhs
+        col_b[:, 1] = rhs
+        num_a, num_b = sp.expand(col_a.det()), sp.expand(col_b.det())
+        systems.append({
+            "side": f"({formula(ax)}, {formula(ay)}) -> ({formula(bx)}, {formula(by)})",
+            "det": c_expression(det), "num_a": c_expression(num_a),
+            "num_b": c_expression(num_b),
+        })
+    return systems
+
+
+def emit_model(solution):
+    """Render the C sources of a solved model.
+
+    Returns
+    -------
+    GeneratedCode
+        ``<name>.h``, ``<name>.c`` and ``hg_runtime.h``, plus the cffi declarations.
+    """
+    model = solution.model
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
+                             trim_blocks=True, lstrip_blocks=True, autoescape=False)
+    env.filters["c"] = c_expression
+    states = model.state_symbols
+    params = model.parameter_symbols
+    read_x0 = {s: f"hg_x0[{i}]" for i, s in enumerate(states)}
+    read_x = {s: f"hg_x[{i}]" for i, s in enumerate(states)}
+    read_p = {p: f"hg_p[{i}]" for i, p in enumerate(params)}
+    n = len(states)
+    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE_NODES)
+
+    modes = []
+    max_margins = max([len(ms.margins) for ms in solution.modes] + [1])
+    for ms in solution.modes:
+        mode = ms.mode
+        info = {
+            "name": mode.name, "index": mode.index, "line": mode.line,
+            "inputs": ", ".join(f"{k} = {formula(v)}" for k, v in sorted(mode.inputs.items())),
+            "closed": ms.flow is not None, "method": ms.method, "cost_method": ms.cost_method,
+            "rhs": [f"{s.name}' = {formula(f)}" for s, f in zip(states, ms.rhs)],
+        }
+        if ms.flow is not None:
+            info["flow_formula"] = [f"{s.name}(t) = {formula(f, states)}" for s, f in zip(states, ms.flow)]
+            info["flow"] = function_body(ms.flow, [f"hg_out[{i}]" for i in range(n)],
+                                         {TIME: "t", **read_x0, **read_p})
+        else:
+            info["rhs_body"] = function_body(
+                list(ms.rhs) + [ms.running_cost], [f"hg_dx[{i}]" for i in range(n + 1)],
+                {**read_x, **read_p})
+        margin_rows, scalar_exprs, scalar_targets = [], [], []
+        for k, ((inv, m), rate) in enumerate(zip(ms.margins, ms.rates)):
+            row = {"k": k, "collision": inv.is_collision, "where": inv.where, "line": inv.line,
+                   "forced": -1 if inv.forced is None else model.mode_index(inv.forced),
+                   "forced_name": inv.forced or "",
+                   "formula": "body vs walls" if inv.is_collision else f"{formula(m)} >= 0",
+                   "rate": formula(rate)}
+            margin_rows.append(row)
+            if not inv.is_collision:
+                scalar_exprs.append(m)
+                scalar_targets.append(f"hg_out[{k}]")
+        info["margins"] = margin_rows
+        info["margin_body"] = _margin_body(margin_rows, scalar_exprs, scalar_targets, read_x, params)
+        info["rate_body"] = function_body(list(ms.rates), [f"hg_out[{k}]" for k in range(len(ms.rates))],
+                                          {**read_x, **read_p})
+        info["cost_formula"] = formula(ms.running_cost)
+        info["cost_body"] = function_body([ms.running_cost], ["hg_g"], {**read_x, **read_p})
+        if ms.cost_integral is not None:
+            info["cost_integral_formula"] = formula(ms.cost_integral, states)
+            info["cost_integral"] = function_body([ms.cost_integral], ["hg_J"],
+                                                  {TIME: "t", **read_x0, **read_p})
+        modes.append(info)
+
+    successors = []
+    for mode in model.modes:
+        succ = [model.mode_index(tr.target) for tr in model.successors(mode)]
+        successors.append(succ)
+    special = []
+    for tr in model.transitions:
+        if tr.guard is None and not tr.reset:
+            continue
+        entry = {"from": model.mode_index(tr.source), "to": model.mode_index(tr.target),
+                 "from_name": tr.source, "to_name": tr.target,
+                 "guard": None, "reset": None}
+        if tr.guard is not None:
+            entry["guard_formula"] = f"{formula(tr.guard)} >= 0"
+            entry["guard"] = function_body([tr.guard], ["hg_g"], {**read_x, **read_p})
+        if tr.reset:
+            index = {s.name: i for i, s in enumerate(model.states)}
+            entry["reset_formula"] = "; ".join(f"{k} := {formula(v)}" for k, v in tr.reset.items())
+            entry["reset"] = function_body(list(tr.reset.values()),
+                                           [f"hg_out[{index[k]}]" for k in tr.reset],
+                                           {**read_x, **read_p})
+        special.append(entry)
+
+    body = model.body
+    geometry = None
+    if model.has_collision:
+        index = {s.name: i for i, s in enumerate(model.states)}
+        corners = body.exact_corners
+        geometry = {
+            "pose": [index[nm] for nm in body.pose], "pose_names": list(body.pose),
+            "x_back": c_expression(corners[0][0]), "x_front": c_expression(corners[1][0]),
+            "y_right": c_expression(corners[0][1]), "y_left": c_expression(corners[2][1]),
+            "length": repr(body.length), "width": repr(body.width), "rear": repr(body.rear_offset),
+            "radius": repr(float(sp.sqrt(max(cx ** 2 + cy ** 2 for cx, cy in corners)))),
+            "crossings": _segment_crossings(body),
+        }
+
+    context = {
+        "name": model.name, "NAME": model.name.upper(), "version": __version__,
+        "source": _safe_filename(model.path), "n_states": n, "n_params": len(params),
+        "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": MAX_SEGMENTS,
+        "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],
+        "modes": modes, "successors": successors, "special": special, "geometry": geometry,
+        "max_step": repr(model.max_step), "runtime": RUNTIME,
+        "quadrature": [(repr(float(x)), repr(float(w))) for x, w in zip(nodes, weights)],
+        "wrap": wrap_comment,
+    }
+    api = env.get_template("api.h.jinja").render(**context)
+    context["api"] = api
+    files = {
+        f"{model.name}.h": env.get_template("model.h.jinja").render(**context),
+        f"{model.name}.c": env.get_template("model.c.jinja").render(**context),
+        RUNTIME: (TEMPLATE_DIR / RUNTIME).read_text(),
+    }
+    return GeneratedCode(model.name, files, api)

@@ -1,0 +1,264 @@
+"""The compiled kernels of a model, called from Python with NumPy arrays."""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import HybridgenError
+
+__all__ = ["Kernels", "Environment", "KernelError", "Trace", "compile_model"]
+
+DEFAULT_CLEARANCE_CAP = 2.0  # m
+GRID_MIN_WALLS = 24
+GRID_CELL = 0.5  # m
+
+
+class KernelError(HybridgenError):
+    """A kernel refused its arguments (bad mode, non-finite state, negative time...)."""
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A restricted H-predictive trace: modes and dwells (s), its cost J and how it was found."""
+    modes: tuple
+    dwells: tuple
+    cost: float
+    forced_next: str | None
+    explored: int
+    blocked: int
+    pruned: int
+    nodes: int
+    truncated: bool = False
+
+    @property
+    def first(self):
+        """The first (mode, dwell) of the trace: the next control move."""
+        return self.modes[0], self.dwells[0]
+
+
+class Environment:
+    """Walls (n x 4: x1, y1, x2, y2 in m), parameter values and safety margin for the kernels.
+
+    Build one per maze and reuse it: it owns the C-side view of its arrays, and with more than
+    a few walls a uniform grid over them so each margin visits only nearby walls.
+    """
+
+    def __init__(self, kernels, walls=None, params=None, safety=0.0,
+                 clearance_cap=DEFAULT_CLEARANCE_CAP, grid=None):
+        ffi = kernels.ffi
+        model = kernels.model
+        self.walls = np.ascontiguousarray(np.zeros((0, 4)) if walls is None else walls, dtype=np.float64)
+        if self.walls.ndim != 2 or self.walls.shape[1] != 4:
+            raise KernelError(f"walls must be an n x 4 array, got shape {self.walls.shape}")
+        if not np.all(np.isfinite(self.walls)):
+            raise KernelError("walls must be finite numbers")
+        if params is None or isinstance(params, dict):
+            params = model.parameter_values(params)
+        self.params = np.ascontiguousarray(params, dtype=np.float64).reshape(-1)
+        if self.params.size != len(model.parameters):
+            raise KernelError(f"expected {len(model.parameters)} parameter values, got {self.params.size}")
+        self.safety = float(safety)
+        self.clearance_cap = float(clearance_cap)
+        use_grid = len(self.walls) >= GRID_MIN_WALLS if grid is None else bool(grid)
+        c = ffi.new(f"{model.name}_env *")
+        self._keep = [self.walls, self.params]
+        c.params = ffi.cast("double *", ffi.from_buffer(self.params)) if self.params.size else ffi.NULL
+        c.walls = ffi.cast("double *", ffi.from_buffer(self.walls)) if len(self.walls) else ffi.NULL
+        c.n_walls = len(self.walls)
+        c.safety = self.safety
+        c.clearance_cap = self.clearance_cap
+        c.cell_start = ffi.NULL
+        c.cell_walls = ffi.NULL
+        if use_grid and len(self.walls):
+            start, items, nx, ny, x0, y0 = _grid(self.walls, GRID_CELL)
+            self._keep += [start, items]
+            c.cell_start = ffi.cast("int *", ffi.from_buffer(start))
+            c.cell_walls = ffi.cast("int *", ffi.from_buffer(items))
+            c.grid_nx, c.grid_ny, c.grid_x0, c.grid_y0, c.grid_cell = nx, ny, x0, y0, GRID_CELL
+        self.c = c
+        self.kernels = kernels
+
+
+def _grid(walls, cell):
+    """Bucket walls into square cells: every cell a wall's bounding box touches lists it."""
+    lo = np.minimum(walls[:, :2], walls[:, 2:]).min(axis=0)
+    hi = np.maximum(walls[:, :2], walls[:, 2:]).max(axis=0)
+    nx = max(1, int(math.floor((hi[0] - lo[0]) / cell)) + 1)
+    ny = max(1, int(math.floor((hi[1] - lo[1]) / cell)) + 1)
+    buckets = [[] for _ in range(nx * ny)]
+    for i, (x1, y1, x2, y2) in enumerate(walls):
+        ix0 = int((min(x1, x2) - lo[0]) // cell)
+        ix1 = int((max(x1, x2) - lo[0]) // cell)
+        iy0 = int((min(y1, y2) - lo[1]) // cell)
+        iy1 = int((max(y1, y2) - lo[1]) // cell)
+        for iy in range(max(iy0, 0), min(iy1, ny - 1) + 1):
+            for ix in range(max(ix0, 0), min(ix1, nx - 1) + 1):
+                buckets[iy * nx + ix].append(i)
+    start = np.zeros(nx * ny + 1, dtype=np.intc)
+    start[1:] = np.cumsum([len(b) for b in buckets])
+    items = np.array([i for b in buckets for i in b] or [0], dtype=np.intc)
+    return start, items, nx, ny, float(lo[0]), float(lo[1])
+
+
+class Kernels:
+    """The compiled kernels of one model (see ``generated/<name>/<name>.h``).
+
+    Modes are given by name or index. States are arrays whose last axis is the model's states
+    in declaration order; a 1-D state gives 1-D results, a 2-D batch gives one row per state.
+    ``walls`` may be an n x 4 array or an :class:`Environment` (faster when reused).
+    """
+
+    def __init__(self, model, module, build=None):
+        self.model = model
+        self.ffi = module.ffi
+        self.lib = module.lib
+        self.build = build
+        self.n_states = len(model.states)
+        self.max_margins = getattr(self.lib, f"{model.name.upper()}_MAX_MARGINS")
+        self._fn = {op: getattr(self.lib, f"{model.name}_{op}") for op in (
+            "flow_batch", "margins_batch", "time_to_violation_batch", "segment_cost_batch",
+            "search", "n_margins", "transition")}
+        self._errors = {getattr(self.lib, f"{model.name.upper()}_{k}"): k for k in (
+            "ERR_MODE", "ERR_NULL", "ERR_NONFINITE", "ERR_ARG")}
+        self._default_env = None
+
+    # ---- arguments -------------------------------------------------------------------------
+    def mode_index(self, mode):
+        """Give the index of a mode given by name or index."""
+        if isinstance(mode, (int, np.integer)):
+            if not 0 <= mode < len(self.model.modes):
+                raise KernelError(f"mode index {mode} out of range")
+            return int(mode)
+        try:
+            return self.model.mode_index(mode)
+        except KeyError:
+            raise KernelError(f"unknown mode {mode!r}") from None
+
+    def environment(self, walls=None, params=None, safety=0.0, clearance_cap=DEFAULT_CLEARANCE_CAP,
+                    grid=None):
+        """Give an :class:`Environment` for these walls and parameters."""
+        return Environment(self, walls, params, safety, clearance_cap, grid)
+
+    def _env(self, walls):
+        if isinstance(walls, Environment):
+            return walls
+        if walls is None:
+            if self._default_env is None:
+                self._default_env = self.environment()
+            return self._default_env
+        return self.environment(walls)
+
+    def _states(self, x):
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        if x.shape[-1:] != (self.n_states,):
+            raise KernelError(f"states must have {self.n_states} entries on the last axis, got shape {x.shape}")
+        return x.reshape(-1, self.n_states), x.ndim == 1
+
+    def _times(self, t, n):
+        t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=np.float64), (n,)))
+        return t
+
+    def _check(self, status, what):
+        if status < 0:
+            raise KernelError(f"{self.model.name}_{what} failed: {self._errors.get(status, status)}")
+        return status
+
+    def _ptr(self, array, ctype="double *"):
+        return self.ffi.cast(ctype, self.ffi.from_buffer(array))
+
+    # ---- kernels -----------------------------------------------------------------------------
+    def flow(self, mode, x0, t, walls=None):
+        """Give the state after dwelling ``t`` seconds in ``mode`` from ``x0``."""
+        env = self._env(walls)
+        x0, single = self._states(x0)
+        t = self._times(t, len(x0))
+        out = np.empty_like(x0)
+        self._check(self._fn["flow_batch"](self.mode_index(mode), len(x0), self._ptr(x0), self._ptr(t),
+                                           env.c, self._ptr(out)), "flow")
+        return out[0] if single else out
+
+    def n_margins(self, mode):
+        return self._fn["n_margins"](self.mode_index(mode))
+
+    def margins(self, mode, x, walls=None):
+        """Give the signed margins of ``mode``'s invariants at ``x`` (>= 0 holds), m for walls."""
+        env = self._env(walls)
+        index = self.mode_index(mode)
+        x, single = self._states(x)
+        out = np.empty((len(x), self.max_margins))
+        self._check(self._fn["margins_batch"](index, len(x), self._ptr(x), env.c, self._ptr(out)), "margins")
+        out = out[:, : self.n_margins(index)]
+        return out[0] if single else out
+
+    def time_to_violation(self, mode, x0, t_cap, walls=None):
+        """Give ``(t_hit, which)``: the earliest violation in ``[0, t_cap]`` (s) and its margin index.
+
+        ``which`` is -1 (and ``t_hit == t_cap``) when every invariant holds throughout.
+        """
+        env = self._env(walls)
+        x0, single = self._states(x0)
+        t_cap = self._times(t_cap, len(x0))
+        t_hit = np.empty(len(x0))
+        which = np.empty(len(x0), dtype=np.intc)
+        self._check(self._fn["time_to_violation_batch"](
+            self.mode_index(mode), len(x0), self._ptr(x0), self._ptr(t_cap), env.c, self._ptr(t_hit),
+            self._ptr(which, "int *")), "time_to_violation")
+        if single:
+            return float(t_hit[0]), int(which[0])
+        return t_hit, which.astype(int)
+
+    def segment_cost(self, mode, x0, t, walls=None):
+        """Give ``J = ∫_0^t g dt`` along the flow of ``mode`` from ``x0``."""
+        env = self._env(walls)
+        x0, single = self._states(x0)
+        t = self._times(t, len(x0))
+        out = np.empty(len(x0))
+        self._check(self._fn["segment_cost_batch"](self.mode_index(mode), len(x0), self._ptr(x0), self._ptr(t),
+                                                   env.c, self._ptr(out)), "segment_cost")
+        return float(out[0]) if single else out
+
+    def transition(self, source, target, x, walls=None):
+        """Give the state after the action of ``source -> target``, or None when it is not enabled."""
+        env = self._env(walls)
+        x, _ = self._states(x)
+        out = np.empty(self.n_states)
+        status = self._check(self._fn["transition"](self.mode_index(source), self.mode_index(target),
+                                                    self._ptr(x[0]), env.c, self._ptr(out)), "transition")
+        return out if status == 1 else None
+
+    def search(self, mode, x0, walls=None, *, horizon, t_min, t_max, forced=None, bound=True,
+               max_nodes=2_000_000):
+        """Give the least-cost restricted H-predictive :class:`Trace` from ``mode`` at ``x0``, or None.
+
+        The search runs in C (depth first, branch and bound on the running cost when ``bound``).
+        None means every trace is blocked.
+        """
+        env = self._env(walls)
+        x0, _ = self._states(x0)
+        opts = self.ffi.new(f"{self.model.name}_search_opts *")
+        opts.horizon, opts.t_min, opts.t_max = horizon, t_min, t_max
+        opts.max_nodes, opts.bound = max_nodes, int(bool(bound))
+        best = self.ffi.new(f"{self.model.name}_trace *")
+        forced_index = -1 if forced is None else self.mode_index(forced)
+        status = self._check(self._fn["search"](self.mode_index(mode), forced_index, self._ptr(x0[0]),
+                                                env.c, opts, best), "search")
+        if best.n_segments == 0:
+            return None
+        names = [m.name for m in self.model.modes]
+        n = best.n_segments
+        return Trace(modes=tuple(names[best.modes[i]] for i in range(n)),
+                     dwells=tuple(best.dwells[i] for i in range(n)), cost=best.cost,
+                     forced_next=None if best.forced_next < 0 else names[best.forced_next],
+                     explored=best.explored, blocked=best.blocked, pruned=best.pruned, nodes=best.nodes,
+                     truncated=status == getattr(self.lib, f"{self.model.name.upper()}_TRUNCATED"))
+
+
+def compile_model(model_or_path, generated_dir=None, progress=None):
+    """Give the :class:`Kernels` of a model (a Model or a path), building them if needed."""
+    from .build import build_model
+    from .model import load_model
+
+    model = model_or_path if hasattr(model_or_path, "modes") else load_model(model_or_path)
+    result = build_model(model, generated_dir=generated_dir, progress=progress)
+    return Kernels(model, result.module, result)
