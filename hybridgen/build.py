@@ -42,6 +42,12 @@ class BuildResult:
     cached: bool
     timings: dict
 
+    @property
+    def notes(self):
+        """One line per mode saying how its flow and cost are computed."""
+        path = self.directory / "notes.txt"
+        return path.read_text().splitlines() if path.is_file() else []
+
 
 def cache_root():
     """Give the cache folder: $HYBRIDGEN_CACHE, else $XDG_CACHE_HOME/hybridgen, else ~/.cache/hybridgen."""
@@ -179,6 +185,7 @@ def _build_into(model, final, module_name, timings, say):
     try:
         src = work / "src"
         write_generated(code.files, src)
+        (work / "notes.txt").write_text("\n".join(solution.notes()) + "\n")
         say("compiling C (strict check, then the cffi module)")
         _strict_check(src, model.name)
         ffi = cffi.FFI()
@@ -191,7 +198,7 @@ def _build_into(model, final, module_name, timings, say):
             raise BuildError(f"building the cffi module failed: {' '.join(str(exc).split())[:300]}",
                              file=str(src / f"{model.name}.c")) from None
         for junk in work.iterdir():
-            if junk.is_file() and not junk.name.endswith(".so"):
+            if junk.is_file() and not junk.name.endswith((".so", ".txt")):
                 junk.unlink()
             elif junk.is_dir() and junk.name != "src":
                 shutil.rmtree(junk, ignore_errors=True)

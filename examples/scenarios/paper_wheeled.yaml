@@ -1,0 +1,8 @@
+# The paper's second simulation: the wheeled car (u in [-3, 3], du in {-5, 0, 5}) to (7, 2).
+model: ../models/wheeled_car.yaml
+maze: ../mazes/paper.yaml
+start: {x: 0.8, y: 0.8, theta: 0.0, u: 0.0, mode: hold_stop}
+goal: {x: 7, y: 2, tolerance: 0.25}
+parameters: {goal_x: 7, goal_y: 2}
+controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4, t_run: 0.0}
+limits: {time: 60}

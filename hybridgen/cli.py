@@ -1,0 +1,292 @@
+"""The ``hybridgen`` command: compile, check, show, run, plot.
+
+A thin layer over the Python API; user errors print one line and exit with status 2.
+"""
+
+import argparse
+import fnmatch
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from .errors import HybridgenError
+
+EXAMPLES = {
+    "compile": "hybridgen compile examples/models/tracked_car.yaml\n"
+               "  -> generated/tracked_car/{tracked_car.c, tracked_car.h, hg_runtime.h}, module cached",
+    "check": "hybridgen check examples/models/wheeled_car.yaml",
+    "show": "hybridgen show examples/models/wheeled_car.yaml --mode steer_left",
+    "run": "hybridgen run examples/scenarios/paper_tracked.yaml --out runs/paper_tracked",
+    "plot": "hybridgen plot runs/paper_tracked",
+}
+
+
+def _parser():
+    p = argparse.ArgumentParser(
+        prog="hybridgen",
+        description="Receding-horizon control of hybrid systems through symbolic code generation.\n\n"
+                    "A model file (YAML) describes a plant x' = f(x, u), the modes (control functions),\n"
+                    "their invariants, the transition relation and the running cost. hybridgen solves\n"
+                    "each mode with SymPy, emits C, compiles it with cffi, and runs the paper's\n"
+                    "supervisor on scenario files.",
+        epilog="examples:\n  " + "\n  ".join(v.splitlines()[0] for v in EXAMPLES.values()),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"hybridgen {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    def command(name, help_text, description):
+        return sub.add_parser(name, help=help_text, description=description,
+                              epilog="example:\n  " + EXAMPLES[name],
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+
+    c = command("compile", "build a model's kernels (C via cffi)",
+                "Solve every mode symbolically, emit C into OUT/<name>/ and build the cffi module into\n"
+                "the cache ($HYBRIDGEN_CACHE or ~/.cache/hybridgen). An unchanged model is not rebuilt.")
+    c.add_argument("model", help="model file (YAML)")
+    c.add_argument("--out", default="generated", help="folder for the emitted C (default: generated)")
+
+    k = command("check", "validate a model and report its modes, delta and properness",
+                "Validate a model file and report its states, modes, transitions (delta), forced\n"
+                "transitions, properness findings and how each mode's flow is computed.")
+    k.add_argument("model", help="model file (YAML)")
+
+    s = command("show", "print a mode's symbolic solution and its emitted C",
+                "Print the closed-form flow, margins, rate bounds and cost of the modes matching\n"
+                "--mode (a name, a glob such as 'steer_*', or a family prefix such as 'steer_left'),\n"
+                "followed by the C functions emitted for them.")
+    s.add_argument("model", help="model file (YAML)")
+    s.add_argument("--mode", required=True, help="mode name, glob or prefix")
+    s.add_argument("--no-c", action="store_true", help="only the symbolic solution")
+
+    r = command("run", "run the supervisor on a scenario and write the run record",
+                "Run the closed loop of a scenario: the supervisor searches the restricted\n"
+                "H-predictive traces at every control move. Writes trajectory.csv, decisions.csv,\n"
+                "summary.json, maze.png and controls.png into --out. Exit status 0 when the goal is\n"
+                "reached, 1 when it is not, 2 for a bad file.")
+    r.add_argument("scenario", help="scenario file (YAML)")
+    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--reference", action="store_true", help="use the plain-Python reference search")
+    r.add_argument("--hooks", action="store_true",
+                   help="allow the scenario's hook (Python code next to the scenario) to run")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    pl = command("plot", "draw the figures of a saved run again",
+                 "Read a run folder written by 'hybridgen run' and write maze.png and controls.png.")
+    pl.add_argument("run", help="run folder")
+    return p
+
+
+def main(argv=None):
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return 2
+    try:
+        return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot}[
+            args.command](args)
+    except HybridgenError as exc:
+        print(f"hybridgen: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("hybridgen: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into head and the like
+        sys.stderr.close()
+        return 0
+
+
+def _say(message):
+    print(f"  {message} ...", file=sys.stderr, flush=True)
+
+
+def _compile(args):
+    from .kernels import compile_model
+    from .model import load_model
+
+    t0 = time.perf_counter()
+    model = load_model(args.model)
+    kernels = compile_model(model, generated_dir=args.out, progress=_say)
+    b = kernels.build
+    state = "cached (unchanged)" if b.cached else "built"
+    print(f"{model.name}: {len(model.modes)} modes, {state} in {time.perf_counter() - t0:.2f} s "
+          f"(solve {b.timings['solve']:.2f} s, emit {b.timings['emit']:.2f} s, C compile {b.timings['compile']:.2f} s)")
+    print(f"  C sources: {Path(args.out) / model.name}/")
+    print(f"  module:    {b.directory}")
+    for line in b.notes:
+        if "numeric" in line:
+            print(f"  note: {line}")
+    return 0
+
+
+def _check(args):
+    from .check import check_model
+    from .model import load_model
+    from .solve import solve_model
+
+    model = load_model(args.model)
+    solution = solve_model(model)
+    print(f"model {model.name}: {model.description}")
+    print("states:     " + ", ".join(f"{s.name} [{s.unit}]" if s.unit else s.name for s in model.states))
+    print("inputs:     " + (", ".join(s.name for s in model.inputs) or "none"))
+    print("parameters: " + (", ".join(f"{p.name} = {p.default:g}" for p in model.parameters) or "none"))
+    print(f"clock:      t_min = {model.t_min:g} s, t_max = {model.t_max:g} s;  safe mode: {model.safe_mode or 'none'}")
+    print(f"modes ({len(model.modes)}):")
+    for ms in solution.modes:
+        m = ms.mode
+        inputs = ", ".join(f"{k} = {v}" for k, v in sorted(m.inputs.items()))
+        succ = [tr.target for tr in model.successors(m)][1:]
+        print(f"  {m.name:<18} {inputs:<22} flow: {ms.method}; cost: {ms.cost_method}")
+        for inv in m.invariants:
+            what = f"forced -> {inv.forced}" if inv.forced else "hard (dwell ends; cut if blocked)"
+            print(f"      invariant {inv.name:<16} {what}")
+        print(f"      delta -> {', '.join(succ) if succ else '(self only)'}")
+    findings = check_model(model)
+    if findings:
+        print(f"properness: {len(findings)} finding(s)")
+        for f in findings:
+            print(f"  - {f}")
+        return 1
+    print("properness: every forced transition is unique and lands where its target's invariant holds")
+    return 0
+
+
+def _select_modes(model, pattern):
+    names = [m.name for m in model.modes]
+    if pattern in names:
+        return [pattern]
+    hits = [n for n in names if fnmatch.fnmatchcase(n, pattern)] or \
+           [n for n in names if n.startswith(pattern + "_")]
+    if not hits:
+        raise HybridgenError(f"no mode matches {pattern!r} (modes: {', '.join(names)})",
+                             file=model.path, key="modes")
+    return hits
+
+
+def _show(args):
+    from .emit import emit_model, formula
+    from .model import load_model
+    from .solve import solve_model
+
+    model = load_model(args.model)
+    selected = _select_modes(model, args.mode)
+    solution = solve_model(model)
+    code = emit_model(solution).files[f"{model.name}.c"] if not args.no_c else ""
+    states = model.state_symbols
+    for ms in solution.modes:
+        if ms.mode.name not in selected:
+            continue
+        print(f"== mode {ms.mode.name} (line {ms.mode.line}): " +
+              ", ".join(f"{k} = {v}" for k, v in sorted(ms.mode.inputs.items())))
+        for s, f in zip(model.states, ms.rhs):
+            print(f"   {s.name}' = {formula(f)}")
+        print(f"-- flow ({ms.method}):")
+        if ms.flow is not None:
+            for s, f in zip(model.states, ms.flow):
+                print(f"   {s.name}(t) = {formula(f, states)}")
+        for (inv, m), rate in zip(ms.margins, ms.rates):
+            shown = "body vs walls" if m is None else f"{formula(m)} >= 0"
+            print(f"-- invariant {shown}   |d/dt| <= {formula(rate)}" + (f"   forced -> {inv.forced}" if inv.forced else ""))
+        print(f"-- running cost g = {formula(ms.running_cost)}; segment cost: {ms.cost_method}")
+        if ms.cost_integral is not None:
+            print(f"   J(t) = {formula(ms.cost_integral, states)}")
+        if code:
+            print("-- emitted C:")
+            for fn in _functions(code, ms.mode.name):
+                print(fn)
+        print()
+    return 0
+
+
+def _functions(code, mode_name):
+    """Give the C functions (with their leading comment) emitted for one mode."""
+    pattern = re.compile(r"(/\*(?:(?!\*/).)*?\*/\n)?static [a-z]+ [a-z_]+_" + re.escape(mode_name)
+                         + r"\(.*?\n\}\n", re.S)
+    return [m.group(0) for m in pattern.finditer(code)]
+
+
+def _run(args):
+    from .kernels import compile_model
+    from .plot import plot_run
+    from .scenario import load_hook, load_scenario
+    from .simulate import run_scenario
+
+    scenario = load_scenario(args.scenario)
+    hook = None
+    if scenario.hook:
+        if not args.hooks:
+            raise HybridgenError("the scenario names a hook (Python code); pass --hooks to allow it to run",
+                                 file=args.scenario, key="hook")
+        hook = load_hook(scenario)
+    kernels = compile_model(scenario.model, progress=None if args.quiet else _say)
+    bar = None if args.quiet else _Progress(scenario.time_limit)
+    record = run_scenario(scenario, kernels, out_dir=args.out, progress=bar, reference=args.reference,
+                          hook=hook)
+    if bar:
+        bar.close()
+    plot_run(args.out, scenario.model, scenario.maze, scenario.goal)
+    summary = record.summary()
+    _table(summary)
+    return 0 if summary["reached"] and not summary["collision"] else 1
+
+
+class _Progress:
+    """A one-line progress bar on stderr: simulated time, decisions, distance to goal."""
+
+    def __init__(self, limit):
+        self.limit = limit
+        self.last = 0.0
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, t, decisions, distance):
+        now = time.monotonic()
+        if now - self.last < 0.1 and self.tty:
+            return
+        self.last = now
+        frac = min(1.0, t / self.limit)
+        bar = "#" * int(30 * frac)
+        text = f"  [{bar:<30}] t = {t:6.2f} s  decisions {decisions:5d}  distance to goal {distance:6.3f}"
+        print(("\r" if self.tty else "") + text, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+
+    def close(self):
+        if self.tty:
+            print(file=sys.stderr)
+
+
+def _table(summary):
+    lat = summary["decision_latency_ms"]
+    rows = [
+        ("reached", summary["reached"]),
+        ("time to goal (s)", "-" if summary["time_to_goal"] is None else f"{summary['time_to_goal']:.2f}"),
+        ("collision", summary["collision"]),
+        ("min clearance (m)", "-" if summary["min_clearance"] is None else f"{summary['min_clearance']:.4f}"),
+        ("decisions", summary["decisions"]),
+        ("blocked stops", summary["blocked_stops"]),
+        ("latency median / p99 (ms)", f"{lat['median']:.3f} / {lat['p99']:.3f}"),
+        ("largest J_{i+1}/J_i", "-" if summary["j_ratio_max"] is None else f"{summary['j_ratio_max']:.4f}"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+
+
+def _plot(args):
+    from .plot import plot_run
+    from .scenario import load_scenario
+
+    run = Path(args.run)
+    try:
+        summary = json.loads((run / "summary.json").read_text())
+    except (OSError, ValueError):
+        raise HybridgenError("not a run folder (no readable summary.json)", file=str(run)) from None
+    scenario = load_scenario(summary["scenario"])
+    for path in plot_run(run, scenario.model, scenario.maze, scenario.goal):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""Figures of a run: the maze with the path and the car (Figures 2/3), controls and heading (Figure 4)."""
+
+import csv
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_run", "read_trajectory"]
+
+
+def read_trajectory(run_dir):
+    """Give (header, times, modes, states array) from a run's trajectory.csv."""
+    with open(Path(run_dir) / "trajectory.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    body = rows[1:]
+    t = np.array([float(r[0]) for r in body])
+    modes = [r[1] for r in body]
+    x = np.array([[float(v) for v in r[2:]] for r in body]).reshape(len(body), len(header) - 2)
+    return header[2:], t, modes, x
+
+
+def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
+    """Write maze.png (when the model has a body) and controls.png into ``out_dir`` (default: run_dir)."""
+    out_dir = Path(out_dir or run_dir)
+    names, t, modes, x = read_trajectory(run_dir)
+    index = {n: i for i, n in enumerate(names)}
+    written = []
+    if model.body is not None and maze is not None:
+        fig, ax = plt.subplots(figsize=(9, 5))
+        for x1, y1, x2, y2 in maze.walls:
+            ax.plot([x1, x2], [y1, y2], color="black", lw=2.5, solid_capstyle="round")
+        px, py, th = (index[n] for n in model.body.pose)
+        ax.plot(x[:, px], x[:, py], color="tab:blue", lw=1.5, label="path (rear axle)")
+        step = max(1, int(round(0.5 / max(np.median(np.diff(t)) if len(t) > 1 else 0.01, 1e-3))))
+        for k in range(0, len(t), step):
+            c, s = math.cos(x[k, th]), math.sin(x[k, th])
+            poly = [(x[k, px] + c * cx - s * cy, x[k, py] + s * cx + c * cy) for cx, cy in model.body.corners]
+            ax.add_patch(plt.Polygon(poly, closed=True, fill=False, ec="tab:orange", lw=0.8, alpha=0.8))
+        ax.plot(x[0, px], x[0, py], "o", color="tab:green", ms=8, label="start")
+        if goal:
+            gx, gy = goal.get(model.body.pose[0]), goal.get(model.body.pose[1])
+            if gx is not None and gy is not None:
+                ax.plot(gx, gy, "*", color="tab:red", ms=14, label="goal")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(f"{model.name}: path through the maze (car outline every 0.5 s)")
+        ax.legend(loc="upper left", fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out_dir / "maze.png", dpi=110)
+        plt.close(fig)
+        written.append(out_dir / "maze.png")
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+    mode_of = {m.name: m for m in model.modes}
+    for sym in model.inputs:
+        values = [float(mode_of[m].inputs[sym.name].subs(dict(zip(model.state_symbols, row))))
+                  for m, row in zip(modes, x)]
+        axes[0].step(t, values, where="post", label=f"{sym.name} (control)")
+    if "u" in index and all(s.name != "u" for s in model.inputs):
+        axes[0].plot(t, x[:, index["u"]], label="u (state)")
+    axes[0].set_ylabel("control")
+    axes[0].legend(fontsize=8, loc="upper right")
+    shown = [model.body.pose[2]] if model.body is not None else names
+    for n in shown:
+        axes[1].plot(t, x[:, index[n]], label=n)
+    axes[1].set_ylabel("heading (rad)" if model.body is not None else "state")
+    axes[1].set_xlabel("t (s)")
+    axes[1].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"{model.name}: control input and {'heading' if model.body else 'state'} against time")
+    fig.tight_layout()
+    fig.savefig(out_dir / "controls.png", dpi=110)
+    plt.close(fig)
+    written.append(out_dir / "controls.png")
+    return written

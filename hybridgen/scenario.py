@@ -1,0 +1,275 @@
+"""Scenario and maze files: where the car starts, where it must go, and the walls on the way."""
+
+import importlib.util
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ScenarioError
+from .model import load_model
+from .source import read_source
+
+__all__ = ["Maze", "Scenario", "load_maze", "load_scenario", "wall_array"]
+
+
+@dataclass(frozen=True)
+class Maze:
+    """Wall segments (n x 4 array, m) and optional bounds (xmin, ymin, xmax, ymax)."""
+    path: str
+    walls: np.ndarray
+    bounds: tuple | None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a closed-loop run needs besides the compiled kernels."""
+    path: str
+    model: object
+    maze: Maze | None
+    start: dict
+    start_mode: str
+    goal: dict
+    tolerance: float
+    parameters: dict
+    horizon: float
+    t_min: float
+    t_max: float
+    t_run: float
+    time_limit: float
+    safety: float
+    schedule: tuple = ()
+    hook: str | None = None
+    noise: dict = field(default_factory=dict)
+
+
+def wall_array(src, raw, keys):
+    """Validate a list of [x1, y1, x2, y2] rows into an n x 4 float array."""
+    if not isinstance(raw, list):
+        src.fail(keys, "expected a list of walls [x1, y1, x2, y2]")
+    rows = []
+    for i, row in enumerate(raw):
+        if (not isinstance(row, list) or len(row) != 4
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row)):
+            src.fail(keys + (i,), "expected a wall [x1, y1, x2, y2] of four numbers (m)")
+        if not all(math.isfinite(v) for v in row):
+            src.fail(keys + (i,), "wall coordinates must be finite")
+        if row[0] == row[2] and row[1] == row[3]:
+            src.fail(keys + (i,), "wall has zero length")
+        rows.append([float(v) for v in row])
+    return np.array(rows, dtype=float).reshape(-1, 4)
+
+
+def load_maze(path):
+    """Read a maze file: ``walls: [[x1, y1, x2, y2], ...]`` (m) and optional ``bounds``."""
+    src = read_source(path, ScenarioError)
+    data = src.data
+    if not isinstance(data, dict):
+        src.fail((), "expected a mapping with 'walls'")
+    for key in data:
+        if key not in ("walls", "bounds", "description"):
+            src.fail((key,), f"unknown key {key!r} (allowed: walls, bounds, description)")
+    if "walls" not in data:
+        src.fail((), "missing required key 'walls'")
+    walls = wall_array(src, data["walls"], ("walls",))
+    if len(walls) == 0:
+        src.fail(("walls",), "a maze needs at least one wall")
+    bounds = data.get("bounds")
+    if bounds is not None:
+        if (not isinstance(bounds, list) or len(bounds) != 4
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in bounds)
+                or not all(math.isfinite(v) for v in bounds)):
+            src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] (m)")
+        if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
+            src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
+        bounds = tuple(float(v) for v in bounds)
+    return Maze(str(path), walls, bounds, str(data.get("description", "")))
+
+
+_TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", "hook", "schedule",
+        "description", "safety", "noise")
+
+
+def load_scenario(path):
+    """Read and validate a scenario file (paths inside are relative to it)."""
+    src = read_source(path, ScenarioError)
+    data = src.data
+    base = Path(path).resolve().parent
+    if not isinstance(data, dict):
+        src.fail((), "expected a mapping")
+    for key in data:
+        if key not in _TOP:
+            src.fail((key,), f"unknown key {key!r} (allowed: {', '.join(_TOP)})")
+    for key in ("model", "start", "goal"):
+        if key not in data:
+            src.fail((), f"missing required key {key!r}")
+
+    def ref(key):
+        value = data[key]
+        if not isinstance(value, str):
+            src.fail((key,), "expected a path relative to the scenario file")
+        target = base / value
+        if not target.is_file():
+            src.fail((key,), f"no such file: {value}")
+        return target
+
+    model = load_model(ref("model"))
+    maze = load_maze(ref("maze")) if data.get("maze") is not None else None
+    states = [s.name for s in model.states]
+
+    def number(value, keys, positive=False, nonnegative=False):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            src.fail(keys, "expected a finite number")
+        if positive and not value > 0:
+            src.fail(keys, "expected a positive number")
+        if nonnegative and value < 0:
+            src.fail(keys, "expected a number >= 0")
+        return float(value)
+
+    def mapping(value, keys):
+        if not isinstance(value, dict):
+            src.fail(keys, "expected a mapping")
+        return value
+
+    start_raw = mapping(data["start"], ("start",))
+    start = {}
+    for key, value in start_raw.items():
+        if key != "mode" and key not in states:
+            src.fail(("start", key), f"{key!r} is not a state of model {model.name} (states: {', '.join(states)})")
+    for s in states:
+        if s not in start_raw:
+            src.fail(("start",), f"missing a start value for state {s!r}")
+        start[s] = number(start_raw[s], ("start", s))
+    start_mode = start_raw.get("mode", model.safe_mode or model.modes[0].name)
+    if start_mode not in [m.name for m in model.modes]:
+        src.fail(("start", "mode"), f"unknown mode {start_mode!r}")
+
+    goal_raw = mapping(data["goal"], ("goal",))
+    goal = {}
+    for key, value in goal_raw.items():
+        if key == "tolerance":
+            continue
+        if key not in states:
+            src.fail(("goal", key), f"{key!r} is not a state of model {model.name}")
+        goal[key] = number(value, ("goal", key))
+    if not goal:
+        src.fail(("goal",), "expected a target value for at least one state")
+    tolerance = number(goal_raw.get("tolerance", 0.25), ("goal", "tolerance"), positive=True)
+
+    params = {}
+    known = {p.name for p in model.parameters}
+    for key, value in mapping(data.get("parameters", {}) or {}, ("parameters",)).items():
+        if key not in known:
+            src.fail(("parameters", key), f"{key!r} is not a parameter of model {model.name}")
+        params[key] = number(value, ("parameters", key))
+
+    ctl = mapping(data.get("controller", {}) or {}, ("controller",))
+    for key in ctl:
+        if key not in ("horizon", "t_min", "t_max", "t_run"):
+            src.fail(("controller", key), f"unknown key {key!r} (allowed: horizon, t_min, t_max, t_run)")
+    horizon = number(ctl.get("horizon", 1.0), ("controller", "horizon"), positive=True)
+    t_min = number(ctl.get("t_min", model.t_min), ("controller", "t_min"), positive=True)
+    t_max = number(ctl.get("t_max", model.t_max), ("controller", "t_max"), positive=True)
+    t_run = number(ctl.get("t_run", 0.0), ("controller", "t_run"), nonnegative=True)
+    if t_min > t_max:
+        src.fail(("controller", "t_min"), f"t_min ({t_min:g} s) must not exceed t_max ({t_max:g} s)")
+    if t_run > t_min:
+        src.fail(("controller", "t_run"), f"t_run ({t_run:g} s) must not exceed t_min ({t_min:g} s)")
+    if horizon / t_min > 60:
+        src.fail(("controller", "horizon"), "horizon / t_min must be at most 60 (trace length limit)")
+
+    limits = mapping(data.get("limits", {}) or {}, ("limits",))
+    for key in limits:
+        if key != "time":
+            src.fail(("limits", key), f"unknown key {key!r} (allowed: time)")
+    time_limit = number(limits.get("time", 60.0), ("limits", "time"), positive=True)
+    safety = number(data.get("safety", 0.0), ("safety",), nonnegative=True)
+
+    schedule = []
+    raw_schedule = data.get("schedule", []) or []
+    if not isinstance(raw_schedule, list):
+        src.fail(("schedule",), "expected a list of {t: seconds, parameters: {...}}")
+    for i, item in enumerate(raw_schedule):
+        item = mapping(item, ("schedule", i))
+        t = number(item.get("t"), ("schedule", i, "t"), nonnegative=True)
+        values = {}
+        for key, value in mapping(item.get("parameters", {}), ("schedule", i, "parameters")).items():
+            if key not in known:
+                src.fail(("schedule", i, "parameters", key), f"{key!r} is not a parameter")
+            values[key] = number(value, ("schedule", i, "parameters", key))
+        schedule.append((t, values))
+
+    hook = data.get("hook")
+    if hook is not None:
+        if not isinstance(hook, str) or ":" not in hook:
+            src.fail(("hook",), "expected 'file.py:function' (relative to the scenario)")
+        file_part = hook.split(":", 1)[0]
+        if not (base / file_part).is_file():
+            src.fail(("hook",), f"no such file: {file_part}")
+
+    noise = {}
+    for key, value in mapping(data.get("noise", {}) or {}, ("noise",)).items():
+        if key not in ("heading", "position", "speed", "seed"):
+            src.fail(("noise", key), f"unknown key {key!r} (allowed: heading, position, speed, seed)")
+        noise[key] = number(value, ("noise", key), nonnegative=True)
+
+    sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
+                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise)
+    _check_geometry(src, sc)
+    return sc
+
+
+def _check_geometry(src, sc):
+    """Reject a start pose inside a wall and a goal outside the maze bounds."""
+    maze, body = sc.maze, sc.model.body
+    if maze is None or body is None:
+        return
+    if maze.bounds is not None:
+        px, py = body.pose[0], body.pose[1]
+        xmin, ymin, xmax, ymax = maze.bounds
+        for name, lo, hi in ((px, xmin, xmax), (py, ymin, ymax)):
+            if name in sc.goal and not lo <= sc.goal[name] <= hi:
+                src.fail(("goal", name), f"goal {name} = {sc.goal[name]:g} lies outside the maze bounds")
+    x, y, th = (sc.start[n] for n in body.pose)
+    c, s = math.cos(th), math.sin(th)
+    corners = [(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in body.corners]
+    if _polygon_hits_walls(corners, maze.walls):
+        src.fail(("start",), "the start pose puts the body across a wall")
+
+
+def _polygon_hits_walls(corners, walls):
+    """True when a wall crosses the polygon's edges or lies inside it (plain orientation tests)."""
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    def crosses(p, q, a, b):
+        d1, d2 = orient(a, b, p), orient(a, b, q)
+        d3, d4 = orient(p, q, a), orient(p, q, b)
+        return (d1 * d2 <= 0) and (d3 * d4 <= 0)
+
+    def inside(pt):
+        signs = [orient(corners[i], corners[(i + 1) % 4], pt) for i in range(4)]
+        return all(v >= 0 for v in signs) or all(v <= 0 for v in signs)
+
+    for x1, y1, x2, y2 in walls:
+        p, q = (x1, y1), (x2, y2)
+        if inside(p) or inside(q):
+            return True
+        for i in range(4):
+            if crosses(p, q, corners[i], corners[(i + 1) % 4]):
+                return True
+    return False
+
+
+def load_hook(scenario):
+    """Import the scenario's hook ``file.py:function``: user code, run only when asked for."""
+    file_part, func = scenario.hook.split(":", 1)
+    target = Path(scenario.path).resolve().parent / file_part
+    spec = importlib.util.spec_from_file_location(f"hybridgen_hook_{target.stem}", target)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    if not callable(getattr(module, func, None)):
+        raise ScenarioError(f"hook file defines no function {func!r}", file=scenario.path, key="hook")
+    return getattr(module, func)

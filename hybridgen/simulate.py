@@ -1,0 +1,224 @@
+"""Closed-loop runs: the supervisor drives the plant, and the run record is written as it goes."""
+
+import csv
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .supervisor import Supervisor
+
+__all__ = ["RunRecord", "run_scenario", "SAMPLE_DT"]
+
+SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
+
+
+@dataclass
+class RunRecord:
+    """What a run did: samples, decisions and the summary figures of merit."""
+    scenario: object
+    samples: list = field(default_factory=list)      # (t, mode, state array)
+    decisions: list = field(default_factory=list)    # Decision
+    reached: bool = False
+    time_to_goal: float | None = None
+    blocked_stops: int = 0
+    min_clearance: float | None = None
+    collision: bool = False
+    interrupted: str | None = None
+
+    def summary(self):
+        """Give the summary.json content."""
+        lat = np.array([d.latency_ms for d in self.decisions]) if self.decisions else np.zeros(1)
+        costs = [d.cost for d in self.decisions if d.trace is not None and d.cost > 0]
+        ratios = [b / a for a, b in zip(costs, costs[1:])]
+        return {
+            "scenario": str(self.scenario.path),
+            "model": self.scenario.model.name,
+            "reached": self.reached,
+            "time_to_goal": self.time_to_goal,
+            "collision": self.collision,
+            "min_clearance": self.min_clearance,
+            "decisions": len(self.decisions),
+            "blocked_stops": self.blocked_stops,
+            "decision_latency_ms": {"median": float(np.median(lat)), "p99": float(np.percentile(lat, 99))},
+            "j_ratio_max": max(ratios) if ratios else None,
+            "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
+            "simulated_time": self.samples[-1][0] if self.samples else 0.0,
+            "interrupted": self.interrupted,
+        }
+
+
+class _Writer:
+    """Writes trajectory.csv and decisions.csv incrementally, summary.json on close."""
+
+    def __init__(self, out_dir, model):
+        self.dir = Path(out_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.traj = open(self.dir / "trajectory.csv", "w", newline="")
+        self.dec = open(self.dir / "decisions.csv", "w", newline="")
+        self.tw, self.dw = csv.writer(self.traj), csv.writer(self.dec)
+        self.tw.writerow(["t", "mode"] + [s.name for s in model.states])
+        self.dw.writerow(["time", "from_mode", "to_mode", "dwell", "J", "traces_explored",
+                          "traces_blocked", "latency_ms"])
+
+    def sample(self, t, mode, x):
+        self.tw.writerow([f"{t:.6f}", mode] + [repr(float(v)) for v in x])
+
+    def decision(self, d):
+        tr = d.trace
+        self.dw.writerow([f"{d.time:.6f}", d.from_mode, d.to_mode or "", repr(d.dwell), repr(d.cost),
+                          tr.explored if tr else 0, tr.blocked if tr else 0, f"{d.latency_ms:.4f}"])
+        self.traj.flush()
+        self.dec.flush()
+
+    def close(self, summary):
+        self.traj.close()
+        self.dec.close()
+        tmp = self.dir / ".summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=2) + "\n")
+        os.replace(tmp, self.dir / "summary.json")
+
+
+def _goal_distance(scenario, names, x):
+    return math.sqrt(sum((x[names[k]] - v) ** 2 for k, v in scenario.goal.items()))
+
+
+def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None):
+    """Run the closed loop of ``scenario`` with compiled ``kernels``.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called after each decision with (simulated time, decisions, distance to goal).
+    hook : callable, optional
+        Called as ``hook(scenario, t, mode, x)`` when no trace exists; may return a dict with
+        a new ``safety`` (m) to relax the constraint, or None to stay stopped.
+
+    Returns
+    -------
+    RunRecord
+    """
+    model = kernels.model
+    names = {s.name: i for i, s in enumerate(model.states)}
+    record = RunRecord(scenario)
+    writer = _Writer(out_dir, model) if out_dir is not None else None
+    params = dict(scenario.parameters)
+    safety = scenario.safety
+    walls = scenario.maze.walls if scenario.maze is not None else None
+    rng = np.random.default_rng(int(scenario.noise.get("seed", 0)))
+    schedule = sorted(scenario.schedule)
+
+    def environment():
+        return kernels.environment(walls, params, safety=safety)
+
+    def supervisor():
+        return Supervisor(kernels, environment(), horizon=scenario.horizon, t_min=scenario.t_min,
+                          t_max=scenario.t_max, t_run=scenario.t_run, reference=reference)
+
+    sup = supervisor()
+    probe = kernels.environment(walls, params, safety=0.0)  # true clearance, without the safety margin
+    x = np.array([scenario.start[s.name] for s in model.states], dtype=float)
+    mode = scenario.start_mode
+    forced = None
+    t = 0.0
+    min_clear = math.inf
+
+    def emit(ts, modes, xs):
+        nonlocal min_clear
+        for tt, mm, xx in zip(ts, modes, xs):
+            record.samples.append((tt, mm, xx))
+            if writer:
+                writer.sample(tt, mm, xx)
+        if model.has_collision and walls is not None:
+            m = kernels.margins(modes[0], xs, probe)
+            coll = [i for i, inv in enumerate(model.mode(modes[0]).invariants) if inv.is_collision]
+            if coll:
+                min_clear = min(min_clear, float(m[:, coll[0]].min()))
+
+    def advance(mode_name, x_start, duration, t_start):
+        """Simulate the plant for ``duration`` in a mode; give the end state and stop if goal reached."""
+        n = max(1, int(math.ceil(duration / SAMPLE_DT - 1e-9)))
+        ts = np.linspace(0.0, duration, n + 1)[1:]
+        xs = kernels.flow(mode_name, np.repeat(x_start[None, :], len(ts), axis=0), ts, sup.environment)
+        dist = np.array([_goal_distance(scenario, names, row) for row in xs])
+        hit = np.nonzero(dist <= scenario.tolerance)[0]
+        if len(hit):
+            k = hit[0] + 1
+            emit(t_start + ts[:k], [mode_name] * k, xs[:k])
+            record.reached, record.time_to_goal = True, float(t_start + ts[hit[0]])
+            return xs[hit[0]]
+        emit(t_start + ts, [mode_name] * len(ts), xs)
+        return xs[-1]
+
+    try:
+        emit([0.0], [mode], [x])
+        if _goal_distance(scenario, names, x) <= scenario.tolerance:
+            record.reached, record.time_to_goal = True, 0.0
+        while not record.reached and t < scenario.time_limit:
+            while schedule and schedule[0][0] <= t + 1e-12:
+                params.update(schedule.pop(0)[1])
+                sup = supervisor()
+            decision = sup.decide(t, mode, x, forced)
+            record.decisions.append(decision)
+            if writer:
+                writer.decision(decision)
+            if decision.trace is None:
+                record.blocked_stops += 1
+                relaxed = hook(scenario, t, mode, x) if hook else None
+                if model.safe_mode and mode != model.safe_mode:
+                    mode, forced = model.safe_mode, None
+                    emit([t], [mode], [x])
+                if relaxed and "safety" in relaxed and float(relaxed["safety"]) < safety:
+                    safety = max(0.0, float(relaxed["safety"]))
+                    sup = supervisor()
+                    continue
+                break
+            x_switch = x
+            if scenario.t_run > 0:
+                x_switch = advance(mode, x, scenario.t_run, t)
+                if record.reached:
+                    break
+            to_mode = decision.to_mode
+            if to_mode != mode:
+                moved = kernels.transition(mode, to_mode, x_switch, sup.environment)
+                x_switch = x_switch if moved is None else moved
+            run_for = decision.dwell - scenario.t_run
+            x = advance(to_mode, x_switch, run_for, t + scenario.t_run)
+            x = _disturb(x, scenario.noise, names, model, decision.dwell, rng)
+            mode, forced = to_mode, decision.trace.forced_next
+            t += decision.dwell
+            if progress:
+                progress(t, len(record.decisions), _goal_distance(scenario, names, x))
+    except KeyboardInterrupt:
+        record.interrupted = "KeyboardInterrupt"
+    except Exception as exc:  # a crashing hook still leaves a valid record
+        record.interrupted = f"{type(exc).__name__}: {exc}"
+        if writer:
+            record.min_clearance = None if min_clear == math.inf else min_clear
+            record.collision = min_clear < 0
+            writer.close(record.summary())
+        raise
+    record.min_clearance = None if min_clear == math.inf else min_clear
+    record.collision = min_clear < 0
+    if writer:
+        writer.close(record.summary())
+    return record
+
+
+def _disturb(x, noise, names, model, dt, rng):
+    """Perturb the plant state after a dwell: the plant never matches its model exactly."""
+    if not noise or model.body is None:
+        return x
+    x = x.copy()
+    px, py, th = (names[n] for n in model.body.pose)
+    if noise.get("heading"):
+        x[th] += rng.normal(0.0, noise["heading"] * math.sqrt(dt))
+    if noise.get("position"):
+        x[px] += rng.normal(0.0, noise["position"] * math.sqrt(dt))
+        x[py] += rng.normal(0.0, noise["position"] * math.sqrt(dt))
+    return x

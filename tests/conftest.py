@@ -1,0 +1,93 @@
+"""Shared fixtures: a private build cache for the session and the compiled example models.
+
+Every build of the session goes into a fresh cache folder (``HYBRIDGEN_CACHE``), so the tests
+never read a module built from other sources and never write into the user's cache.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:  # run from anywhere, installed or not
+    sys.path.insert(0, str(ROOT))
+
+MODELS_DIR = ROOT / "examples" / "models"
+MODEL_NAMES = ("tracked_car", "wheeled_car", "steering_wheel", "two_tanks")
+
+
+def model_path(name):
+    """The example model file ``examples/models/<name>.yaml``."""
+    return MODELS_DIR / f"{name}.yaml"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def hybridgen_cache(tmp_path_factory):
+    """Point HYBRIDGEN_CACHE at a session temporary folder before anything is built."""
+    cache = tmp_path_factory.mktemp("hybridgen_cache")
+    old = os.environ.get("HYBRIDGEN_CACHE")
+    os.environ["HYBRIDGEN_CACHE"] = str(cache)
+    yield cache
+    if old is None:
+        os.environ.pop("HYBRIDGEN_CACHE", None)
+    else:
+        os.environ["HYBRIDGEN_CACHE"] = old
+
+
+@pytest.fixture(scope="session")
+def kernels(hybridgen_cache):
+    """A factory ``kernels(name)`` giving the compiled Kernels of an example model, built once."""
+    from hybridgen.kernels import compile_model
+
+    built = {}
+
+    def get(name):
+        if name not in built:
+            built[name] = compile_model(model_path(name))
+        return built[name]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def models():
+    """A factory ``models(name)`` giving the loaded Model of an example, loaded once."""
+    from hybridgen.model import load_model
+
+    loaded = {}
+
+    def get(name):
+        if name not in loaded:
+            loaded[name] = load_model(model_path(name))
+        return loaded[name]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def solutions(models):
+    """A factory ``solutions(name)`` giving solve_model(load_model(...)) of an example, once."""
+    from hybridgen.solve import solve_model
+
+    solved = {}
+
+    def get(name):
+        if name not in solved:
+            solved[name] = solve_model(models(name))
+        return solved[name]
+
+    return get
+
+
+# ---------------------------------------------------------------------------------------------
+# worst errors measured by the tests (hg_reference.record_worst), printed in the terminal summary
+
+def pytest_terminal_summary(terminalreporter):
+    from hg_reference import WORST
+
+    if WORST:
+        terminalreporter.section("worst measured errors")
+        for key in sorted(WORST):
+            terminalreporter.write_line(f"{key}: {WORST[key]:.3e}")
