@@ -25,6 +25,14 @@ def read_trajectory(run_dir):
     return header[2:], t, modes, x
 
 
+def _forced_times(run_dir):
+    path = Path(run_dir) / "decisions.csv"
+    if not path.is_file():
+        return []
+    with open(path, newline="") as fh:
+        return [float(r["time"]) for r in csv.DictReader(fh) if r.get("forced") == "1" and r["from_mode"] != r["to_mode"]]
+
+
 def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
     """Write maze.png (when the model has a body) and controls.png into ``out_dir`` (default: run_dir)."""
     out_dir = Path(out_dir or run_dir)
@@ -70,6 +78,10 @@ def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
     shown = [model.body.pose[2]] if model.body is not None else names
     for n in shown:
         axes[1].plot(t, x[:, index[n]], label=n)
+    forced = _forced_times(run_dir)
+    for k, ft in enumerate(forced):
+        for ax in axes:
+            ax.axvline(ft, color="tab:red", ls=":", lw=1, label="forced transition" if k == 0 and ax is axes[1] else None)
     axes[1].set_ylabel("heading (rad)" if model.body is not None else "state")
     axes[1].set_xlabel("t (s)")
     axes[1].legend(fontsize=8, loc="upper right")

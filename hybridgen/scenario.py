@@ -43,6 +43,7 @@ class Scenario:
     schedule: tuple = ()
     hook: str | None = None
     noise: dict = field(default_factory=dict)
+    goal_after: float = 0.0
 
 
 def wall_array(src, raw, keys):
@@ -149,7 +150,7 @@ def load_scenario(path):
     goal_raw = mapping(data["goal"], ("goal",))
     goal = {}
     for key, value in goal_raw.items():
-        if key == "tolerance":
+        if key in ("tolerance", "after"):
             continue
         if key not in states:
             src.fail(("goal", key), f"{key!r} is not a state of model {model.name}")
@@ -157,6 +158,7 @@ def load_scenario(path):
     if not goal:
         src.fail(("goal",), "expected a target value for at least one state")
     tolerance = number(goal_raw.get("tolerance", 0.25), ("goal", "tolerance"), positive=True)
+    goal_after = number(goal_raw.get("after", 0.0), ("goal", "after"), nonnegative=True)
 
     params = {}
     known = {p.name for p in model.parameters}
@@ -216,7 +218,7 @@ def load_scenario(path):
         noise[key] = number(value, ("noise", key), nonnegative=True)
 
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
-                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise)
+                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after)
     _check_geometry(src, sc)
     return sc
 

@@ -64,7 +64,7 @@ class _Writer:
         self.tw, self.dw = csv.writer(self.traj), csv.writer(self.dec)
         self.tw.writerow(["t", "mode"] + [s.name for s in model.states])
         self.dw.writerow(["time", "from_mode", "to_mode", "dwell", "J", "traces_explored",
-                          "traces_blocked", "latency_ms"])
+                          "traces_blocked", "latency_ms", "forced"])
 
     def sample(self, t, mode, x):
         self.tw.writerow([f"{t:.6f}", mode] + [repr(float(v)) for v in x])
@@ -72,7 +72,8 @@ class _Writer:
     def decision(self, d):
         tr = d.trace
         self.dw.writerow([f"{d.time:.6f}", d.from_mode, d.to_mode or "", repr(d.dwell), repr(d.cost),
-                          tr.explored if tr else 0, tr.blocked if tr else 0, f"{d.latency_ms:.4f}"])
+                          tr.explored if tr else 0, tr.blocked if tr else 0, f"{d.latency_ms:.4f}",
+                          int(d.forced)])
         self.traj.flush()
         self.dec.flush()
 
@@ -146,7 +147,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         ts = np.linspace(0.0, duration, n + 1)[1:]
         xs = kernels.flow(mode_name, np.repeat(x_start[None, :], len(ts), axis=0), ts, sup.environment)
         dist = np.array([_goal_distance(scenario, names, row) for row in xs])
-        hit = np.nonzero(dist <= scenario.tolerance)[0]
+        hit = np.nonzero((dist <= scenario.tolerance) & (t_start + ts >= scenario.goal_after))[0]
         if len(hit):
             k = hit[0] + 1
             emit(t_start + ts[:k], [mode_name] * k, xs[:k])
@@ -157,7 +158,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
 
     try:
         emit([0.0], [mode], [x])
-        if _goal_distance(scenario, names, x) <= scenario.tolerance:
+        if _goal_distance(scenario, names, x) <= scenario.tolerance and scenario.goal_after == 0:
             record.reached, record.time_to_goal = True, 0.0
         while not record.reached and t < scenario.time_limit:
             while schedule and schedule[0][0] <= t + 1e-12:

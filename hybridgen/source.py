@@ -113,7 +113,11 @@ def _scalar(node, keys, src):
         except ValueError:
             return value
     if tag == "tag:yaml.org,2002:float":
-        number = float(value.replace("_", ""))
+        text = value.replace("_", "").lower()
+        try:
+            number = float(text.replace(".inf", "inf").replace(".nan", "nan"))
+        except ValueError:
+            src.fail(keys, f"expected a number, got {value!r}")
         if not math.isfinite(number):
             src.fail(keys, f"expected a finite number, got {value!r}")
         return number

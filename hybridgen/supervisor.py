@@ -11,7 +11,8 @@ __all__ = ["Supervisor", "Decision"]
 @dataclass(frozen=True)
 class Decision:
     """One control move: at ``time`` (s), after ``t_run`` more in ``from_mode``, switch to ``to_mode``
-    for ``dwell`` seconds. ``trace`` is None when every trace was blocked."""
+    for ``dwell`` seconds. ``trace`` is None when every trace was blocked; ``forced`` marks a
+    forced transition (the previous dwell ended on an invariant with a forced target)."""
     time: float
     from_mode: str
     to_mode: str | None
@@ -19,6 +20,7 @@ class Decision:
     cost: float
     trace: object
     latency_ms: float
+    forced: bool = False
 
 
 class Supervisor:
@@ -65,6 +67,6 @@ class Supervisor:
         trace = self.search(mode, x_switch, forced)
         latency = (time.perf_counter() - start) * 1e3
         if trace is None:
-            return Decision(now, mode, None, 0.0, float("nan"), None, latency)
+            return Decision(now, mode, None, 0.0, float("nan"), None, latency, forced is not None)
         to_mode, dwell = trace.first
-        return Decision(now, mode, to_mode, dwell, trace.cost, trace, latency)
+        return Decision(now, mode, to_mode, dwell, trace.cost, trace, latency, forced is not None)

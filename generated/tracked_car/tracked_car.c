@@ -16,7 +16,7 @@
 #define MAX_MARGINS TRACKED_CAR_MAX_MARGINS
 #define MAX_SEGMENTS TRACKED_CAR_MAX_SEGMENTS
 #define TTV_TOL 1e-10        /* width of the final bracket around a violation (s) */
-#define TTV_MAX_EVALS 20000  /* state evaluations before time_to_violation gives up (conservatively) */
+#define TTV_MAX_EVALS 3000   /* state evaluations before time_to_violation gives up (conservatively) */
 #define TTV_STACK 80         /* open intervals; the bisection depth stays below 64 */
 #define DWELL_EPS 1e-12      /* s */
 #define RK4_MAX_STEP 0.001  /* s */

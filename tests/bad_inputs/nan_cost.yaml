@@ -1,0 +1,5 @@
+name: bad
+states: {x: {}}
+plant: {x: ".nan"}
+modes: [{name: a}]
+cost: .nan

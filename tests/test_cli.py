@@ -1,0 +1,63 @@
+"""The command line: bad files give one line and exit status 2; --help teaches."""
+
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+
+BAD = sorted((ROOT / "tests" / "bad_inputs").glob("*.yaml"))
+
+
+def _hybridgen(*args):
+    return subprocess.run([sys.executable, "-m", "hybridgen.cli", *map(str, args)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=60)
+
+
+@pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
+def test_bad_model_gives_one_line_and_status_2(path):
+    out = _hybridgen("check", path)
+    assert out.returncode == 2, out.stdout + out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and path.name in lines[0], out.stderr
+    assert "Traceback" not in out.stderr and "pwned" not in out.stdout + out.stderr
+
+
+def test_error_names_key_and_line():
+    out = _hybridgen("check", ROOT / "tests" / "bad_inputs" / "unknown_mode.yaml")
+    assert "unknown_mode.yaml:5: transitions[0].to:" in out.stderr
+
+
+@pytest.mark.parametrize("command", ["compile", "check", "show", "run", "plot"])
+def test_every_command_has_help_with_an_example(command):
+    out = _hybridgen(command, "--help")
+    assert out.returncode == 0 and "example:" in out.stdout and "hybridgen " + command in out.stdout
+
+
+def test_check_reports_forced_transitions_and_properness():
+    out = _hybridgen("check", ROOT / "examples" / "models" / "wheeled_car.yaml")
+    assert out.returncode == 0
+    assert "forced -> hold_fwd" in out.stdout and "properness:" in out.stdout
+
+
+def test_check_flags_a_model_that_is_not_proper(tmp_path):
+    text = (ROOT / "examples" / "models" / "steering_wheel.yaml").read_text().replace(
+        '[{expr: "phi <= pi/4", forced: STOP}]',
+        '[{expr: "phi <= pi/4", forced: STOP}, {expr: "phi <= pi/4", forced: TWL}]')
+    model = tmp_path / "improper.yaml"
+    model.write_text(text)
+    out = _hybridgen("check", model)
+    assert out.returncode == 1 and "not proper" in out.stdout
+
+
+def test_show_prints_the_solution_and_the_c(hybridgen_cache):
+    out = _hybridgen("show", ROOT / "examples" / "models" / "wheeled_car.yaml", "--mode", "steer_left")
+    assert out.returncode == 0
+    assert "fresnelc" in out.stdout and "static void flow_steer_left_fwd" in out.stdout
+
+
+def test_two_tanks_compile_says_it_falls_back_to_numeric(tmp_path, hybridgen_cache):
+    out = _hybridgen("compile", ROOT / "examples" / "models" / "two_tanks.yaml", "--out", tmp_path)
+    assert out.returncode == 0 and "numeric (RK4)" in out.stdout
+    assert (tmp_path / "two_tanks" / "two_tanks.c").is_file()

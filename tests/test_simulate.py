@@ -1,0 +1,107 @@
+"""Closed-loop runs of the example scenarios, checked by an independent collision test."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, Polygon
+
+from hybridgen.cli import main
+from hybridgen.scenario import load_scenario
+
+from conftest import ROOT
+
+SCENARIOS = ROOT / "examples" / "scenarios"
+MAZE_RUNS = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
+             "stairs_wheeled", "dead_end_wheeled"]
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _body(model, row):
+    x, y, th = (float(row[n]) for n in model.body.pose)
+    c, s = math.cos(th), math.sin(th)
+    return Polygon([(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in model.body.corners])
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory, hybridgen_cache):
+    out = {}
+    for name in MAZE_RUNS + ["steering_wheel"]:
+        folder = tmp_path_factory.mktemp(name)
+        status = main(["run", str(SCENARIOS / f"{name}.yaml"), "--out", str(folder), "--quiet"])
+        out[name] = (status, folder)
+    return out
+
+
+@pytest.mark.parametrize("name", MAZE_RUNS)
+def test_car_reaches_goal_without_touching_a_wall(runs, name):
+    status, folder = runs[name]
+    summary = json.loads((folder / "summary.json").read_text())
+    assert status == 0 and summary["reached"] and summary["collision"] is False
+    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+    walls = [LineString([(w[0], w[1]), (w[2], w[3])]) for w in scenario.maze.walls]
+    rows = _rows(folder / "trajectory.csv")
+    times = np.array([float(r["t"]) for r in rows])
+    assert np.all(np.diff(times) <= 0.01 + 1e-9)
+    clearance = min(_body(scenario.model, r).distance(w) for r in rows for w in walls)
+    assert clearance > 0.0
+    assert summary["min_clearance"] == pytest.approx(min(clearance, 2.0), abs=1e-9)
+    last = rows[-1]
+    dist = math.hypot(float(last["x"]) - scenario.goal["x"], float(last["y"]) - scenario.goal["y"])
+    assert dist <= scenario.tolerance + 1e-9
+    for f in ("maze.png", "controls.png", "decisions.csv"):
+        assert (folder / f).stat().st_size > 0
+
+
+def test_dead_end_reverses_only_after_a_stop(runs):
+    _, folder = runs["dead_end_wheeled"]
+    modes = [r["mode"] for r in _rows(folder / "trajectory.csv")]
+    switches = [(a, b) for a, b in zip(modes, modes[1:]) if a != b]
+    assert any(b.endswith("_rev") for _, b in switches), "the car never reversed"
+    for a, b in switches:
+        direct = {a.rsplit("_", 1)[1], b.rsplit("_", 1)[1]} == {"fwd", "rev"}
+        assert not direct, f"direct switch {a} -> {b}"
+
+
+def test_steering_wheel_is_forced_to_stop_at_both_limits(runs):
+    status, folder = runs["steering_wheel"]
+    assert status == 0
+    rows = _rows(folder / "trajectory.csv")
+    phi = np.array([float(r["phi"]) for r in rows])
+    modes = [r["mode"] for r in rows]
+    assert phi.max() <= math.pi / 4 + 1e-9 and phi.min() >= -math.pi / 4 - 1e-9
+    entered_stop = [phi[i + 1] for i in range(len(rows) - 1) if modes[i] != "STOP" and modes[i + 1] == "STOP"]
+    assert any(abs(p - math.pi / 4) < 1e-6 for p in entered_stop)
+    assert any(abs(p + math.pi / 4) < 1e-6 for p in entered_stop)
+    forced = [r for r in _rows(folder / "decisions.csv") if r["forced"] == "1"]
+    assert {r["to_mode"] for r in forced} == {"STOP"}
+
+
+def test_summary_reports_assumption_2(runs):
+    _, folder = runs["paper_tracked"]
+    summary = json.loads((folder / "summary.json").read_text())
+    decisions = _rows(folder / "decisions.csv")
+    costs = [float(r["J"]) for r in decisions]
+    ratios = [b / a for a, b in zip(costs, costs[1:]) if a > 0]
+    assert summary["j_ratio_max"] == pytest.approx(max(ratios))
+    lat = [float(r["latency_ms"]) for r in decisions]
+    assert summary["decision_latency_ms"]["median"] == pytest.approx(np.median(lat), rel=1e-3, abs=1e-3)
+
+
+def test_run_that_misses_the_goal_still_writes_everything_and_exits_1(tmp_path):
+    text = (SCENARIOS / "paper_tracked.yaml").read_text().replace("limits: {time: 60}", "limits: {time: 1}")
+    text = text.replace("../", str(SCENARIOS.parent) + "/")
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(text)
+    out = tmp_path / "run"
+    assert main(["run", str(scenario), "--out", str(out), "--quiet"]) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["reached"] is False and summary["time_to_goal"] is None
+    for f in ("trajectory.csv", "decisions.csv", "maze.png", "controls.png"):
+        assert (out / f).is_file()
