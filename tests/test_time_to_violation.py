@@ -317,3 +317,20 @@ def test_two_tanks_low_level(kernels):
         if t_star <= 2.0:
             assert which == 0 and abs(t_hit - t_star) <= 1e-7, (h10, t_hit, t_star)
             record_worst("two_tanks |t_hit - exact Torricelli time|", abs(t_hit - t_star))
+
+
+# ---------------------------------------------------------------------------------------------
+# known defect: the evaluation budget (UNRESOLVED) is invisible from Python
+
+@pytest.mark.xfail(strict=True, reason="library bug: a body sliding parallel to a wall 0.1 mm away "
+                   "exhausts TTV_MAX_EVALS; the C returns UNRESOLVED with an early t_hit, and "
+                   "Kernels.time_to_violation drops that status, reporting a violation (0.366 s, 0) "
+                   "where every invariant holds")
+def test_parallel_wall_holds_throughout(kernels):
+    k = kernels("tracked_car")
+    walls = np.array([[-5.0, -0.2 - 1e-4, 5.0, -0.2 - 1e-4]])  # 0.1 mm right of the body
+    x0 = np.array([0.0, 0.0, 0.0])
+    ts = np.linspace(0.0, 1.0, 101)
+    assert (k.margins("forward_straight", k.flow("forward_straight", np.tile(x0, (101, 1)), ts),
+                      walls) > 0).all()
+    assert k.time_to_violation("forward_straight", x0, 1.0, walls) == (1.0, -1)
