@@ -38,7 +38,7 @@ figures: demo
 	cp runs/paper_wheeled/controls.png docs/paper_wheeled_controls.png
 
 test: venv
-	$(PY) -m pytest tests
+	$(PY) -m pytest -q tests
 
 clean:
 	rm -rf runs .cache build *.egg-info

@@ -201,9 +201,6 @@ print(k.margins("stop", np.array([{x!r}, 0.0, 0.0]), env)[0])
 """
 
 
-@pytest.mark.xfail(strict=True, reason="library bug: body_margin's grid cell index is (int) of an "
-                   "unbounded double; a finite pose beyond ~1.07e9 m overflows int (undefined "
-                   "behaviour) and the loop reads outside cell_start (segfault)")
 def test_grid_far_pose_does_not_crash():
     """A far but finite pose must give the cap (no wall within reach), not crash."""
     root = Path(__file__).resolve().parent.parent

@@ -7,15 +7,13 @@
 * Segment costs vs ``scipy.integrate.quad`` of g along the solve_ivp dense output.
 """
 
-import math
-
 import numpy as np
 import pytest
 import sympy as sp
-from scipy.integrate import quad
+from scipy.integrate import quad, solve_ivp
 
 from conftest import MODEL_NAMES
-from hg_reference import mode_rhs, mode_rhs_exprs, record_worst, reference_solution
+from hg_reference import ATOL, RTOL, mode_rhs, mode_rhs_exprs, record_worst, reference_solution
 
 N_STATES_PER_MODE = 20
 T_MAX = {"two_tanks": 4.0}  # longest dwell tested (s); 1.5 s otherwise
@@ -53,6 +51,7 @@ def random_dwells(name, rng, n):
 
 
 def _low_level_event(model):
+    """A terminal solve_ivp event: the lowest tank level falls to LOW_LEVEL."""
     def event(t, y):
         return min(y) - LOW_LEVEL
     event.terminal = True
@@ -92,9 +91,8 @@ def _reference_states(model, mode, x0s, ts):
     def big(t, y):
         return f(t, y.reshape(n, k)).reshape(-1)
 
-    from scipy.integrate import solve_ivp
-    sol = solve_ivp(big, (0.0, float(ts.max())), x0s.T.reshape(-1), method="DOP853", rtol=1e-11,
-                    atol=1e-12, dense_output=True)
+    sol = solve_ivp(big, (0.0, float(ts.max())), x0s.T.reshape(-1), method="DOP853", rtol=RTOL,
+                    atol=ATOL, dense_output=True)
     assert sol.success, sol.message
     refs = np.array([sol.sol(t).reshape(n, k)[:, i] for i, t in enumerate(ts)])
     return refs, ts

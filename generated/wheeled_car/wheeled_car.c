@@ -180,21 +180,22 @@ static double body_margin(const double *hg_x, const wheeled_car_env *env)
             best = fmin(best, world_wall_margin(env->walls + 4 * i, x, y, c, s));
         }
     } else {
+        /* cell range in doubles first: a far pose must not overflow the int cast */
         const double reach = BODY_RADIUS + env->clearance_cap;
         const double inv = 1.0 / env->grid_cell;
-        const double fx0 = floor((x - reach - env->grid_x0) * inv);
-        const double fx1 = floor((x + reach - env->grid_x0) * inv);
-        const double fy0 = floor((y - reach - env->grid_y0) * inv);
-        const double fy1 = floor((y + reach - env->grid_y0) * inv);
-        const int ix0 = (int)fmax(fx0, 0.0), iy0 = (int)fmax(fy0, 0.0);
-        const int ix1 = (int)fmin(fx1, (double)(env->grid_nx - 1));
-        const int iy1 = (int)fmin(fy1, (double)(env->grid_ny - 1));
-        int ix, iy, k;
-        for (iy = iy0; iy <= iy1; ++iy) {
-            for (ix = ix0; ix <= ix1; ++ix) {
-                const int cell = iy * env->grid_nx + ix;
-                for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
-                    best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s));
+        const double fx0 = fmax(floor((x - reach - env->grid_x0) * inv), 0.0);
+        const double fx1 = fmin(floor((x + reach - env->grid_x0) * inv), (double)(env->grid_nx - 1));
+        const double fy0 = fmax(floor((y - reach - env->grid_y0) * inv), 0.0);
+        const double fy1 = fmin(floor((y + reach - env->grid_y0) * inv), (double)(env->grid_ny - 1));
+        if (fx0 <= fx1 && fy0 <= fy1) {
+            const int ix0 = (int)fx0, ix1 = (int)fx1, iy0 = (int)fy0, iy1 = (int)fy1;
+            int ix, iy, k;
+            for (iy = iy0; iy <= iy1; ++iy) {
+                for (ix = ix0; ix <= ix1; ++ix) {
+                    const int cell = iy * env->grid_nx + ix;
+                    for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
+                        best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s));
+                    }
                 }
             }
         }
