@@ -243,6 +243,9 @@ def emit_model(solution):
         info["margin_body"] = _margin_body(margin_rows, scalar_exprs, scalar_targets, read_x, params)
         info["rate_body"] = function_body(list(ms.rates), [f"hg_out[{k}]" for k in range(len(ms.rates))],
                                           {**read_x, **read_p})
+        if ms.sweep_accel is not None:
+            info["accel_formula"] = formula(ms.sweep_accel)
+            info["accel_body"] = function_body([ms.sweep_accel], ["hg_a"], {**read_x, **read_p})
         info["cost_formula"] = formula(ms.running_cost)
         info["cost_body"] = function_body([ms.running_cost], ["hg_g"], {**read_x, **read_p})
         if ms.cost_integral is not None:

@@ -16,6 +16,9 @@ from .supervisor import Supervisor
 __all__ = ["RunRecord", "run_scenario", "SAMPLE_DT"]
 
 SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
+# Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
+# up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
+SEARCH_CLEARANCE_CAP = 0.5  # m
 
 
 @dataclass
@@ -115,7 +118,8 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     schedule = sorted(scenario.schedule)
 
     def environment():
-        return kernels.environment(walls, params, safety=safety)
+        return kernels.environment(walls, params, safety=safety,
+                                   clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * safety))
 
     def supervisor():
         return Supervisor(kernels, environment(), horizon=scenario.horizon, t_min=scenario.t_min,

@@ -37,6 +37,10 @@ class ModeSolution:
     rates : tuple of sympy.Expr
         Per invariant, a bound on ``|d margin / dt|`` as a function of the state: for scalar
         invariants ``|grad(m) . f|``, for ``no_collision`` the fastest body point's speed (m/s).
+    sweep_accel : sympy.Expr or None
+        With a body: a bound on the acceleration of every body point (m/s²) as a function of the
+        state, ``|p''| + R (theta'² + |theta''|)``; it bounds how far the body strays from the
+        straight-line blend of its poses at two times.
     running_cost : sympy.Expr
         ``g(x, cf(x))`` in the state and parameter symbols.
     cost_integral : sympy.Expr or None
@@ -47,6 +51,7 @@ class ModeSolution:
     flow: object
     margins: tuple
     rates: tuple
+    sweep_accel: object
     running_cost: object
     cost_integral: object
 
@@ -100,7 +105,8 @@ def _solve_mode(model, mode):
     if flow is not None:
         along = g.xreplace(dict(zip(states, flow)))
         cost_integral = _polynomial_integral(along)
-    return ModeSolution(mode, rhs, flow, tuple(margins), tuple(rates), g, cost_integral)
+    accel = _body_accel(model, rhs) if model.body is not None else None
+    return ModeSolution(mode, rhs, flow, tuple(margins), tuple(rates), accel, g, cost_integral)
 
 
 def _body_speed(model, rhs):
@@ -110,6 +116,20 @@ def _body_speed(model, rhs):
     planar = sp.trigsimp(sp.expand(rhs[px] ** 2 + rhs[py] ** 2))
     radius = sp.sqrt(max(cx ** 2 + cy ** 2 for cx, cy in model.body.exact_corners))
     return sp.sqrt(planar) + sp.Abs(rhs[th]) * radius
+
+
+def _body_accel(model, rhs):
+    """Give |p''| + |theta'|² R + |theta''| R: no body point accelerates faster (m/s²)."""
+    index = {s.name: i for i, s in enumerate(model.states)}
+    states = model.state_symbols
+    px, py, th = (index[n] for n in model.body.pose)
+
+    def along(f):
+        return sum(sp.diff(f, s) * r for s, r in zip(states, rhs))
+
+    planar = sp.trigsimp(sp.expand(along(rhs[px]) ** 2 + along(rhs[py]) ** 2))
+    radius = sp.sqrt(max(cx ** 2 + cy ** 2 for cx, cy in model.body.exact_corners))
+    return sp.sqrt(planar) + radius * (rhs[th] ** 2 + sp.Abs(along(rhs[th])))
 
 
 def _cascade(rhs, states):

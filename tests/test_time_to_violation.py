@@ -320,12 +320,8 @@ def test_two_tanks_low_level(kernels):
 
 
 # ---------------------------------------------------------------------------------------------
-# known defect: the evaluation budget (UNRESOLVED) is invisible from Python
+# a body sliding along a wall 0.1 mm away: certified by the sweep test, no false violation
 
-@pytest.mark.xfail(strict=True, reason="library bug: a body sliding parallel to a wall 0.1 mm away "
-                   "exhausts the bisection budget; the C returns UNRESOLVED with an early t_hit, and "
-                   "Kernels.time_to_violation drops that status, reporting a violation (t_hit ~ 0.37 s, "
-                   "which = 0) where every invariant holds")
 def test_parallel_wall_holds_throughout(kernels):
     k = kernels("tracked_car")
     walls = np.array([[-5.0, -0.2 - 1e-4, 5.0, -0.2 - 1e-4]])  # 0.1 mm right of the body

@@ -159,10 +159,14 @@ static double wall_margin(double px, double py, double qx, double qy)
     }
 }
 
-/* Clearance to one wall w = (x1, y1, x2, y2) of a body posed at (x, y) with heading (c, s). */
-static double world_wall_margin(const double *w, double x, double y, double c, double s)
+/* Clearance to one wall w = (x1, y1, x2, y2) of a body posed at (x, y) with heading (c, s), or
+ * cap when the wall is farther than cap from every body point. */
+static double world_wall_margin(const double *w, double x, double y, double c, double s, double cap)
 {
     const double ax = w[0] - x, ay = w[1] - y, bx = w[2] - x, by = w[3] - y;
+    if (point_segment_distance(x, y, w[0], w[1], w[2], w[3]) > BODY_RADIUS + cap) {
+        return cap;  /* no body point comes within cap of this wall */
+    }
     return wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
 }
 
@@ -177,7 +181,7 @@ static double body_margin(const double *hg_x, const tracked_car_env *env)
     int i;
     if (env->cell_start == NULL) {
         for (i = 0; i < env->n_walls; ++i) {
-            best = fmin(best, world_wall_margin(env->walls + 4 * i, x, y, c, s));
+            best = fmin(best, world_wall_margin(env->walls + 4 * i, x, y, c, s, best));
         }
     } else {
         /* cell range in doubles first: a far pose must not overflow the int cast */
@@ -194,13 +198,131 @@ static double body_margin(const double *hg_x, const tracked_car_env *env)
                 for (ix = ix0; ix <= ix1; ++ix) {
                     const int cell = iy * env->grid_nx + ix;
                     for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
-                        best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s));
+                        best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s, best));
                     }
                 }
             }
         }
     }
     return best - env->safety;
+}
+
+/* Signed area test: > 0 when C lies left of the line A -> B. */
+static double orient(double ax, double ay, double bx, double by, double cx, double cy)
+{
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+}
+
+/* Euclidean distance between the wall PQ and the convex polygon (hx, hy)[0 .. n), listed
+ * counter-clockwise; 0 when they meet. */
+static double wall_polygon_distance(const double *w, const double *hx, const double *hy, int n)
+{
+    double d = INFINITY;
+    int i, inside_p = 1, inside_q = 1;
+    for (i = 0; i < n; ++i) {
+        const int j = (i + 1) % n;
+        const double op = orient(hx[i], hy[i], hx[j], hy[j], w[0], w[1]);
+        const double oq = orient(hx[i], hy[i], hx[j], hy[j], w[2], w[3]);
+        const double oa = orient(w[0], w[1], w[2], w[3], hx[i], hy[i]);
+        const double ob = orient(w[0], w[1], w[2], w[3], hx[j], hy[j]);
+        inside_p = inside_p && op >= 0.0;
+        inside_q = inside_q && oq >= 0.0;
+        if (op * oq <= 0.0 && oa * ob <= 0.0) {
+            return 0.0;  /* the wall crosses or touches edge i */
+        }
+        d = fmin(d, point_segment_distance(hx[i], hy[i], w[0], w[1], w[2], w[3]));
+        d = fmin(d, point_segment_distance(w[0], w[1], hx[i], hy[i], hx[j], hy[j]));
+        d = fmin(d, point_segment_distance(w[2], w[3], hx[i], hy[i], hx[j], hy[j]));
+    }
+    return (inside_p || inside_q) ? 0.0 : d;
+}
+
+/* Does the body stay clear of every wall (by env->safety) while it moves from pose xa to pose
+ * xb, given that no body point strays more than `stray` metres from the straight-line blend of
+ * its two positions? Every body position then lies in the convex hull of the body at xa and at
+ * xb, widened by `stray`; the hull is the monotone chain of the eight corners. */
+static int sweep_is_clear(const double *xa, const double *xb, double stray, const tracked_car_env *env)
+{
+    const double *poses[2];
+    double px[8], py[8], hx[16], hy[16];
+    double cx, cy, reach;
+    int i, j, n = 0, lower;
+    if (env->clearance_cap < env->safety) {
+        return 0;  /* every margin is negative: nothing to certify */
+    }
+    poses[0] = xa;
+    poses[1] = xb;
+    for (i = 0; i < 2; ++i) {
+        const double x = poses[i][0], y = poses[i][1];
+        const double c = cos(poses[i][2]), s = sin(poses[i][2]);
+        const double bx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+        const double by[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+        for (j = 0; j < 4; ++j) {
+            px[4 * i + j] = x + c * bx[j] - s * by[j];
+            py[4 * i + j] = y + s * bx[j] + c * by[j];
+        }
+    }
+    for (i = 1; i < 8; ++i) {  /* insertion sort by x, then y */
+        const double tx = px[i], ty = py[i];
+        for (j = i - 1; j >= 0 && (px[j] > tx || (px[j] == tx && py[j] > ty)); --j) {
+            px[j + 1] = px[j];
+            py[j + 1] = py[j];
+        }
+        px[j + 1] = tx;
+        py[j + 1] = ty;
+    }
+    for (i = 0; i < 8; ++i) {  /* lower hull */
+        while (n >= 2 && orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= 0.0) --n;
+        hx[n] = px[i];
+        hy[n] = py[i];
+        ++n;
+    }
+    lower = n + 1;
+    for (i = 6; i >= 0; --i) {  /* upper hull */
+        while (n >= lower && orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= 0.0) --n;
+        hx[n] = px[i];
+        hy[n] = py[i];
+        ++n;
+    }
+    n -= 1;  /* the last point repeats the first */
+    cx = 0.5 * (xa[0] + xb[0]);
+    cy = 0.5 * (xa[1] + xb[1]);
+    reach = BODY_RADIUS + 0.5 * hypot(xb[0] - xa[0],
+                                      xb[1] - xa[1]);
+    {
+        const double need = stray + env->safety;
+        const double far = reach + need;  /* walls beyond this distance of (cx, cy) are clear */
+        if (env->cell_start == NULL) {
+            for (i = 0; i < env->n_walls; ++i) {
+                const double *w = env->walls + 4 * i;
+                if (point_segment_distance(cx, cy, w[0], w[1], w[2], w[3]) <= far
+                    && !(wall_polygon_distance(w, hx, hy, n) > need)) {
+                    return 0;
+                }
+            }
+        } else {
+            const double inv = 1.0 / env->grid_cell;
+            const double fx0 = fmax(floor((cx - far - env->grid_x0) * inv), 0.0);
+            const double fx1 = fmin(floor((cx + far - env->grid_x0) * inv), (double)(env->grid_nx - 1));
+            const double fy0 = fmax(floor((cy - far - env->grid_y0) * inv), 0.0);
+            const double fy1 = fmin(floor((cy + far - env->grid_y0) * inv), (double)(env->grid_ny - 1));
+            if (fx0 <= fx1 && fy0 <= fy1) {
+                int ix, iy, k;
+                for (iy = (int)fy0; iy <= (int)fy1; ++iy) {
+                    for (ix = (int)fx0; ix <= (int)fx1; ++ix) {
+                        const int cell = iy * env->grid_nx + ix;
+                        for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
+                            const double *w = env->walls + 4 * env->cell_walls[k];
+                            if (!(wall_polygon_distance(w, hx, hy, n) > need)) {
+                                return 0;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return 1;
 }
 
 /* Gauss-Legendre nodes and weights on [-1, 1] (8 points). */
@@ -272,6 +394,19 @@ static void rates_forward_left(const double *hg_x, const double *hg_p, double *h
     (void)hg_x;
     /* outputs (4 operations) */
     hg_out[0] = 1.0 + (0.2)*sqrt(29.0);
+}
+
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 2 + 2*sqrt(29)/5
+ */
+static double accel_forward_left(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (5 operations) */
+    hg_a = 2.0 + (0.4)*sqrt(29.0);
+    return hg_a;
 }
 
 /* Running cost along the flow:
@@ -352,6 +487,19 @@ static void rates_forward_straight(const double *hg_x, const double *hg_p, doubl
     hg_out[0] = 1.0;
 }
 
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 0
+ */
+static double accel_forward_straight(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (0 operations) */
+    hg_a = 0.0;
+    return hg_a;
+}
+
 /* Running cost over a dwell in closed form:
  * J(t) = t**3*(sin(theta0)**2/3 + cos(theta0)**2/3) + t**2*(-goal_x*cos(theta0) -
  *     goal_y*sin(theta0) + x0*cos(theta0) + y0*sin(theta0)) + t*(goal_x**2 - 2*goal_x*x0 +
@@ -422,6 +570,19 @@ static void rates_forward_right(const double *hg_x, const double *hg_p, double *
     (void)hg_x;
     /* outputs (4 operations) */
     hg_out[0] = 1.0 + (0.2)*sqrt(29.0);
+}
+
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 2 + 2*sqrt(29)/5
+ */
+static double accel_forward_right(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (5 operations) */
+    hg_a = 2.0 + (0.4)*sqrt(29.0);
+    return hg_a;
 }
 
 /* Running cost along the flow:
@@ -506,6 +667,19 @@ static void rates_reverse_left(const double *hg_x, const double *hg_p, double *h
     hg_out[0] = 1.0 + (0.2)*sqrt(29.0);
 }
 
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 2 + 2*sqrt(29)/5
+ */
+static double accel_reverse_left(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (5 operations) */
+    hg_a = 2.0 + (0.4)*sqrt(29.0);
+    return hg_a;
+}
+
 /* Running cost along the flow:
  * g = (-goal_x + x)**2 + (-goal_y + y)**2
  */
@@ -584,6 +758,19 @@ static void rates_reverse_straight(const double *hg_x, const double *hg_p, doubl
     hg_out[0] = 1.0;
 }
 
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 0
+ */
+static double accel_reverse_straight(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (0 operations) */
+    hg_a = 0.0;
+    return hg_a;
+}
+
 /* Running cost over a dwell in closed form:
  * J(t) = t**3*(sin(theta0)**2/3 + cos(theta0)**2/3) + t**2*(goal_x*cos(theta0) + goal_y*sin(theta0)
  *     - x0*cos(theta0) - y0*sin(theta0)) + t*(goal_x**2 - 2*goal_x*x0 + goal_y**2 - 2*goal_y*y0 +
@@ -653,6 +840,19 @@ static void rates_reverse_right(const double *hg_x, const double *hg_p, double *
     (void)hg_x;
     /* outputs (4 operations) */
     hg_out[0] = 1.0 + (0.2)*sqrt(29.0);
+}
+
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 2 + 2*sqrt(29)/5
+ */
+static double accel_reverse_right(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (5 operations) */
+    hg_a = 2.0 + (0.4)*sqrt(29.0);
+    return hg_a;
 }
 
 /* Running cost along the flow:
@@ -732,6 +932,19 @@ static void rates_stop(const double *hg_x, const double *hg_p, double *hg_out)
     (void)hg_x;
     /* outputs (0 operations) */
     hg_out[0] = 0.0;
+}
+
+/* Bound on the acceleration of every body point (m/s^2):
+ * |a| <= 0
+ */
+static double accel_stop(const double *hg_x, const double *hg_p)
+{
+    double hg_a;
+    (void)hg_p;
+    (void)hg_x;
+    /* outputs (0 operations) */
+    hg_a = 0.0;
+    return hg_a;
 }
 
 /* Running cost over a dwell in closed form:
@@ -818,6 +1031,31 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
+static double accel_any(int mode, const double *x, const double *p)
+{
+    switch (mode) {
+    case 0: return accel_forward_left(x, p);
+    case 1: return accel_forward_straight(x, p);
+    case 2: return accel_forward_right(x, p);
+    case 3: return accel_reverse_left(x, p);
+    case 4: return accel_reverse_straight(x, p);
+    case 5: return accel_reverse_right(x, p);
+    case 6: return accel_stop(x, p);
+    default: return INFINITY;
+    }
+}
+
+/* COLLISION[q][k]: 1 where invariant k of q is no_collision. */
+static const int COLLISION[N_MODES][MAX_MARGINS] = {
+    { 1, },  /* forward_left */
+    { 1, },  /* forward_straight */
+    { 1, },  /* forward_right */
+    { 1, },  /* reverse_left */
+    { 1, },  /* reverse_straight */
+    { 1, },  /* reverse_right */
+    { 1, },  /* stop */
+};
+
 static double segment_cost_any(int mode, const double *x0, double t, const double *p)
 {
     switch (mode) {
@@ -851,23 +1089,27 @@ static int transition_any(int from, int to, const double *hg_x, const double *hg
  * Earliest violation along a dwell. An interval [a, b] is free of violations of margin k when
  * m_k(a) + m_k(b) >= L_k (b - a), with L_k = max(rate_k(a), rate_k(b)) bounding |dm_k/dt| on
  * [a, b] (exact when the rate is monotone or convex in t along the flow, as for constant and
- * constant-rate controls). Uncertified intervals are bisected, leftmost first, so the first
- * violation is never skipped; it is bracketed to TTV_TOL and its left end returned. */
+ * constant-rate controls). For no_collision an interval is also free when the body, moving from
+ * its pose at a to its pose at b, stays inside the convex hull of the two bodies widened by the
+ * interpolation error (b - a)^2 / 8 * max|acceleration| and that region clears every wall.
+ * Uncertified intervals are bisected, leftmost first, so the first violation is never skipped;
+ * it is bracketed to TTV_TOL and its left end returned. */
 typedef struct {
     double a, b;
+    double xa[N_STATES], xb[N_STATES];
     double ma[MAX_MARGINS], mb[MAX_MARGINS], la[MAX_MARGINS], lb[MAX_MARGINS];
 } interval;
 
-static void evaluate(int mode, const double *x0, double t, const tracked_car_env *env, double *m, double *l)
+static void evaluate(int mode, const double *x0, double t, const tracked_car_env *env, double *x, double *m,
+                     double *l)
 {
-    double x[N_STATES];
     flow_any(mode, x0, t, env->params, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
 
-static int first_violation(int mode, const double *x0, double t_cap, const tracked_car_env *env,
-                           double *t_hit, int *which)
+static int first_violation(int mode, const double *x0, double t_cap, double t_block,
+                           const tracked_car_env *env, double *t_hit, int *which)
 {
     const int nm = N_MARGINS[mode];
     interval stack[TTV_STACK];
@@ -875,6 +1117,9 @@ static int first_violation(int mode, const double *x0, double t_cap, const track
     long evals = 0;
     for (k = 0; k < MAX_MARGINS; ++k) {
         stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
+    }
+    for (k = 0; k < N_STATES; ++k) {
+        stack[0].xa[k] = x0[k];
     }
     *t_hit = t_cap;
     *which = -1;
@@ -895,12 +1140,13 @@ static int first_violation(int mode, const double *x0, double t_cap, const track
     if (!(t_cap > 0.0)) {
         return TRACKED_CAR_OK;
     }
-    evaluate(mode, x0, t_cap, env, stack[0].mb, stack[0].lb);
+    evaluate(mode, x0, t_cap, env, stack[0].xb, stack[0].mb, stack[0].lb);
     top = 1;
     while (top > 0) {
         const interval iv = stack[--top];
         const double w = iv.b - iv.a;
         int certified = 1, negative = -1;
+        int swept = -1;  /* the sweep test, computed at most once per interval */
         for (k = 0; k < nm; ++k) {
             if (!(iv.mb[k] >= 0.0)) {
                 certified = 0;
@@ -908,11 +1154,27 @@ static int first_violation(int mode, const double *x0, double t_cap, const track
                     negative = k;
                 }
             } else if (iv.ma[k] + iv.mb[k] < fmax(iv.la[k], iv.lb[k]) * w) {
+                /* The Lipschitz test is blind to motion along a wall; the sweep test is not. */
+                if (COLLISION[mode][k]) {
+                    if (swept < 0) {
+                        const double stray = 0.125 * w * w * fmax(accel_any(mode, iv.xa, env->params),
+                                                                  accel_any(mode, iv.xb, env->params));
+                        swept = sweep_is_clear(iv.xa, iv.xb, stray, env);
+                    }
+                    if (swept) {
+                        continue;
+                    }
+                }
                 certified = 0;
             }
         }
         if (certified) {
             continue;
+        }
+        if (negative >= 0 && iv.b < t_block) {
+            *t_hit = iv.a;  /* a violation before t_block: its exact time is not needed */
+            *which = negative;
+            return TRACKED_CAR_OK;
         }
         if (w <= TTV_TOL) {
             if (negative >= 0) {
@@ -940,8 +1202,13 @@ static int first_violation(int mode, const double *x0, double t_cap, const track
             right->b = iv.b;
             left->a = iv.a;
             left->b = c;
-            evaluate(mode, x0, c, env, right->ma, right->la);
-            for (k = 0; k < nm; ++k) {
+            evaluate(mode, x0, c, env, right->xa, right->ma, right->la);
+            for (k = 0; k < N_STATES; ++k) {
+                right->xb[k] = iv.xb[k];
+                left->xa[k] = iv.xa[k];
+                left->xb[k] = right->xa[k];
+            }
+            for (k = 0; k < MAX_MARGINS; ++k) {
                 right->mb[k] = iv.mb[k];
                 right->lb[k] = iv.lb[k];
                 left->ma[k] = iv.ma[k];
@@ -959,9 +1226,10 @@ static int first_violation(int mode, const double *x0, double t_cap, const track
  * Restricted H-predictive traces (Definition 4.2), depth first: each dwell is the longest time
  * the invariant holds, clipped to [t_min, t_max] and to the horizon; a branch whose invariant
  * fails before t_min is cut as blocked; a dwell ended by an invariant with a forced transition
- * continues in the forced mode only. With opts->bound, a branch whose running cost already
- * reaches the best complete trace is cut (the cost is a sum of nonnegative segment costs, so
- * the chosen trace is the same as without the bound). */
+ * continues in the forced mode only. With opts->bound, successors are tried cheapest first and
+ * a branch whose running cost (or its lower bound after the shortest possible dwell) already
+ * reaches the best complete trace is cut; the cost is a sum of nonnegative segment costs, so
+ * the chosen trace is the same as without the bound, up to ties. */
 typedef struct {
     const tracked_car_env *env;
     const tracked_car_search_opts *opts;
@@ -971,13 +1239,22 @@ typedef struct {
     int forced_first;
 } search_state;
 
+typedef struct {
+    int q;
+    double lower;             /* running cost after the shortest dwell q can have: a lower bound */
+    double xr[N_STATES];      /* state after the transition's action */
+} candidate;
+
 static void expand(search_state *st, int prev, int forced, const double *x, double elapsed,
                    double cost, int depth)
 {
     const tracked_car_search_opts *o = st->opts;
     const double *p = st->env->params;
+    const double cap = fmin(o->t_max, o->horizon - elapsed);
+    const double shortest = fmin(o->t_min, cap);
+    candidate cand[N_MODES + 1];
     int list[N_MODES + 1];
-    int n = 0, i;
+    int n = 0, nc = 0, i, k;
     if (forced >= 0) {
         list[n++] = forced;
     } else {
@@ -986,25 +1263,52 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         }
     }
     for (i = 0; i < n; ++i) {
-        const int q = list[i];
-        const double cap = fmin(o->t_max, o->horizon - elapsed);
-        double xr[N_STATES], t_hit, dwell, total;
+        candidate *c = &cand[nc];
+        c->q = list[i];
+        if (c->q != prev) {
+            if (!transition_any(prev, c->q, x, p, c->xr)) {
+                continue;
+            }
+        } else {
+            for (k = 0; k < N_STATES; ++k) {
+                c->xr[k] = x[k];
+            }
+        }
+        c->lower = cost;
+        if (o->bound) {
+            /* g >= 0, so no dwell of q can cost less than its shortest one */
+            c->lower += segment_cost_any(c->q, c->xr, shortest, p);
+            if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
+                st->best->pruned += 1;
+                continue;
+            }
+        }
+        ++nc;
+    }
+    if (o->bound) {  /* cheapest first: a good trace early makes the bound bite */
+        for (i = 1; i < nc; ++i) {
+            const candidate tmp = cand[i];
+            for (k = i - 1; k >= 0 && cand[k].lower > tmp.lower; --k) {
+                cand[k + 1] = cand[k];
+            }
+            cand[k + 1] = tmp;
+        }
+    }
+    for (i = 0; i < nc; ++i) {
+        const candidate *c = &cand[i];
+        const int q = c->q;
+        double t_hit, dwell, total;
         int which, status, next_forced = -1;
         if (st->best->nodes >= o->max_nodes) {
             return;
         }
-        if (q != prev && !transition_any(prev, q, x, p, xr)) {
+        if (o->bound && st->best->n_segments > 0 && c->lower >= st->best->cost) {
+            st->best->pruned += 1;
             continue;
         }
-        if (q == prev) {
-            int k;
-            for (k = 0; k < N_STATES; ++k) {
-                xr[k] = x[k];
-            }
-        }
         st->best->nodes += 1;
-        status = first_violation(q, xr, cap, st->env, &t_hit, &which);
-        if (which >= 0 && t_hit < fmin(o->t_min, cap) - DWELL_EPS) {
+        status = first_violation(q, c->xr, cap, shortest - DWELL_EPS, st->env, &t_hit, &which);
+        if (which >= 0 && t_hit < shortest - DWELL_EPS) {
             st->best->blocked += 1;
             continue;
         }
@@ -1012,7 +1316,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (which >= 0 && status == TRACKED_CAR_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, xr, dwell, p);
+        total = cost + segment_cost_any(q, c->xr, dwell, p);
         if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
             st->best->pruned += 1;
             continue;
@@ -1025,7 +1329,6 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (elapsed + dwell >= o->horizon - DWELL_EPS) {
             st->best->explored += 1;
             if (st->best->n_segments == 0 || total < st->best->cost) {
-                int k;
                 st->best->n_segments = depth + 1;
                 st->best->cost = total;
                 st->best->forced_next = st->forced_first;
@@ -1036,7 +1339,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
             }
         } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, xr, dwell, p, xn);
+            flow_any(q, c->xr, dwell, p, xn);
             expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
         }
     }
@@ -1152,7 +1455,7 @@ int tracked_car_time_to_violation(int mode, const double *x0, double t_cap, cons
     if (t_hit == NULL || which == NULL) {
         return TRACKED_CAR_ERR_NULL;
     }
-    return first_violation(mode, x0, t_cap, env, t_hit, which);
+    return first_violation(mode, x0, t_cap, 0.0, env, t_hit, which);
 }
 
 /* J = ∫_0^t g(x(s), cf(x(s))) ds along the flow of mode from x0. */

@@ -279,23 +279,27 @@ static int transition_any(int from, int to, const double *hg_x, const double *hg
  * Earliest violation along a dwell. An interval [a, b] is free of violations of margin k when
  * m_k(a) + m_k(b) >= L_k (b - a), with L_k = max(rate_k(a), rate_k(b)) bounding |dm_k/dt| on
  * [a, b] (exact when the rate is monotone or convex in t along the flow, as for constant and
- * constant-rate controls). Uncertified intervals are bisected, leftmost first, so the first
- * violation is never skipped; it is bracketed to TTV_TOL and its left end returned. */
+ * constant-rate controls). For no_collision an interval is also free when the body, moving from
+ * its pose at a to its pose at b, stays inside the convex hull of the two bodies widened by the
+ * interpolation error (b - a)^2 / 8 * max|acceleration| and that region clears every wall.
+ * Uncertified intervals are bisected, leftmost first, so the first violation is never skipped;
+ * it is bracketed to TTV_TOL and its left end returned. */
 typedef struct {
     double a, b;
+    double xa[N_STATES], xb[N_STATES];
     double ma[MAX_MARGINS], mb[MAX_MARGINS], la[MAX_MARGINS], lb[MAX_MARGINS];
 } interval;
 
-static void evaluate(int mode, const double *x0, double t, const two_tanks_env *env, double *m, double *l)
+static void evaluate(int mode, const double *x0, double t, const two_tanks_env *env, double *x, double *m,
+                     double *l)
 {
-    double x[N_STATES];
     flow_any(mode, x0, t, env->params, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
 
-static int first_violation(int mode, const double *x0, double t_cap, const two_tanks_env *env,
-                           double *t_hit, int *which)
+static int first_violation(int mode, const double *x0, double t_cap, double t_block,
+                           const two_tanks_env *env, double *t_hit, int *which)
 {
     const int nm = N_MARGINS[mode];
     interval stack[TTV_STACK];
@@ -303,6 +307,9 @@ static int first_violation(int mode, const double *x0, double t_cap, const two_t
     long evals = 0;
     for (k = 0; k < MAX_MARGINS; ++k) {
         stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
+    }
+    for (k = 0; k < N_STATES; ++k) {
+        stack[0].xa[k] = x0[k];
     }
     *t_hit = t_cap;
     *which = -1;
@@ -323,7 +330,7 @@ static int first_violation(int mode, const double *x0, double t_cap, const two_t
     if (!(t_cap > 0.0)) {
         return TWO_TANKS_OK;
     }
-    evaluate(mode, x0, t_cap, env, stack[0].mb, stack[0].lb);
+    evaluate(mode, x0, t_cap, env, stack[0].xb, stack[0].mb, stack[0].lb);
     top = 1;
     while (top > 0) {
         const interval iv = stack[--top];
@@ -341,6 +348,11 @@ static int first_violation(int mode, const double *x0, double t_cap, const two_t
         }
         if (certified) {
             continue;
+        }
+        if (negative >= 0 && iv.b < t_block) {
+            *t_hit = iv.a;  /* a violation before t_block: its exact time is not needed */
+            *which = negative;
+            return TWO_TANKS_OK;
         }
         if (w <= TTV_TOL) {
             if (negative >= 0) {
@@ -368,8 +380,13 @@ static int first_violation(int mode, const double *x0, double t_cap, const two_t
             right->b = iv.b;
             left->a = iv.a;
             left->b = c;
-            evaluate(mode, x0, c, env, right->ma, right->la);
-            for (k = 0; k < nm; ++k) {
+            evaluate(mode, x0, c, env, right->xa, right->ma, right->la);
+            for (k = 0; k < N_STATES; ++k) {
+                right->xb[k] = iv.xb[k];
+                left->xa[k] = iv.xa[k];
+                left->xb[k] = right->xa[k];
+            }
+            for (k = 0; k < MAX_MARGINS; ++k) {
                 right->mb[k] = iv.mb[k];
                 right->lb[k] = iv.lb[k];
                 left->ma[k] = iv.ma[k];
@@ -387,9 +404,10 @@ static int first_violation(int mode, const double *x0, double t_cap, const two_t
  * Restricted H-predictive traces (Definition 4.2), depth first: each dwell is the longest time
  * the invariant holds, clipped to [t_min, t_max] and to the horizon; a branch whose invariant
  * fails before t_min is cut as blocked; a dwell ended by an invariant with a forced transition
- * continues in the forced mode only. With opts->bound, a branch whose running cost already
- * reaches the best complete trace is cut (the cost is a sum of nonnegative segment costs, so
- * the chosen trace is the same as without the bound). */
+ * continues in the forced mode only. With opts->bound, successors are tried cheapest first and
+ * a branch whose running cost (or its lower bound after the shortest possible dwell) already
+ * reaches the best complete trace is cut; the cost is a sum of nonnegative segment costs, so
+ * the chosen trace is the same as without the bound, up to ties. */
 typedef struct {
     const two_tanks_env *env;
     const two_tanks_search_opts *opts;
@@ -399,13 +417,22 @@ typedef struct {
     int forced_first;
 } search_state;
 
+typedef struct {
+    int q;
+    double lower;             /* running cost after the shortest dwell q can have: a lower bound */
+    double xr[N_STATES];      /* state after the transition's action */
+} candidate;
+
 static void expand(search_state *st, int prev, int forced, const double *x, double elapsed,
                    double cost, int depth)
 {
     const two_tanks_search_opts *o = st->opts;
     const double *p = st->env->params;
+    const double cap = fmin(o->t_max, o->horizon - elapsed);
+    const double shortest = fmin(o->t_min, cap);
+    candidate cand[N_MODES + 1];
     int list[N_MODES + 1];
-    int n = 0, i;
+    int n = 0, nc = 0, i, k;
     if (forced >= 0) {
         list[n++] = forced;
     } else {
@@ -414,25 +441,52 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         }
     }
     for (i = 0; i < n; ++i) {
-        const int q = list[i];
-        const double cap = fmin(o->t_max, o->horizon - elapsed);
-        double xr[N_STATES], t_hit, dwell, total;
+        candidate *c = &cand[nc];
+        c->q = list[i];
+        if (c->q != prev) {
+            if (!transition_any(prev, c->q, x, p, c->xr)) {
+                continue;
+            }
+        } else {
+            for (k = 0; k < N_STATES; ++k) {
+                c->xr[k] = x[k];
+            }
+        }
+        c->lower = cost;
+        if (o->bound) {
+            /* g >= 0, so no dwell of q can cost less than its shortest one */
+            c->lower += segment_cost_any(c->q, c->xr, shortest, p);
+            if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
+                st->best->pruned += 1;
+                continue;
+            }
+        }
+        ++nc;
+    }
+    if (o->bound) {  /* cheapest first: a good trace early makes the bound bite */
+        for (i = 1; i < nc; ++i) {
+            const candidate tmp = cand[i];
+            for (k = i - 1; k >= 0 && cand[k].lower > tmp.lower; --k) {
+                cand[k + 1] = cand[k];
+            }
+            cand[k + 1] = tmp;
+        }
+    }
+    for (i = 0; i < nc; ++i) {
+        const candidate *c = &cand[i];
+        const int q = c->q;
+        double t_hit, dwell, total;
         int which, status, next_forced = -1;
         if (st->best->nodes >= o->max_nodes) {
             return;
         }
-        if (q != prev && !transition_any(prev, q, x, p, xr)) {
+        if (o->bound && st->best->n_segments > 0 && c->lower >= st->best->cost) {
+            st->best->pruned += 1;
             continue;
         }
-        if (q == prev) {
-            int k;
-            for (k = 0; k < N_STATES; ++k) {
-                xr[k] = x[k];
-            }
-        }
         st->best->nodes += 1;
-        status = first_violation(q, xr, cap, st->env, &t_hit, &which);
-        if (which >= 0 && t_hit < fmin(o->t_min, cap) - DWELL_EPS) {
+        status = first_violation(q, c->xr, cap, shortest - DWELL_EPS, st->env, &t_hit, &which);
+        if (which >= 0 && t_hit < shortest - DWELL_EPS) {
             st->best->blocked += 1;
             continue;
         }
@@ -440,7 +494,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (which >= 0 && status == TWO_TANKS_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, xr, dwell, p);
+        total = cost + segment_cost_any(q, c->xr, dwell, p);
         if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
             st->best->pruned += 1;
             continue;
@@ -453,7 +507,6 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (elapsed + dwell >= o->horizon - DWELL_EPS) {
             st->best->explored += 1;
             if (st->best->n_segments == 0 || total < st->best->cost) {
-                int k;
                 st->best->n_segments = depth + 1;
                 st->best->cost = total;
                 st->best->forced_next = st->forced_first;
@@ -464,7 +517,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
             }
         } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, xr, dwell, p, xn);
+            flow_any(q, c->xr, dwell, p, xn);
             expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
         }
     }
@@ -580,7 +633,7 @@ int two_tanks_time_to_violation(int mode, const double *x0, double t_cap, const 
     if (t_hit == NULL || which == NULL) {
         return TWO_TANKS_ERR_NULL;
     }
-    return first_violation(mode, x0, t_cap, env, t_hit, which);
+    return first_violation(mode, x0, t_cap, 0.0, env, t_hit, which);
 }
 
 /* J = ∫_0^t g(x(s), cf(x(s))) ds along the flow of mode from x0. */
