@@ -21,6 +21,8 @@ EXAMPLES = {
     "show": "hybridgen show examples/models/wheeled_car.yaml --mode steer_left",
     "run": "hybridgen run examples/scenarios/paper_tracked.yaml --out runs/paper_tracked",
     "plot": "hybridgen plot runs/paper_tracked",
+    "sweep": "hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2\n"
+             "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786",
 }
 
 
@@ -73,6 +75,17 @@ def _parser():
                    help="allow the scenario's hook (Python code next to the scenario) to run")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    w = command("sweep", "run a grid of scenarios x parameters in parallel",
+                "Run every combination of a sweep file's scenarios and parameter grid, in local worker\n"
+                "processes or on a Dask distributed cluster, and gather results.csv, summary.md and\n"
+                "summary.png in --out. Finished runs are appended at once: run the same command again\n"
+                "after an interruption and it resumes without redoing them.")
+    w.add_argument("sweep", help="sweep file (YAML)")
+    w.add_argument("--out", required=True, help="output folder")
+    w.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    w.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://HOST:8786")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+
     pl = command("plot", "draw the figures of a saved run again",
                  "Read a run folder written by 'hybridgen run' and write maze.png and controls.png.")
     pl.add_argument("run", help="run folder")
@@ -86,8 +99,8 @@ def main(argv=None):
         parser.print_help()
         return 2
     try:
-        return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot}[
-            args.command](args)
+        return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot,
+                "sweep": _sweep}[args.command](args)
     except HybridgenError as exc:
         print(f"hybridgen: error: {exc}", file=sys.stderr)
         return 2
@@ -271,6 +284,19 @@ def _table(summary):
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
+
+
+def _sweep(args):
+    from .sweep import load_sweep, run_sweep, summary_table
+
+    sweep = load_sweep(args.sweep)
+    if args.workers < 1:
+        raise HybridgenError("--workers must be at least 1")
+    rows = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.quiet)
+    print(summary_table(rows), end="")
+    print(f"results: {Path(args.out) / 'results.csv'}  figure: {Path(args.out) / 'summary.png'}")
+    return 0
 
 
 def _plot(args):

@@ -46,6 +46,13 @@ class Scenario:
     goal_after: float = 0.0
 
 
+def _finite(value):
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int too large for a double
+        return False
+
+
 def wall_array(src, raw, keys):
     """Validate a list of [x1, y1, x2, y2] rows into an n x 4 float array."""
     if not isinstance(raw, list):
@@ -55,7 +62,7 @@ def wall_array(src, raw, keys):
         if (not isinstance(row, list) or len(row) != 4
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row)):
             src.fail(keys + (i,), "expected a wall [x1, y1, x2, y2] of four numbers (m)")
-        if not all(math.isfinite(v) for v in row):
+        if not all(_finite(v) for v in row):
             src.fail(keys + (i,), "wall coordinates must be finite")
         if row[0] == row[2] and row[1] == row[3]:
             src.fail(keys + (i,), "wall has zero length")
@@ -81,7 +88,7 @@ def load_maze(path):
     if bounds is not None:
         if (not isinstance(bounds, list) or len(bounds) != 4
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in bounds)
-                or not all(math.isfinite(v) for v in bounds)):
+                or not all(_finite(v) for v in bounds)):
             src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] (m)")
         if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
             src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
@@ -121,7 +128,7 @@ def load_scenario(path):
     states = [s.name for s in model.states]
 
     def number(value, keys, positive=False, nonnegative=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
             src.fail(keys, "expected a finite number")
         if positive and not value > 0:
             src.fail(keys, "expected a positive number")
@@ -213,8 +220,8 @@ def load_scenario(path):
 
     noise = {}
     for key, value in mapping(data.get("noise", {}) or {}, ("noise",)).items():
-        if key not in ("heading", "position", "speed", "seed"):
-            src.fail(("noise", key), f"unknown key {key!r} (allowed: heading, position, speed, seed)")
+        if key not in ("heading", "position", "speed", "delay", "seed"):
+            src.fail(("noise", key), f"unknown key {key!r} (allowed: heading, position, speed, delay, seed)")
         noise[key] = number(value, ("noise", key), nonnegative=True)
 
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,

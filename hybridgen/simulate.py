@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .plant import Plant
 from .supervisor import Supervisor
 
 __all__ = ["RunRecord", "run_scenario", "SAMPLE_DT"]
@@ -30,6 +31,7 @@ class RunRecord:
     reached: bool = False
     time_to_goal: float | None = None
     blocked_stops: int = 0
+    relaxed: int = 0                                 # decisions planned with a reduced margin
     min_clearance: float | None = None
     collision: bool = False
     interrupted: str | None = None
@@ -48,6 +50,7 @@ class RunRecord:
             "min_clearance": self.min_clearance,
             "decisions": len(self.decisions),
             "blocked_stops": self.blocked_stops,
+            "relaxed_decisions": self.relaxed,
             "decision_latency_ms": {"median": float(np.median(lat)), "p99": float(np.percentile(lat, 99))},
             "j_ratio_max": max(ratios) if ratios else None,
             "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
@@ -88,6 +91,13 @@ class _Writer:
         os.replace(tmp, self.dir / "summary.json")
 
 
+def _clearance(kernels, mode, x, probe):
+    """Give the body's true clearance from the walls at x (m, clamped by the probe's cap)."""
+    inv = kernels.model.mode(mode).invariants
+    k = next(i for i, v in enumerate(inv) if v.is_collision)
+    return float(kernels.margins(mode, x, probe)[k])
+
+
 def _goal_distance(scenario, names, x):
     return math.sqrt(sum((x[names[k]] - v) ** 2 for k, v in scenario.goal.items()))
 
@@ -114,7 +124,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     params = dict(scenario.parameters)
     safety = scenario.safety
     walls = scenario.maze.walls if scenario.maze is not None else None
-    rng = np.random.default_rng(int(scenario.noise.get("seed", 0)))
+    plant = Plant(kernels, scenario.noise, params)
     schedule = sorted(scenario.schedule)
 
     def environment():
@@ -149,7 +159,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         """Simulate the plant for ``duration`` in a mode; give the end state and stop if goal reached."""
         n = max(1, int(math.ceil(duration / SAMPLE_DT - 1e-9)))
         ts = np.linspace(0.0, duration, n + 1)[1:]
-        xs = kernels.flow(mode_name, np.repeat(x_start[None, :], len(ts), axis=0), ts, sup.environment)
+        xs = plant.advance(mode_name, x_start, ts, sup.environment)
         dist = np.array([_goal_distance(scenario, names, row) for row in xs])
         hit = np.nonzero((dist <= scenario.tolerance) & (t_start + ts >= scenario.goal_after))[0]
         if len(hit):
@@ -169,6 +179,19 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                 params.update(schedule.pop(0)[1])
                 sup = supervisor()
             decision = sup.decide(t, mode, x, forced)
+            if decision.trace is None and safety > 0 and model.has_collision and walls is not None:
+                # A disturbance pushed the plant inside its safety margin: plan once with the
+                # margin it still has (never closer to a wall than it is now), but never with
+                # less than half the configured margin: the rest absorbs what the model misses.
+                clearance = _clearance(kernels, mode, x, probe)
+                if 0.9 * clearance >= 0.5 * safety:
+                    relaxed_sup = Supervisor(kernels, kernels.environment(
+                        walls, params, safety=0.9 * min(safety, clearance),
+                        clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * safety)), horizon=scenario.horizon,
+                        t_min=scenario.t_min, t_max=scenario.t_max, t_run=scenario.t_run,
+                        reference=reference)
+                    decision = relaxed_sup.decide(t, mode, x, forced)
+                    record.relaxed += decision.trace is not None
             record.decisions.append(decision)
             if writer:
                 writer.decision(decision)
@@ -189,12 +212,18 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                 if record.reached:
                     break
             to_mode = decision.to_mode
+            start = t + scenario.t_run
+            run_for = decision.dwell - scenario.t_run
             if to_mode != mode:
+                lag = min(plant.delay, run_for)
+                if lag > 0:  # the actuator answers late: the old mode runs on
+                    x_switch = advance(mode, x_switch, lag, start)
+                    start, run_for = start + lag, run_for - lag
+                    if record.reached:
+                        break
                 moved = kernels.transition(mode, to_mode, x_switch, sup.environment)
                 x_switch = x_switch if moved is None else moved
-            run_for = decision.dwell - scenario.t_run
-            x = advance(to_mode, x_switch, run_for, t + scenario.t_run)
-            x = _disturb(x, scenario.noise, names, model, decision.dwell, rng)
+            x = advance(to_mode, x_switch, run_for, start) if run_for > 0 else x_switch
             mode, forced = to_mode, decision.trace.forced_next
             t += decision.dwell
             if progress:
@@ -213,17 +242,3 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     if writer:
         writer.close(record.summary())
     return record
-
-
-def _disturb(x, noise, names, model, dt, rng):
-    """Perturb the plant state after a dwell: the plant never matches its model exactly."""
-    if not noise or model.body is None:
-        return x
-    x = x.copy()
-    px, py, th = (names[n] for n in model.body.pose)
-    if noise.get("heading"):
-        x[th] += rng.normal(0.0, noise["heading"] * math.sqrt(dt))
-    if noise.get("position"):
-        x[px] += rng.normal(0.0, noise["position"] * math.sqrt(dt))
-        x[py] += rng.normal(0.0, noise["position"] * math.sqrt(dt))
-    return x

@@ -1,0 +1,88 @@
+"""The plant the supervisor drives: the model's own flows, or a perturbed copy of the model.
+
+A real plant never matches its model. With ``noise`` in a scenario the plant is integrated
+step by step (RK4 on the model's right-hand side, one step per trajectory sample) with a speed
+error on the body's pose rates, random-walk disturbances of heading and position, and a delay
+before each switch takes effect.
+"""
+
+import math
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["Plant"]
+
+
+class Plant:
+    """Advance the true state of the plant through a mode.
+
+    Parameters
+    ----------
+    kernels : Kernels
+        Used for exact flows when there is no noise.
+    noise : dict
+        ``heading`` (rad/√s), ``position`` (m/√s), ``speed`` (relative error, drawn once per run
+        from N(0, speed²)), ``delay`` (s, a switch takes effect this much later), ``seed``.
+    params : dict
+        Parameter values (for the right-hand side).
+    """
+
+    def __init__(self, kernels, noise, params):
+        self.kernels = kernels
+        self.model = kernels.model
+        self.noise = dict(noise or {})
+        self.rng = np.random.default_rng(int(self.noise.get("seed", 0)))
+        self.perturbed = any(self.noise.get(k) for k in ("heading", "position", "speed", "delay"))
+        self.speed_factor = 1.0 + (self.rng.normal(0.0, self.noise["speed"]) if self.noise.get("speed") else 0.0)
+        self._params = params
+        self._rhs = {}
+
+    @property
+    def delay(self):
+        return float(self.noise.get("delay", 0.0))
+
+    def _rhs_of(self, mode):
+        if mode not in self._rhs:
+            model = self.model
+            m = model.mode(mode)
+            subs = {sym: m.inputs[sym.name] for sym in model.inputs}
+            subs.update({p.symbol: self._params.get(p.name, p.default) for p in model.parameters})
+            exprs = [sp.sympify(f).xreplace(subs) for f in model.plant]
+            self._rhs[mode] = sp.lambdify([model.state_symbols], exprs, modules="math")
+        return self._rhs[mode]
+
+    def advance(self, mode, x, times, environment):
+        """Give the states at ``times`` (increasing, s after now) in ``mode`` from ``x``."""
+        if not self.perturbed:
+            return self.kernels.flow(mode, np.repeat(x[None, :], len(times), axis=0), times, environment)
+        f = self._rhs_of(mode)
+        model = self.model
+        scale = np.ones(len(model.states))
+        pose = []
+        if model.body is not None:
+            index = {s.name: i for i, s in enumerate(model.states)}
+            pose = [index[n] for n in model.body.pose]
+            scale[pose] = self.speed_factor
+        out = np.empty((len(times), len(x)))
+        state, now = np.array(x, dtype=float), 0.0
+        for k, t in enumerate(times):
+            h = t - now
+            if h > 0:
+                def rate(s):
+                    return scale * np.array(f(s), dtype=float)
+                k1 = rate(state)
+                k2 = rate(state + 0.5 * h * k1)
+                k3 = rate(state + 0.5 * h * k2)
+                k4 = rate(state + h * k3)
+                state = state + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+                if pose:
+                    root = math.sqrt(h)
+                    if self.noise.get("heading"):
+                        state[pose[2]] += self.noise["heading"] * root * self.rng.normal()
+                    if self.noise.get("position"):
+                        state[pose[0]] += self.noise["position"] * root * self.rng.normal()
+                        state[pose[1]] += self.noise["position"] * root * self.rng.normal()
+            out[k] = state
+            now = t
+        return out

@@ -1,0 +1,263 @@
+"""Sweeps: a grid of scenarios × parameter values, run in parallel, gathered into one table.
+
+A sweep file names scenario files and a grid of overrides (scenario key paths such as
+``controller.horizon``, ``noise.seed``, ``safety``, ``parameters.goal_x``). Every combination is
+one run; each finished run is appended to ``results.csv`` at once, so a killed sweep resumes
+where it stopped without redoing finished runs. Runs go to local worker processes, or to a Dask
+distributed cluster when a scheduler address (or a ``Client``) is given.
+"""
+
+import csv
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ScenarioError
+from .source import read_source
+
+__all__ = ["Sweep", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
+
+COLUMNS = ["run_id", "scenario", "parameters", "reached", "time_to_goal", "path_length", "collision",
+           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "blocked_stops",
+           "relaxed_decisions", "wall_s"]
+_FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
+           "controller.t_run": "t_run", "limits.time": "time_limit", "safety": "safety"}
+_DICTS = {"noise": "noise", "parameters": "parameters"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """Scenario files and the grid of overrides; ``runs`` lists (scenario path, overrides)."""
+    path: str
+    scenarios: tuple
+    grid: dict
+    save_runs: bool
+
+    @property
+    def runs(self):
+        keys = sorted(self.grid)
+        combos = list(itertools.product(*[self.grid[k] for k in keys])) if keys else [()]
+        return [(s, dict(zip(keys, c))) for s in self.scenarios for c in combos]
+
+
+def load_sweep(path):
+    """Read a sweep file: ``scenarios: [...]``, ``grid: {key.path: [values] or {range: [a, b]}}``."""
+    src = read_source(path, ScenarioError)
+    data = src.data
+    base = Path(path).resolve().parent
+    if not isinstance(data, dict):
+        src.fail((), "expected a mapping with 'scenarios' and 'grid'")
+    for key in data:
+        if key not in ("scenarios", "grid", "description", "save_runs"):
+            src.fail((key,), f"unknown key {key!r} (allowed: scenarios, grid, description, save_runs)")
+    raw = data.get("scenarios")
+    if not isinstance(raw, list) or not raw:
+        src.fail(("scenarios",), "expected a non-empty list of scenario files")
+    scenarios = []
+    for i, item in enumerate(raw):
+        if not isinstance(item, str) or not (base / item).is_file():
+            src.fail(("scenarios", i), f"no such scenario file: {item!r}")
+        scenarios.append(str((base / item).resolve()))
+    grid = {}
+    for key, values in (data.get("grid") or {}).items():
+        if key not in _FIELDS and key.split(".")[0] not in _DICTS:
+            allowed = ", ".join(sorted(_FIELDS) + [f"{d}.NAME" for d in _DICTS])
+            src.fail(("grid", key), f"unknown override {key!r} (allowed: {allowed})")
+        if isinstance(values, dict) and set(values) == {"range"}:
+            lo_hi = values["range"]
+            if (not isinstance(lo_hi, list) or len(lo_hi) != 2
+                    or not all(isinstance(v, int) and not isinstance(v, bool) for v in lo_hi)):
+                src.fail(("grid", key, "range"), "expected [first, stop] integers")
+            values = list(range(lo_hi[0], lo_hi[1]))
+        if not isinstance(values, list) or not values:
+            src.fail(("grid", key), "expected a non-empty list of values or {range: [a, b]}")
+        for j, v in enumerate(values):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                src.fail(("grid", key, j), "expected a finite number")
+        grid[key] = values
+    return Sweep(str(path), tuple(scenarios), grid, bool(data.get("save_runs", False)))
+
+
+def apply_overrides(scenario, overrides):
+    """Give a copy of ``scenario`` with key-path overrides applied."""
+    changes, dicts = {}, {}
+    for key, value in overrides.items():
+        if key in _FIELDS:
+            changes[_FIELDS[key]] = float(value)
+        else:
+            group, name = key.split(".", 1)
+            dicts.setdefault(_DICTS[group], {})[name] = value
+    for field_name, extra in dicts.items():
+        changes[field_name] = {**getattr(scenario, field_name), **extra}
+    return dataclasses.replace(scenario, **changes)
+
+
+def run_id(scenario_path, overrides):
+    """A stable id of one run: the scenario file and its overrides."""
+    text = json.dumps([Path(scenario_path).name, sorted(overrides.items())])
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _run_one(task):
+    """Run one (scenario, overrides) and give its results row (runs in a worker)."""
+    from .kernels import compile_model
+    from .scenario import load_scenario
+    from .simulate import run_scenario
+
+    scenario_path, overrides, out_dir = task
+    start = time.perf_counter()
+    scenario = apply_overrides(load_scenario(scenario_path), overrides)
+    kernels = compile_model(scenario.model)
+    record = run_scenario(scenario, kernels, out_dir=out_dir)
+    summary = record.summary()
+    model = scenario.model
+    length = 0.0
+    if model.body is not None and len(record.samples) > 1:
+        index = {s.name: i for i, s in enumerate(model.states)}
+        xy = np.array([[x[index[model.body.pose[0]]], x[index[model.body.pose[1]]]] for _, _, x in record.samples])
+        length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+    return {
+        "run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem,
+        "parameters": json.dumps(overrides, sort_keys=True), "reached": summary["reached"],
+        "time_to_goal": summary["time_to_goal"], "path_length": round(length, 6),
+        "collision": summary["collision"], "min_clearance": summary["min_clearance"],
+        "decisions": summary["decisions"], "latency_median_ms": summary["decision_latency_ms"]["median"],
+        "latency_p99_ms": summary["decision_latency_ms"]["p99"], "blocked_stops": summary["blocked_stops"],
+        "relaxed_decisions": summary["relaxed_decisions"], "wall_s": round(time.perf_counter() - start, 4),
+    }
+
+
+def _done(results):
+    if not results.is_file():
+        return set()
+    with open(results, newline="") as fh:
+        return {row["run_id"] for row in csv.DictReader(fh)}
+
+
+def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
+    """Run every run of ``sweep`` not yet in ``out_dir/results.csv``; give all rows.
+
+    Parameters
+    ----------
+    scheduler : str or dask.distributed.Client, optional
+        A Dask scheduler address (``tcp://host:8786``) or a Client; else local processes.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results = out / "results.csv"
+    done = _done(results)
+    tasks = []
+    for scenario_path, overrides in sweep.runs:
+        rid = run_id(scenario_path, overrides)
+        if rid not in done:
+            run_dir = str(out / "runs" / rid) if sweep.save_runs else None
+            tasks.append((scenario_path, overrides, run_dir))
+    total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
+    new_file = not results.is_file()
+    with open(results, "a", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+        if new_file:
+            writer.writeheader()
+            fh.flush()
+
+        def record(row):
+            nonlocal finished
+            writer.writerow(row)
+            fh.flush()
+            os.fsync(fh.fileno())
+            finished += 1
+            if progress and (sys.stderr.isatty() or finished == total or finished % max(1, total // 10) == 0):
+                bar = "#" * int(30 * finished / max(total, 1))
+                end = "" if sys.stderr.isatty() else "\n"
+                print(f"\r  [{bar:<30}] {finished}/{total} runs", end=end, file=sys.stderr, flush=True)
+
+        if tasks and scheduler is not None:
+            from dask.distributed import Client, as_completed as dask_completed
+
+            client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+            try:
+                for future in dask_completed(client.map(_run_one, tasks, pure=False)):
+                    record(future.result())
+            finally:
+                if not isinstance(scheduler, Client):
+                    client.close()
+        elif tasks and workers > 1:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                for future in as_completed([pool.submit(_run_one, t) for t in tasks]):
+                    record(future.result())
+        else:
+            for task in tasks:
+                record(_run_one(task))
+    if progress and tasks and sys.stderr.isatty():
+        print(file=sys.stderr)
+    with open(results, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    write_summary(rows, out)
+    return rows
+
+
+def _groups(rows):
+    groups = {}
+    for row in rows:
+        params = {k: v for k, v in json.loads(row["parameters"]).items() if k != "noise.seed"}
+        groups.setdefault((row["scenario"], json.dumps(params, sort_keys=True)), []).append(row)
+    return groups
+
+
+def summary_table(rows):
+    """Give a Markdown table: per scenario and parameters (seeds pooled), success and clearance."""
+    lines = ["| scenario | parameters | runs | reached | collisions | smallest clearance (m) | "
+             "median time to goal (s) | median latency (ms) |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for (scenario, params), group in sorted(_groups(rows).items()):
+        reached = [r for r in group if r["reached"] == "True"]
+        clear = [float(r["min_clearance"]) for r in group if r["min_clearance"] not in ("", "None")]
+        times = [float(r["time_to_goal"]) for r in reached if r["time_to_goal"] not in ("", "None")]
+        lat = [float(r["latency_median_ms"]) for r in group]
+        lines.append(
+            f"| {scenario} | {params if params != '{}' else '-'} | {len(group)} | "
+            f"{len(reached) / len(group):.0%} | {sum(r['collision'] == 'True' for r in group)} | "
+            f"{min(clear) if clear else float('nan'):.4f} | "
+            f"{np.median(times) if times else float('nan'):.2f} | {np.median(lat):.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_summary(rows, out):
+    """Write summary.md (the table) and summary.png (success and latency per group)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    (out / "summary.md").write_text(summary_table(rows))
+    groups = sorted(_groups(rows).items())
+    if not groups:
+        return
+    labels = [f"{s}\n{p if p != '{}' else ''}" for (s, p), _ in groups]
+    success = [np.mean([r["reached"] == "True" for r in g]) for _, g in groups]
+    latency = [np.median([float(r["latency_median_ms"]) for r in g]) for _, g in groups]
+    fig, axes = plt.subplots(1, 2, figsize=(max(8, 0.9 * len(groups) + 4), 4.5))
+    axes[0].barh(range(len(groups)), success, color="tab:green")
+    axes[0].set_xlim(0, 1)
+    axes[0].set_xlabel("share of runs reaching the goal")
+    axes[1].barh(range(len(groups)), latency, color="tab:blue")
+    axes[1].set_xlabel("median decision latency (ms)")
+    for ax in axes:
+        ax.set_yticks(range(len(groups)))
+        ax.set_yticklabels(labels, fontsize=7)
+        ax.invert_yaxis()
+    axes[1].set_yticklabels([])
+    fig.suptitle(f"sweep: {len(rows)} runs")
+    fig.tight_layout()
+    fig.savefig(out / "summary.png", dpi=110)
+    plt.close(fig)
