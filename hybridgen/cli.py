@@ -243,6 +243,9 @@ def _run(args):
     plot_run(args.out, scenario.model, scenario.maze, scenario.goal)
     summary = record.summary()
     _table(summary)
+    if summary["interrupted"] == "KeyboardInterrupt":
+        print("hybridgen: interrupted; the run record covers the part that ran", file=sys.stderr)
+        return 130
     return 0 if summary["reached"] and not summary["collision"] else 1
 
 

@@ -11,15 +11,20 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import ScenarioError
 from .plant import Plant
 from .supervisor import Supervisor
 
-__all__ = ["RunRecord", "run_scenario", "SAMPLE_DT"]
+__all__ = ["RunRecord", "run_scenario", "SAMPLE_DT", "HookError"]
 
 SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
 # up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
 SEARCH_CLEARANCE_CAP = 0.5  # m
+
+
+class HookError(ScenarioError):
+    """The scenario's hook raised; the run record up to that point is still written."""
 
 
 @dataclass
@@ -197,7 +202,11 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                 writer.decision(decision)
             if decision.trace is None:
                 record.blocked_stops += 1
-                relaxed = hook(scenario, t, mode, x) if hook else None
+                try:
+                    relaxed = hook(scenario, t, mode, x) if hook else None
+                except Exception as exc:  # user code: report it as a user error
+                    raise HookError(f"the hook raised {type(exc).__name__}: {exc}", file=scenario.path,
+                                    key="hook") from exc
                 if model.safe_mode and mode != model.safe_mode:
                     mode, forced = model.safe_mode, None
                     emit([t], [mode], [x])
