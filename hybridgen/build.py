@@ -1,16 +1,20 @@
 """Build the emitted C into a Python extension with cffi (API mode), through a content-keyed cache.
 
-The cache key hashes the model file, every template, hybridgen's own sources, the compiler flags
-and the compiler's version, so a changed input is never served a stale module. Builds happen in
-a private temporary folder and are moved into place with one ``rename``; a lock file serialises
-builders of the same key, and a build killed halfway leaves only a temporary folder behind.
+The cache key hashes the model file, every template, hybridgen's own sources, the compiler flags,
+the compiler's version and the build's environment variables (:data:`BUILD_ENV`), so a changed
+input is never served a stale module. Builds happen in a private temporary folder and are moved
+into place with one ``rename``; a lock file serialises builders of the same key, and a build killed
+halfway leaves only a temporary folder behind, removed by the next build of that key. Sources the
+C compiler rejects are kept in ``<name>-<key>.failed/`` for the file and line the error names.
 """
 
+import contextlib
 import fcntl
 import hashlib
 import importlib.util
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -29,6 +33,8 @@ __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "write_ge
 
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 MODULE_FLAGS = ["-O2", "-std=c99"]
+# What else the cffi (distutils) build reads from the environment: part of the cache key.
+BUILD_ENV = ("CC", "CFLAGS", "CPPFLAGS", "LDFLAGS", "LDSHARED")
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 
@@ -68,7 +74,8 @@ def _compiler_id():
     cc = _compiler()
     if cc not in _COMPILER_IDS:
         try:
-            out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
+            out = subprocess.run([*shlex.split(cc), "--version"], capture_output=True, text=True,
+                                 timeout=30)
             _COMPILER_IDS[cc] = out.stdout.splitlines()[0] if out.stdout else cc
         except (OSError, subprocess.SubprocessError):
             raise BuildError(f"no C compiler found (tried {cc!r}); install gcc or set CC") from None
@@ -86,6 +93,8 @@ def build_key(model_path, extra_flags=()):
                 h.update(f.name.encode() + b"\0" + f.read_bytes())
     h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS + list(extra_flags)).encode())
     h.update(_compiler_id().encode())
+    for var in BUILD_ENV:
+        h.update(f"\n{var}={os.environ.get(var, '')}".encode())
     return h.hexdigest()
 
 
@@ -103,16 +112,45 @@ def write_generated(code, out_dir):
         os.replace(tmp, target)
 
 
+def _compiler_error(output, default_file):
+    """A one-line BuildError from compiler output: the first error, with its file and line."""
+    lines = [ln.strip() for ln in output.splitlines() if ln.strip()]
+    first = next((ln for ln in lines if re.search(r"\berror\b", ln)), lines[0] if lines else "")
+    match = re.match(r"(.*?):(\d+):(?:\d+:)?\s*(.*)", first)
+    if match:
+        return BuildError(f"C compiler: {match.group(3)}", file=match.group(1), line=int(match.group(2)))
+    return BuildError(f"C compiler failed: {first or 'no output'}", file=default_file)
+
+
 def _strict_check(src_dir, name):
     """Compile the emitted C with the strict flags; raise BuildError naming file and line."""
-    cmd = [_compiler(), *STRICT_FLAGS, "-fsyntax-only", str(src_dir / f"{name}.c")]
-    out = subprocess.run(cmd, capture_output=True, text=True, cwd=src_dir)
+    cmd = [*shlex.split(_compiler()), *STRICT_FLAGS, "-fsyntax-only", str(src_dir / f"{name}.c")]
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, cwd=src_dir)
+    except OSError as exc:
+        raise BuildError(f"cannot run the C compiler {_compiler()!r}: {exc.strerror or exc}") from None
     if out.returncode != 0:
-        first = next((ln for ln in out.stderr.splitlines() if "error" in ln), out.stderr.strip())
-        match = re.match(r"(.*?):(\d+):(?:\d+:)?\s*(.*)", first)
-        if match:
-            raise BuildError(f"C compiler: {match.group(3)}", file=match.group(1), line=int(match.group(2)))
-        raise BuildError(f"C compiler failed: {first}", file=str(src_dir / f"{name}.c"))
+        raise _compiler_error(out.stderr + out.stdout, str(src_dir / f"{name}.c"))
+
+
+@contextlib.contextmanager
+def _output_to(log_path):
+    """Send this process's stdout and stderr (so the compiler's, which distutils runs) to a file."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    try:
+        with open(log_path, "wb") as log:
+            os.dup2(log.fileno(), 1)
+            os.dup2(log.fileno(), 2)
+            yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in saved:
+            os.close(fd)
 
 
 def _load(directory, module_name):
@@ -159,6 +197,9 @@ def build_model(model_or_path, generated_dir=None, progress=None):
             fcntl.flock(lock, fcntl.LOCK_EX)
             module = _load(final, module_name) if final.is_dir() else None
             if module is None:
+                # Holding the lock of this key: any build folder of it is left by a killed build.
+                for stale in root.glob(f".build-{final.name}-*"):
+                    shutil.rmtree(stale, ignore_errors=True)
                 _build_into(model, final, module_name, timings, say)
                 module = _load(final, module_name)
     cached = sum(timings.values()) == 0.0
@@ -181,7 +222,7 @@ def _build_into(model, final, module_name, timings, say):
     code = emit_model(solution)
     t2 = time.perf_counter()
     timings["solve"], timings["emit"] = t1 - t0, t2 - t1
-    work = Path(tempfile.mkdtemp(prefix=f".build-{model.name}-", dir=final.parent))
+    work = Path(tempfile.mkdtemp(prefix=f".build-{final.name}-", dir=final.parent))
     try:
         src = work / "src"
         write_generated(code.files, src)
@@ -192,9 +233,14 @@ def _build_into(model, final, module_name, timings, say):
         ffi.cdef(code.cdef)
         ffi.set_source(module_name, f'#include "{model.name}.h"', sources=[str(src / f"{model.name}.c")],
                        include_dirs=[str(src)], extra_compile_args=MODULE_FLAGS, libraries=["m"])
+        log = work / "compile.log"
         try:
-            ffi.compile(tmpdir=str(work), verbose=False)
+            with _output_to(log):
+                ffi.compile(tmpdir=str(work), verbose=False)
         except Exception as exc:  # cffi wraps compiler failures in several exception types
+            output = log.read_text(errors="replace") if log.is_file() else ""
+            if re.search(r"\berror\b", output):
+                raise _compiler_error(output, str(src / f"{model.name}.c")) from None
             raise BuildError(f"building the cffi module failed: {' '.join(str(exc).split())[:300]}",
                              file=str(src / f"{model.name}.c")) from None
         for junk in work.iterdir():
@@ -208,6 +254,17 @@ def _build_into(model, final, module_name, timings, say):
         except OSError:
             if not final.is_dir():
                 raise
+    except BuildError as exc:
+        # Keep the sources the compiler rejected where the message points (replaced next time).
+        failed = final.with_name(final.name + ".failed")
+        shutil.rmtree(failed, ignore_errors=True)
+        try:
+            os.rename(work, failed)
+        except OSError:
+            raise exc from None
+        if exc.file:
+            exc.file = exc.file.replace(str(work), str(failed))
+        raise
     finally:
         if work.exists():
             shutil.rmtree(work, ignore_errors=True)

@@ -28,11 +28,17 @@ class HybridgenError(Exception):
     def __str__(self):
         where = ""
         if self.file:
-            where = str(self.file) + (f":{self.line}" if self.line else "")
+            where = _printable(str(self.file)) + (f":{self.line}" if self.line else "")
         if self.key:
-            where = f"{where}: {self.key}" if where else self.key
-        text = " ".join(self.message.split())  # always exactly one line
+            key = _printable(str(self.key))
+            where = f"{where}: {key}" if where else key
+        text = _printable(" ".join(self.message.split()))  # always exactly one line
         return f"{where}: {text}" if where else text
+
+
+def _printable(text):
+    """``text`` with control characters escaped (a key or file name may hold a newline)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class ModelError(HybridgenError):

@@ -2,13 +2,22 @@
 
 import math
 import os
+import re
 
 import yaml
 
 __all__ = ["Source", "read_source", "MAX_FILE_BYTES"]
 
 MAX_FILE_BYTES = 4 * 1024 * 1024
-MAX_NODES = 200_000
+MAX_NODES = 100_000
+# libyaml's composer when it is there: a megabyte of text composes in milliseconds, not seconds.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+# Every YAML node but the first starts after one of these characters, so their count bounds the
+# number of nodes the composer would build; counted at C speed before composing anything.
+_SEPARATORS = ",:-?[]{}\n"
+# YAML 1.1 reads 1e-3 and 1e999 as strings (its floats need a dot and a signed exponent); numbers
+# written so are meant as numbers.
+_EXPONENT_FLOAT = re.compile(r"[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+")
 
 
 class Source:
@@ -75,12 +84,19 @@ def read_source(path, error):
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise error(f"file is not valid UTF-8 (byte {exc.start})", file=path) from None
+    if sum(text.count(c) for c in _SEPARATORS) > MAX_NODES:
+        raise error(f"file has more than {MAX_NODES} keys and items", file=path)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_LOADER)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
         raise error(f"not valid YAML: {exc.problem or exc.context}", file=path, line=line) from None
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else None
+        what = f"character #x{exc.character:04x}" if isinstance(exc.character, int) else "character"
+        raise error(f"not valid YAML: unacceptable {what} (control characters are not allowed)",
+                    file=path, line=line) from None
     except (yaml.YAMLError, RecursionError) as exc:
         raise error(f"not valid YAML: {type(exc).__name__}", file=path) from None
     if node is None:
@@ -95,13 +111,15 @@ def read_source(path, error):
     return src
 
 
+_COLLECTION_TAGS = {yaml.SequenceNode: ("tag:yaml.org,2002:seq",),
+                    yaml.MappingNode: ("tag:yaml.org,2002:map",)}
 _BOOL = {"true": True, "false": False, "yes": True, "no": False, "on": True, "off": False}
 
 
 def _scalar(node, keys, src):
     value = node.value
     tag = node.tag
-    if node.style is not None and node.style in "'\"|>":
+    if node.style:  # quoted or block: a string whatever it looks like (plain style is None or "")
         return value
     if tag == "tag:yaml.org,2002:null":
         return None
@@ -111,6 +129,9 @@ def _scalar(node, keys, src):
         try:
             return int(value.replace("_", ""), 0)
         except ValueError:
+            if re.fullmatch(r"[-+]?0[0-9_]+", value):
+                src.fail(keys, f"ambiguous number {value!r}: YAML 1.1 reads a leading 0 as octal; "
+                               "write it without leading zeros")
             return value
     if tag == "tag:yaml.org,2002:float":
         text = value.replace("_", "").lower()
@@ -122,6 +143,11 @@ def _scalar(node, keys, src):
             src.fail(keys, f"expected a finite number, got {value!r}")
         return number
     if tag == "tag:yaml.org,2002:str":
+        if _EXPONENT_FLOAT.fullmatch(value):
+            number = float(value.replace("_", ""))
+            if not math.isfinite(number):
+                src.fail(keys, f"expected a finite number, got {value!r}")
+            return number
         return value
     src.fail(keys, f"unsupported YAML tag {tag!r}")
 
@@ -133,6 +159,8 @@ def _construct(node, keys, lines, budget, src):
     lines.setdefault(keys, node.start_mark.line + 1)
     if isinstance(node, yaml.ScalarNode):
         return _scalar(node, keys, src)
+    if node.tag not in _COLLECTION_TAGS.get(type(node), (node.tag,)):  # !!set, !!omap, !!python/...
+        src.fail(keys, f"unsupported YAML tag {node.tag!r}")
     if isinstance(node, yaml.SequenceNode):
         return [_construct(item, keys + (i,), lines, budget, src) for i, item in enumerate(node.value)]
     if isinstance(node, yaml.MappingNode):

@@ -7,23 +7,12 @@ import pytest
 
 from conftest import ROOT
 
-BAD = sorted((ROOT / "tests" / "bad_inputs").glob("*.yaml"))
-
-
 def _hybridgen(*args):
     return subprocess.run([sys.executable, "-m", "hybridgen.cli", *map(str, args)], capture_output=True,
                           text=True, cwd=ROOT, timeout=60)
 
 
-@pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
-def test_bad_model_gives_one_line_and_status_2(path):
-    out = _hybridgen("check", path)
-    assert out.returncode == 2, out.stdout + out.stderr
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and path.name in lines[0], out.stderr
-    assert "Traceback" not in out.stderr and "pwned" not in out.stdout + out.stderr
-
-
+# Every file of tests/bad_inputs/ through every command: tests/test_bad_inputs.py.
 def test_error_names_key_and_line():
     out = _hybridgen("check", ROOT / "tests" / "bad_inputs" / "unknown_mode.yaml")
     assert "unknown_mode.yaml:5: transitions[0].to:" in out.stderr
@@ -42,13 +31,18 @@ def test_check_reports_forced_transitions_and_properness():
 
 
 def test_check_flags_a_model_that_is_not_proper(tmp_path):
+    # Two forced invariants whose boundaries meet at phi = pi/4: a finding of the properness
+    # analysis, reported with the rest of check's output and exit status 1. (Invariants that fail
+    # at exactly the same states, such as phi <= pi/4 twice, are refused when the file is read:
+    # tests/bad_inputs/not_proper.yaml, exit status 2 for every command.)
     text = (ROOT / "examples" / "models" / "steering_wheel.yaml").read_text().replace(
         '[{expr: "phi <= pi/4", forced: STOP}]',
-        '[{expr: "phi <= pi/4", forced: STOP}, {expr: "phi <= pi/4", forced: TWL}]')
+        '[{expr: "phi <= pi/4", forced: STOP}, {expr: "phi**2 <= pi**2/16", forced: TWL}]')
     model = tmp_path / "improper.yaml"
     model.write_text(text)
     out = _hybridgen("check", model)
     assert out.returncode == 1 and "not proper" in out.stdout
+    assert "modes (3):" in out.stdout and out.stderr == ""
 
 
 def test_show_prints_the_solution_and_the_c(hybridgen_cache):

@@ -1,5 +1,5 @@
 name: bad
 states: {x: {}}
-plant: {x: ".nan"}
+plant: {x: "1"}
 modes: [{name: a}]
 cost: .nan

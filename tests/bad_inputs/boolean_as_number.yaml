@@ -1,0 +1,6 @@
+name: bad
+states: {x: {}}
+parameters: {gain: yes}
+plant: {x: gain}
+modes: [{name: a}]
+cost: x**2

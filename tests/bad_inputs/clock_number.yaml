@@ -1,0 +1,6 @@
+name: bad
+states: {x: {}}
+plant: {x: "1"}
+modes: [{name: a}]
+cost: x**2
+clock: 0

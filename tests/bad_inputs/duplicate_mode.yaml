@@ -1,0 +1,7 @@
+name: bad
+states: {x: {}}
+plant: {x: "1"}
+modes:
+  - {name: a}
+  - {name: a}
+cost: x**2

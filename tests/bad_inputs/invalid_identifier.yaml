@@ -1,0 +1,5 @@
+name: bad
+states: {x-y: {}}
+plant: {x-y: "1"}
+modes: [{name: a}]
+cost: 1

@@ -1,0 +1,3 @@
+description: [box]
+walls:
+  - [0, 0, 4, 0]

@@ -1,0 +1,2 @@
+description: only bounds
+bounds: [0, 0, 4, 3]

@@ -1,0 +1,4 @@
+name: bad
+states: {x: {}}
+plant: {x: "1"}
+modes: [{name: a}]

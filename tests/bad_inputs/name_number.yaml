@@ -1,0 +1,5 @@
+name: 42
+states: {x: {}}
+plant: {x: "1"}
+modes: [{name: a}]
+cost: x**2

@@ -1,0 +1,5 @@
+name: bad
+states: {lambda: {}}
+plant: {lambda: "1"}
+modes: [{name: a}]
+cost: 1

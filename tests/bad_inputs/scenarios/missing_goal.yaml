@@ -1,0 +1,3 @@
+model: ../valid/car.yaml
+maze: ../valid/maze.yaml
+start: {x: 0.8, y: 0.8, theta: 0.0, mode: stop}

@@ -1,0 +1,6 @@
+name: bad
+states: {x: {}}
+parameters: {x: 1}
+plant: {x: "1"}
+modes: [{name: a}]
+cost: x**2

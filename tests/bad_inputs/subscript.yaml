@@ -1,0 +1,5 @@
+name: bad
+states: {x: {}}
+plant: {x: "x[0]"}
+modes: [{name: a}]
+cost: x**2

@@ -1,0 +1,11 @@
+name: bad
+states: {x: {}}
+plant: {x: "1"}
+modes: [{name: a}]
+cost: x**2
+---
+name: bad
+states: {x: {}}
+plant: {x: "1"}
+modes: [{name: a}]
+cost: x**2

@@ -1,0 +1,6 @@
+name: bad
+states: {x: {}}
+plant: {x: "1"}
+modes:
+  - {name: a, invariants: [{expr: "x <= 1", forced: halt}]}
+cost: x**2

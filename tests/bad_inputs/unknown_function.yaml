@@ -1,0 +1,5 @@
+name: bad
+states: {x: {}}
+plant: {x: "erf(x)"}
+modes: [{name: a}]
+cost: x**2
