@@ -11,6 +11,7 @@ export HYBRIDGEN_CACHE ?= $(CURDIR)/.cache/hybridgen
 help:
 	@echo "make demo     create .venv, install, compile the example models, run the paper's maze"
 	@echo "make test     run the test suite"
+	@echo "make sanitize the C kernel suite under ASan + UBSan for every example model, and cppcheck"
 	@echo "make figures  refresh the README figures under docs/ from a demo run"
 
 $(VENV)/.installed: pyproject.toml
@@ -18,6 +19,8 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
 	@command -v cc >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq gcc)
+	@command -v cppcheck >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq cppcheck) \
+		|| echo "cppcheck could not be installed: tests/test_sanitize.py will skip its cppcheck test"
 	touch $@
 
 venv: $(VENV)/.installed
@@ -42,3 +45,33 @@ test: venv
 
 clean:
 	rm -rf runs .cache build *.egg-info
+
+.PHONY: bench
+bench: venv
+	$(HG) bench
+
+# The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c
+# under AddressSanitizer and UBSan, then cppcheck; tests/test_sanitize.py runs the same in `make test`.
+SAN_CC ?= gcc
+SAN_FLAGS := -std=c99 -g -O1 -fsanitize=address,undefined -fno-sanitize-recover=all \
+	-fsanitize=float-cast-overflow -Wall -Wextra
+CPPCHECK_FLAGS := --enable=warning,performance,portability --error-exitcode=1 --std=c99 --quiet
+SAN_MODELS := $(basename $(notdir $(MODELS)))
+
+.PHONY: sanitize
+sanitize:
+	@command -v cppcheck >/dev/null 2>&1 || apt-get install -y -qq cppcheck \
+		|| (apt-get update -qq && apt-get install -y -qq cppcheck)
+	@mkdir -p build/sanitize
+	@status=0; \
+	for m in $(SAN_MODELS); do \
+		echo "sanitize: $$m"; \
+		$(SAN_CC) $(SAN_FLAGS) -DMODEL=$$m -DMODEL_UPPER=$$(echo $$m | tr a-z A-Z) -Igenerated/$$m \
+			tests/c/test_kernels.c generated/$$m/$$m.c -o build/sanitize/test_$$m -lm || exit 1; \
+		build/sanitize/test_$$m || status=1; \
+	done; \
+	for m in $(SAN_MODELS); do \
+		echo "cppcheck: generated/$$m/$$m.c"; \
+		cppcheck $(CPPCHECK_FLAGS) -Igenerated/$$m generated/$$m/$$m.c || status=1; \
+	done; \
+	exit $$status

@@ -63,6 +63,11 @@ class _Printer(C99CodePrinter):
     def _print_fresnels(self, expr):
         return f"hg_fresnel_s({self._print(expr.args[0])})"
 
+    def _print_Function(self, expr):
+        if expr.func.__name__ == "cost_to_go":
+            return f"field_value(env, {self._print(expr.args[0])}, {self._print(expr.args[1])})"
+        return super()._print_Function(expr)
+
 
 _PRINTER = _Printer()
 _PRINTER.math_macros = {}  # no M_PI_4 and friends: they are not C99
@@ -299,6 +304,8 @@ def emit_model(solution):
         "max_step": repr(model.max_step), "runtime": RUNTIME,
         "quadrature": [(repr(float(x)), repr(float(w))) for x, w in zip(nodes, weights)],
         "wrap": wrap_comment,
+        "uses_field": any(f.func.__name__ == "cost_to_go" for ms in solution.modes
+                          for f in sp.sympify(ms.running_cost).atoms(sp.Function)),
     }
     api = env.get_template("api.h.jinja").render(**context)
     context["api"] = api

@@ -41,11 +41,12 @@ class Environment:
     """Walls (n x 4: x1, y1, x2, y2 in m), parameter values and safety margin for the kernels.
 
     Build one per maze and reuse it: it owns the C-side view of its arrays, and with more than
-    a few walls a uniform grid over them so each margin visits only nearby walls.
+    a few walls a uniform grid over them so each margin visits only nearby walls. ``field`` is
+    an optional ``(values, (x0, y0), step)`` grid read by ``cost_to_go(x, y)`` in running costs.
     """
 
     def __init__(self, kernels, walls=None, params=None, safety=0.0,
-                 clearance_cap=DEFAULT_CLEARANCE_CAP, grid=None):
+                 clearance_cap=DEFAULT_CLEARANCE_CAP, grid=None, field=None):
         ffi = kernels.ffi
         model = kernels.model
         self.walls = np.ascontiguousarray(np.zeros((0, 4)) if walls is None else walls, dtype=np.float64)
@@ -76,6 +77,16 @@ class Environment:
             c.cell_start = ffi.cast("int *", ffi.from_buffer(start))
             c.cell_walls = ffi.cast("int *", ffi.from_buffer(items))
             c.grid_nx, c.grid_ny, c.grid_x0, c.grid_y0, c.grid_cell = nx, ny, x0, y0, GRID_CELL
+        c.field = ffi.NULL
+        if field is not None:
+            values, (fx0, fy0), step = field
+            values = np.ascontiguousarray(values, dtype=np.float64)
+            if values.ndim != 2 or min(values.shape) < 2 or not np.all(np.isfinite(values)):
+                raise KernelError("field must be a finite nx x ny array with nx, ny >= 2")
+            self._keep.append(values)
+            c.field = ffi.cast("double *", ffi.from_buffer(values))
+            c.field_nx, c.field_ny = values.shape
+            c.field_x0, c.field_y0, c.field_h = float(fx0), float(fy0), float(step)
         self.c = c
         self.kernels = kernels
 
@@ -136,9 +147,9 @@ class Kernels:
             raise KernelError(f"unknown mode {mode!r}") from None
 
     def environment(self, walls=None, params=None, safety=0.0, clearance_cap=DEFAULT_CLEARANCE_CAP,
-                    grid=None):
-        """Give an :class:`Environment` for these walls and parameters."""
-        return Environment(self, walls, params, safety, clearance_cap, grid)
+                    grid=None, field=None):
+        """Give an :class:`Environment` for these walls, parameters and cost-to-go field."""
+        return Environment(self, walls, params, safety, clearance_cap, grid, field)
 
     def _env(self, walls):
         if isinstance(walls, Environment):

@@ -5,6 +5,7 @@
 """
 
 import fnmatch
+import functools
 import itertools
 import keyword
 import re
@@ -13,7 +14,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .errors import ModelError
-from .expr import ExprSyntaxError, parse_expr, parse_inequality
+from .expr import COST_FUNCTIONS, ExprSyntaxError, parse_expr, parse_inequality
 from .source import format_keys, read_source
 
 __all__ = ["Model", "Mode", "Invariant", "Transition", "Body", "State", "Parameter", "load_model",
@@ -32,7 +33,28 @@ _C_KEYWORDS = {
 # The dwell time, the expression language's constants and the C math library; the generated code's
 # own names all start with "hg_", which identifiers may not.
 _RESERVED = {"t", "pi", "main", "NAN", "INFINITY"} | set(dir(__import__("math")))
+# Names a model's states, inputs and parameters would collide with as C locals of the emitted
+# per-mode functions: macros of <math.h> and <stddef.h>, what those bodies call besides the math
+# functions above (fmin, fmax, cbrt, the wall test body_margin, the argument env), and every macro
+# the templates define (read from them, so the list follows the templates).
+_C_NAMES = {"NULL", "offsetof", "HUGE_VAL", "HUGE_VALF", "HUGE_VALL", "FP_INFINITE", "FP_NAN",
+            "FP_NORMAL", "FP_SUBNORMAL", "FP_ZERO", "FP_FAST_FMA", "FP_FAST_FMAF", "FP_FAST_FMAL",
+            "FP_ILOGB0", "FP_ILOGBNAN", "MATH_ERRNO", "MATH_ERREXCEPT", "math_errhandling", "fmin",
+            "fmax", "cbrt", "fma", "body_margin", "env"}
 _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
+MAX_SECONDS = 1e6  # the longest dwell the kernels accept (T_LIMIT in the template)
+
+
+@functools.lru_cache(maxsize=1)
+def _c_names():
+    """_C_NAMES and the macros the templates define under fixed names."""
+    from .emit import TEMPLATE_DIR  # emit imports this module: import it only when needed
+
+    names = set(_C_NAMES)
+    for f in sorted(TEMPLATE_DIR.iterdir()):
+        if f.suffix in (".jinja", ".h"):
+            names.update(re.findall(r"#\s*define\s+([A-Za-z_]\w*)", f.read_text()))
+    return frozenset(names)
 
 
 @dataclass(frozen=True)
@@ -212,6 +234,12 @@ class _Reader:
             self.fail(keys, f"expected a number >= 0, got {value:g}")
         return value
 
+    def seconds(self, value, keys):
+        value = self.number(value, keys, positive=True)
+        if value > MAX_SECONDS:
+            self.fail(keys, f"expected at most {MAX_SECONDS:g} s (the longest dwell), got {value:g}")
+        return value
+
     def text(self, value, keys):
         if not isinstance(value, str):
             self.fail(keys, f"expected a string, got {_kind(value)}")
@@ -222,14 +250,14 @@ class _Reader:
             self.fail(keys, f"{what} {value!r} is not a valid identifier "
                             "(a letter, then letters, digits or '_', at most 48 characters)")
         if (value in _C_KEYWORDS or keyword.iskeyword(value) or value in _RESERVED
-                or value.lower().startswith("hg_")):
+                or value in _c_names() or value.lower().startswith("hg_")):
             self.fail(keys, f"{what} {value!r} is reserved (a C or Python keyword or a name the "
                             "generated code uses)")
         return value
 
-    def expr(self, value, keys, names):
+    def expr(self, value, keys, names, functions=None):
         try:
-            return parse_expr(value, names)
+            return parse_expr(value, names, functions)
         except ExprSyntaxError as exc:
             self.fail(keys, str(exc))
 
@@ -242,9 +270,15 @@ class _Reader:
             self.fail(keys, str(exc))
 
 
+def _opt(raw, key, default):
+    """Give ``raw[key]``, or ``default`` where the key is missing or left empty (YAML null)."""
+    value = raw.get(key)
+    return default if value is None else value
+
+
 def _kind(value):
-    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean",
-            type(None): "nothing"}.get(type(value), type(value).__name__)
+    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean", int: "a number",
+            float: "a number", type(None): "nothing"}.get(type(value), type(value).__name__)
 
 
 TOP_KEYS = ("name", "description", "states", "inputs", "parameters", "plant", "body", "clock",
@@ -270,14 +304,17 @@ def load_model(path):
     description = r.text(top.get("description", ""), ("description",))
 
     states = _named_entries(r, top["states"], ("states",), "state")
-    inputs = _named_entries(r, top.get("inputs", {}) or {}, ("inputs",), "input")
-    params_raw = _named_entries(r, top.get("parameters", {}) or {}, ("parameters",), "parameter",
+    inputs = _named_entries(r, _opt(top, "inputs", {}), ("inputs",), "input")
+    params_raw = _named_entries(r, _opt(top, "parameters", {}), ("parameters",), "parameter",
                                 with_default=True)
     taken = {}
     for group, entries in (("states", states), ("inputs", inputs), ("parameters", params_raw)):
         for n in entries:
             if n in taken:
                 r.fail((group, n), f"{n!r} is already declared under {taken[n]}")
+            if n.upper().startswith(name.upper() + "_"):
+                r.fail((group, n), f"{n!r} starts with the model name: the generated macros use "
+                                   f"the prefix {name.upper()}_")
             taken[n] = group
 
     state_objs = tuple(State(n, u, sp.Symbol(n, real=True)) for n, (u, _) in states.items())
@@ -300,10 +337,10 @@ def load_model(path):
 
     body = _body(r, top.get("body"), state_names)
     t_min, t_max = _clock(r, top.get("clock", {}))
-    numeric = r.mapping(top.get("numeric", {}) or {}, ("numeric",), ("max_step",))
+    numeric = r.mapping(_opt(top, "numeric", {}), ("numeric",), ("max_step",))
     max_step = r.number(numeric.get("max_step", 1e-3), ("numeric", "max_step"), positive=True)
 
-    shared_raw = top.get("invariants", []) or []
+    shared_raw = _opt(top, "invariants", [])
     if not isinstance(shared_raw, list):
         r.fail(("invariants",), f"expected a list of invariants, got {_kind(shared_raw)}")
     shared = [(item, ("invariants", i), {}) for i, item in enumerate(shared_raw)]
@@ -319,10 +356,10 @@ def load_model(path):
             specs.extend(_family(r, item, keys))
         else:
             r.mapping(item, keys, ("name", "inputs", "invariants"), required=("name",))
-            inv = item.get("invariants", []) or []
+            inv = _opt(item, "invariants", [])
             if not isinstance(inv, list):
                 r.fail(keys + ("invariants",), f"expected a list, got {_kind(inv)}")
-            ins = r.mapping(item.get("inputs", {}) or {}, keys + ("inputs",))
+            ins = r.mapping(_opt(item, "inputs", {}), keys + ("inputs",))
             specs.append((item["name"], {k: (v, keys + ("inputs", k)) for k, v in ins.items()},
                           [(x, keys + ("invariants", j), {}) for j, x in enumerate(inv)], keys))
     if len(specs) > MAX_MODES:
@@ -348,9 +385,10 @@ def load_model(path):
                 r.fail(keys, f"mode {mname!r} gives no value for input {k!r}")
         invariants = [_invariant(r, raw, kk, in_state_param, subst, mode_names, body)
                       for raw, kk, subst in shared + invs]
+        _forced_apart(r, mname, invariants, [kk for _, kk, _ in shared + invs])
         modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys)))
 
-    transitions = _transitions(r, top.get("transitions", []) or [], mode_names, in_state_param,
+    transitions = _transitions(r, _opt(top, "transitions", []), mode_names, in_state_param,
                                state_names)
     # Forced transitions belong to δ even if the modeller did not list them.
     listed = {(tr.source, tr.target) for tr in transitions}
@@ -360,7 +398,7 @@ def load_model(path):
                 transitions.append(Transition(m.name, inv.forced))
                 listed.add((m.name, inv.forced))
 
-    cost = r.expr(top["cost"], ("cost",), in_state_param)
+    cost = r.expr(top["cost"], ("cost",), everything, functions=COST_FUNCTIONS)
     safe_mode = top.get("safe_mode")
     if safe_mode is not None and safe_mode not in mode_names:
         r.fail(("safe_mode",), f"unknown mode {safe_mode!r} (modes: {', '.join(mode_names)})")
@@ -381,13 +419,14 @@ def _named_entries(r, raw, keys, what, with_default=False):
         if with_default:
             if isinstance(spec, dict):
                 r.mapping(spec, keys + (n,), ("default", "unit", "description"), required=("default",))
-                out[n] = (str(spec.get("unit", "")), r.number(spec["default"], keys + (n, "default")))
+                unit = r.text(_opt(spec, "unit", ""), keys + (n, "unit"))
+                out[n] = (unit, r.number(spec["default"], keys + (n, "default")))
             else:
                 out[n] = ("", r.number(spec, keys + (n,)))
         else:
             spec = {} if spec is None else spec
             r.mapping(spec, keys + (n,), ("unit", "description"))
-            out[n] = (str(spec.get("unit", "")), None)
+            out[n] = (r.text(_opt(spec, "unit", ""), keys + (n, "unit")), None)
     if not out and what == "state":
         r.fail(keys, "a model needs at least one state")
     return out
@@ -403,8 +442,10 @@ def _body(r, raw, state_names):
     if not isinstance(pose, list) or len(pose) != 3:
         r.fail(keys + ("pose",), "expected three state names [x, y, heading]")
     for i, n in enumerate(pose):
-        if n not in state_names:
+        if not isinstance(n, str) or n not in state_names:
             r.fail(keys + ("pose", i), f"{n!r} is not a declared state")
+        if n in pose[:i]:
+            r.fail(keys + ("pose", i), f"{n!r} appears twice: the pose needs three different states")
     length = r.number(raw["length"], keys + ("length",), positive=True)
     width = r.number(raw["width"], keys + ("width",), positive=True)
     rear = r.number(raw.get("rear_offset", 0.0), keys + ("rear_offset",), nonnegative=True)
@@ -414,10 +455,10 @@ def _body(r, raw, state_names):
 
 
 def _clock(r, raw):
-    r.mapping(raw or {}, ("clock",), ("t_min", "t_max"))
-    raw = raw or {}
-    t_min = r.number(raw.get("t_min", 0.1), ("clock", "t_min"), positive=True)
-    t_max = r.number(raw.get("t_max", 0.4), ("clock", "t_max"), positive=True)
+    raw = {} if raw is None else raw
+    r.mapping(raw, ("clock",), ("t_min", "t_max"))
+    t_min = r.seconds(raw.get("t_min", 0.1), ("clock", "t_min"))
+    t_max = r.seconds(raw.get("t_max", 0.4), ("clock", "t_max"))
     if t_min > t_max:
         r.fail(("clock", "t_min"), f"t_min ({t_min:g} s) must not exceed t_max ({t_max:g} s)")
     return t_min, t_max
@@ -451,18 +492,23 @@ def _family(r, item, keys):
             invs = []
             if isinstance(spec, dict):
                 r.mapping(spec, lk, ("value", "invariants"), required=("value",))
-                raw_inv = spec.get("invariants", []) or []
+                raw_inv = _opt(spec, "invariants", [])
                 if not isinstance(raw_inv, list):
                     r.fail(lk + ("invariants",), f"expected a list, got {_kind(raw_inv)}")
                 invs = [(x, lk + ("invariants", j)) for j, x in enumerate(raw_inv)]
                 spec = spec["value"]
             axis.append((label, spec, lk, invs))
         axes.append((inp, axis))
-    for placeholder in re.findall(r"{([^{}]*)}", template):
+    placeholders = re.findall(r"{([^{}]*)}", template)
+    for placeholder in placeholders:
         if placeholder not in values:
             r.fail(keys + ("family",), f"placeholder {{{placeholder}}} names no input under 'values'")
-    fixed = r.mapping(item.get("inputs", {}) or {}, keys + ("inputs",))
-    common = item.get("invariants", []) or []
+    for inp, labelled in values.items():
+        if len(labelled) > 1 and inp not in placeholders:
+            r.fail(keys + ("family",), f"the name template {template!r} has no placeholder {{{inp}}}: "
+                                       f"the {len(labelled)} values of {inp!r} would give modes of one name")
+    fixed = r.mapping(_opt(item, "inputs", {}), keys + ("inputs",))
+    common = _opt(item, "invariants", [])
     if not isinstance(common, list):
         r.fail(keys + ("invariants",), f"expected a list, got {_kind(common)}")
     specs = []
@@ -504,6 +550,27 @@ def _invariant(r, raw, keys, names, subst, mode_names, body):
     return Invariant(" ".join(str(raw).split()), margin, forced, format_keys(keys), r.src.line(keys))
 
 
+def _forced_apart(r, mode_name, invariants, keys):
+    """Refuse two forced invariants of one mode that fail at the same states with different targets.
+
+    Margins that are positive multiples of each other reach zero together everywhere, so the
+    mode could never be proper (the paper's one successor per failing invariant). Boundaries
+    that merely meet are left to ``hybridgen check``.
+    """
+    forced = [(inv, k) for inv, k in zip(invariants, keys) if inv.forced and not inv.is_collision]
+    for j, (b, kb) in enumerate(forced):
+        for a, _ in forced[:j]:
+            if a.forced == b.forced or a.margin.free_symbols != b.margin.free_symbols:
+                continue
+            try:
+                ratio = sp.cancel(a.margin / b.margin)
+            except (sp.PolynomialError, ValueError, TypeError):
+                continue
+            if not ratio.free_symbols and ratio.is_positive:
+                r.fail(kb, f"not proper: in mode {mode_name!r} '{b.name}' fails exactly where "
+                           f"'{a.name}' does, forcing both {a.forced} and {b.forced}")
+
+
 def _patterns(r, raw, keys, mode_names):
     items = raw if isinstance(raw, list) else [raw]
     out = []
@@ -532,7 +599,7 @@ def _transitions(r, raw, mode_names, names, state_names):
             guard = r.inequality(item["guard"], keys + ("guard",), names)
             guard_text = " ".join(item["guard"].split())
         reset = {}
-        for k, v in r.mapping(item.get("reset", {}) or {}, keys + ("reset",)).items():
+        for k, v in r.mapping(_opt(item, "reset", {}), keys + ("reset",)).items():
             if k not in state_names:
                 r.fail(keys + ("reset", k), f"{k!r} is not a declared state")
             reset[k] = r.expr(v, keys + ("reset", k), names)

@@ -16,6 +16,8 @@ inputs:                       # what each control function cf_i(x) sets
 parameters:                   # defaults; a scenario may override them
   goal_x: {default: 7, unit: m}
   goal_y: {default: 2, unit: m}
+  w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
+  w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
 
 plant:                        # x' = f(x, u)
   x: v*cos(theta)
@@ -48,4 +50,6 @@ transitions:                  # delta; self transitions are implicit
   - {from: "reverse_*", to: ["reverse_*", stop]}   # no direct forward <-> reverse
   - {from: stop, to: "*"}
 
-cost: (x - goal_x)**2 + (y - goal_y)**2          # running cost g(x, u)
+# running cost g(x, u): the paper's squared distance to the goal; exploring scenarios set w_goal = 0
+# and w_path = 1 to follow cost_to_go(x, y), the run-time shortest-path distance over the walls seen.
+cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y)**2

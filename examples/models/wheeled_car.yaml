@@ -18,6 +18,8 @@ inputs:
 parameters:
   goal_x: {default: 7, unit: m}
   goal_y: {default: 2, unit: m}
+  w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
+  w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
 
 plant:
   x: v*cos(theta)
@@ -51,4 +53,5 @@ transitions:
   - {from: "*_rev", to: ["*_rev", "*_stop"]}     # reverse only after a full stop
   - {from: "*_stop", to: "*"}
 
-cost: (x - goal_x)**2 + (y - goal_y)**2
+# the paper's cost by default; exploring scenarios weight the run-time cost-to-go instead
+cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y)**2

@@ -23,6 +23,7 @@
 #define QUAD_PANEL 0.5       /* Gauss-Legendre panel length (s) */
 #define T_LIMIT 1.0e6        /* longest dwell a kernel accepts (s) */
 #define RK4_MAX_STEPS 10000000.0
+#define INT_LIMIT ((int)(~0u >> 1))  /* INT_MAX, without <limits.h> */
 
 /* ==========================================================================================
  * Mode 0: TWL (steering_wheel.yaml, line 21)
@@ -33,8 +34,9 @@
 /* Flow in closed form, the state after dwelling t from x0:
  * phi(t) = phi0 - t/100
  */
-static void flow_TWL(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_TWL(const double *hg_x0, double t, const steering_wheel_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double phi = hg_x0[0];
@@ -68,8 +70,9 @@ static void rates_TWL(const double *hg_x, const double *hg_p, double *hg_out)
 /* Running cost over a dwell in closed form:
  * J(t) = t**3/30000 + t**2*(-phi0/100 + target/100) + t*(phi0**2 - 2*phi0*target + target**2)
  */
-static double segment_cost_TWL(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_TWL(const double *hg_x0, double t, const steering_wheel_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double phi = hg_x0[0];
@@ -88,8 +91,9 @@ static double segment_cost_TWL(const double *hg_x0, double t, const double *hg_p
 /* Flow in closed form, the state after dwelling t from x0:
  * phi(t) = phi0
  */
-static void flow_STOP(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_STOP(const double *hg_x0, double t, const steering_wheel_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     (void)t;
     /* inputs */
@@ -122,8 +126,9 @@ static void rates_STOP(const double *hg_x, const double *hg_p, double *hg_out)
 /* Running cost over a dwell in closed form:
  * J(t) = t*(phi0**2 - 2*phi0*target + target**2)
  */
-static double segment_cost_STOP(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_STOP(const double *hg_x0, double t, const steering_wheel_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double phi = hg_x0[0];
@@ -142,8 +147,9 @@ static double segment_cost_STOP(const double *hg_x0, double t, const double *hg_
 /* Flow in closed form, the state after dwelling t from x0:
  * phi(t) = phi0 + t/100
  */
-static void flow_TWR(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_TWR(const double *hg_x0, double t, const steering_wheel_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double phi = hg_x0[0];
@@ -177,8 +183,9 @@ static void rates_TWR(const double *hg_x, const double *hg_p, double *hg_out)
 /* Running cost over a dwell in closed form:
  * J(t) = t**3/30000 + t**2*(phi0/100 - target/100) + t*(phi0**2 - 2*phi0*target + target**2)
  */
-static double segment_cost_TWR(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_TWR(const double *hg_x0, double t, const steering_wheel_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double phi = hg_x0[0];
@@ -206,12 +213,12 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 2, 0, 1, -1 },  /* TWR */
 };
 
-static void flow_any(int mode, const double *x0, double t, const double *p, double *out)
+static void flow_any(int mode, const double *x0, double t, const steering_wheel_env *env, double *out)
 {
     switch (mode) {
-    case 0: flow_TWL(x0, t, p, out); break;
-    case 1: flow_STOP(x0, t, p, out); break;
-    case 2: flow_TWR(x0, t, p, out); break;
+    case 0: flow_TWL(x0, t, env, out); break;
+    case 1: flow_STOP(x0, t, env, out); break;
+    case 2: flow_TWR(x0, t, env, out); break;
     default: break;
     }
 }
@@ -236,12 +243,12 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
-static double segment_cost_any(int mode, const double *x0, double t, const double *p)
+static double segment_cost_any(int mode, const double *x0, double t, const steering_wheel_env *env)
 {
     switch (mode) {
-    case 0: return segment_cost_TWL(x0, t, p);
-    case 1: return segment_cost_STOP(x0, t, p);
-    case 2: return segment_cost_TWR(x0, t, p);
+    case 0: return segment_cost_TWL(x0, t, env);
+    case 1: return segment_cost_STOP(x0, t, env);
+    case 2: return segment_cost_TWR(x0, t, env);
     default: return NAN;
     }
 }
@@ -279,7 +286,7 @@ typedef struct {
 static void evaluate(int mode, const double *x0, double t, const steering_wheel_env *env, double *x, double *m,
                      double *l)
 {
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
@@ -350,7 +357,7 @@ static int first_violation(int mode, const double *x0, double t_cap, double t_bl
         }
         if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
             int worst = 0;
-            for (k = 1; k < nm; ++k) {
+            for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
                 if (iv.ma[k] < iv.ma[worst]) {
                     worst = k;
                 }
@@ -441,7 +448,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         c->lower = cost;
         if (o->bound) {
             /* g >= 0, so no dwell of q can cost less than its shortest one */
-            c->lower += segment_cost_any(c->q, c->xr, shortest, p);
+            c->lower += segment_cost_any(c->q, c->xr, shortest, st->env);
             if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
                 st->best->pruned += 1;
                 continue;
@@ -480,7 +487,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (which >= 0 && status == STEERING_WHEEL_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, c->xr, dwell, p);
+        total = cost + segment_cost_any(q, c->xr, dwell, st->env);
         if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
             st->best->pruned += 1;
             continue;
@@ -503,7 +510,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
             }
         } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, c->xr, dwell, p, xn);
+            flow_any(q, c->xr, dwell, st->env, xn);
             expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
         }
     }
@@ -523,8 +530,17 @@ static int check_env(const steering_wheel_env *env)
         || !isfinite(env->clearance_cap)) {
         return STEERING_WHEEL_ERR_ARG;
     }
+    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > 0.0)
+                               || !isfinite(env->field_h) || env->field_nx > INT_LIMIT / env->field_ny
+                               || !isfinite(env->field_x0) || !isfinite(env->field_y0))) {
+        return STEERING_WHEEL_ERR_ARG;
+    }
+    /* the grid: its grid_nx * grid_ny + 1 offsets must be indexable by an int, and the cells
+     * finite (an infinite origin or cell size would hide every wall) */
     if (env->cell_start != NULL && (env->cell_walls == NULL || env->grid_nx <= 0 || env->grid_ny <= 0
-                                    || !(env->grid_cell > 0.0))) {
+                                    || env->grid_nx > (INT_LIMIT - 1) / env->grid_ny
+                                    || !(env->grid_cell > 0.0) || !isfinite(env->grid_cell)
+                                    || !isfinite(env->grid_x0) || !isfinite(env->grid_y0))) {
         return STEERING_WHEEL_ERR_ARG;
     }
     return STEERING_WHEEL_OK;
@@ -587,7 +603,7 @@ int steering_wheel_flow(int mode, const double *x0, double t, const steering_whe
     if (x == NULL) {
         return STEERING_WHEEL_ERR_NULL;
     }
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     return STEERING_WHEEL_OK;
 }
 
@@ -632,7 +648,7 @@ int steering_wheel_segment_cost(int mode, const double *x0, double t, const stee
     if (J == NULL) {
         return STEERING_WHEEL_ERR_NULL;
     }
-    *J = segment_cost_any(mode, x0, t, env->params);
+    *J = segment_cost_any(mode, x0, t, env);
     return STEERING_WHEEL_OK;
 }
 
@@ -675,7 +691,8 @@ int steering_wheel_search(int mode, int forced, const double *x0, const steering
     }
     if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
         || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
-        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0) {
+        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0
+        || check_time(opts->t_max) != STEERING_WHEEL_OK) {  /* every dwell is at most t_max */
         return STEERING_WHEEL_ERR_ARG;
     }
     best->n_segments = 0;

@@ -41,6 +41,13 @@ typedef struct {
     double grid_x0;          /* lower-left corner of the grid (m) */
     double grid_y0;
     double grid_cell;        /* cell side (m) */
+    const double *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+                                (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
+    int field_nx;
+    int field_ny;
+    double field_x0;         /* position of value 0, 0 (m) */
+    double field_y0;
+    double field_h;          /* grid step (m) */
 } steering_wheel_env;
 
 /* Options of the trace search (the paper's Definition 4.2). */

@@ -23,6 +23,28 @@
 #define QUAD_PANEL 0.5       /* Gauss-Legendre panel length (s) */
 #define T_LIMIT 1.0e6        /* longest dwell a kernel accepts (s) */
 #define RK4_MAX_STEPS 10000000.0
+#define INT_LIMIT ((int)(~0u >> 1))  /* INT_MAX, without <limits.h> */
+
+/* cost_to_go(x, y): bilinear interpolation of env->field, clamped to the grid; 0 without one. */
+static double field_value(const tracked_car_env *env, double x, double y)
+{
+    double fx, fy, ax, ay;
+    int i, j;
+    if (env->field == NULL) {
+        return 0.0;
+    }
+    fx = fmin(fmax((x - env->field_x0) / env->field_h, 0.0), (double)(env->field_nx - 1));
+    fy = fmin(fmax((y - env->field_y0) / env->field_h, 0.0), (double)(env->field_ny - 1));
+    i = (int)fmin(floor(fx), (double)(env->field_nx - 2));
+    j = (int)fmin(floor(fy), (double)(env->field_ny - 2));
+    ax = fx - i;
+    ay = fy - j;
+    {
+        const double *f = env->field + (size_t)i * env->field_ny + j;
+        return (1.0 - ax) * ((1.0 - ay) * f[0] + ay * f[1])
+               + ax * ((1.0 - ay) * f[env->field_ny] + ay * f[env->field_ny + 1]);
+    }
+}
 
 /* ------------------------------------------------------------------------------------------
  * Body vs walls. In the body frame (origin at the pose point x, y, x along
@@ -170,6 +192,26 @@ static double world_wall_margin(const double *w, double x, double y, double c, d
     return wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
 }
 
+/* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
+ * outside [0, cell_start[nx * ny]] or a wall outside [0, n_walls): the env is inconsistent and
+ * the caller answers as for a collision, rather than read outside the caller's arrays. */
+static int cell_items(const tracked_car_env *env, int cell, int *k0, int *k1)
+{
+    const int n_items = env->cell_start[env->grid_nx * env->grid_ny];
+    int k;
+    *k0 = env->cell_start[cell];
+    *k1 = env->cell_start[cell + 1];
+    if (*k0 < 0 || *k1 > n_items) {
+        return 0;
+    }
+    for (k = *k0; k < *k1; ++k) {
+        if (env->cell_walls[k] < 0 || env->cell_walls[k] >= env->n_walls) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* no_collision margin: min over walls of the signed clearance, clamped at env->clearance_cap,
  * minus env->safety. With a grid only the cells within reach of the clamp are visited; walls
  * farther away cannot lower the clamped minimum, so the result equals brute force. */
@@ -196,8 +238,11 @@ static double body_margin(const double *hg_x, const tracked_car_env *env)
             int ix, iy, k;
             for (iy = iy0; iy <= iy1; ++iy) {
                 for (ix = ix0; ix <= ix1; ++ix) {
-                    const int cell = iy * env->grid_nx + ix;
-                    for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
+                    int k0, k1;
+                    if (!cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
+                        return NAN;  /* counts as violated */
+                    }
+                    for (k = k0; k < k1; ++k) {
                         best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s, best));
                     }
                 }
@@ -310,8 +355,11 @@ static int sweep_is_clear(const double *xa, const double *xb, double stray, cons
                 int ix, iy, k;
                 for (iy = (int)fy0; iy <= (int)fy1; ++iy) {
                     for (ix = (int)fx0; ix <= (int)fx1; ++ix) {
-                        const int cell = iy * env->grid_nx + ix;
-                        for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
+                        int k0, k1;
+                        if (!cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
+                            return 0;  /* not certified */
+                        }
+                        for (k = k0; k < k1; ++k) {
                             const double *w = env->walls + 4 * env->cell_walls[k];
                             if (!(wall_polygon_distance(w, hx, hy, n) > need)) {
                                 return 0;
@@ -348,7 +396,7 @@ static const double GL_WEIGHT[8] = {
 };
 
 /* ==========================================================================================
- * Mode 0: forward_left (tracked_car.yaml, line 37)
+ * Mode 0: forward_left (tracked_car.yaml, line 39)
  * control function: u = 2, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -360,8 +408,9 @@ static const double GL_WEIGHT[8] = {
  * y(t) = t*sin(t + theta0)*sinc(t) + y0
  * theta(t) = 2*t + theta0
  */
-static void flow_forward_left(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_forward_left(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -377,7 +426,7 @@ static void flow_forward_left(const double *hg_x0, double t, const double *hg_p,
 }
 
 /* Margins of the invariants of forward_left (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_forward_left(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -410,23 +459,26 @@ static double accel_forward_left(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_forward_left(const double *hg_x, const double *hg_p)
+static double running_cost_forward_left(const double *hg_x, const tracked_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_forward_left(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_forward_left(const double *hg_x0, double t, const tracked_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -434,15 +486,15 @@ static double segment_cost_forward_left(const double *hg_x0, double t, const dou
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_forward_left(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_forward_left(x, hg_p);
+            flow_forward_left(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_forward_left(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 1: forward_straight (tracked_car.yaml, line 37)
+ * Mode 1: forward_straight (tracked_car.yaml, line 39)
  * control function: u = 0, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -454,8 +506,9 @@ static double segment_cost_forward_left(const double *hg_x0, double t, const dou
  * y(t) = t*sin(theta0) + y0
  * theta(t) = theta0
  */
-static void flow_forward_straight(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_forward_straight(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -468,7 +521,7 @@ static void flow_forward_straight(const double *hg_x0, double t, const double *h
 }
 
 /* Margins of the invariants of forward_straight (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_forward_straight(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -500,30 +553,43 @@ static double accel_forward_straight(const double *hg_x, const double *hg_p)
     return hg_a;
 }
 
-/* Running cost over a dwell in closed form:
- * J(t) = t**3*(sin(theta0)**2/3 + cos(theta0)**2/3) + t**2*(-goal_x*cos(theta0) -
- *     goal_y*sin(theta0) + x0*cos(theta0) + y0*sin(theta0)) + t*(goal_x**2 - 2*goal_x*x0 +
- *     goal_y**2 - 2*goal_y*y0 + x0**2 + y0**2)
+/* Running cost along the flow:
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double segment_cost_forward_straight(const double *hg_x0, double t, const double *hg_p)
+static double running_cost_forward_straight(const double *hg_x, const tracked_car_env *env)
 {
-    double hg_J;
+    const double *hg_p = env->params;
+    double hg_g;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const double x = hg_x[0];
+    const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* intermediate terms */
-    const double hg_c0 = sin(theta);
-    const double hg_c1 = cos(theta);
-    /* outputs (34 operations) */
-    hg_J = pow(t, 3.0)*((0.3333333333333333)*pow(hg_c0, 2.0) + (0.3333333333333333)*pow(hg_c1, 2.0)) + pow(t, 2.0)*(-goal_x*hg_c1 - goal_y*hg_c0 + hg_c0*y + hg_c1*x) + t*(pow(goal_x, 2.0) - 2.0*goal_x*x + pow(goal_y, 2.0) - 2.0*goal_y*y + pow(x, 2.0) + pow(y, 2.0));
-    return hg_J;
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    return hg_g;
+}
+
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
+static double segment_cost_forward_straight(const double *hg_x0, double t, const tracked_car_env *env)
+{
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
+    const double h = t / panels;
+    double x[N_STATES], J = 0.0;
+    int i, k;
+    for (i = 0; i < panels; ++i) {
+        for (k = 0; k < 8; ++k) {
+            flow_forward_straight(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_forward_straight(x, env);
+        }
+    }
+    return J;
 }
 
 /* ==========================================================================================
- * Mode 2: forward_right (tracked_car.yaml, line 37)
+ * Mode 2: forward_right (tracked_car.yaml, line 39)
  * control function: u = -2, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -535,8 +601,9 @@ static double segment_cost_forward_straight(const double *hg_x0, double t, const
  * y(t) = -t*sin(t - theta0)*sinc(t) + y0
  * theta(t) = -2*t + theta0
  */
-static void flow_forward_right(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_forward_right(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -553,7 +620,7 @@ static void flow_forward_right(const double *hg_x0, double t, const double *hg_p
 }
 
 /* Margins of the invariants of forward_right (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_forward_right(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -586,23 +653,26 @@ static double accel_forward_right(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_forward_right(const double *hg_x, const double *hg_p)
+static double running_cost_forward_right(const double *hg_x, const tracked_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_forward_right(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_forward_right(const double *hg_x0, double t, const tracked_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -610,15 +680,15 @@ static double segment_cost_forward_right(const double *hg_x0, double t, const do
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_forward_right(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_forward_right(x, hg_p);
+            flow_forward_right(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_forward_right(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 3: reverse_left (tracked_car.yaml, line 37)
+ * Mode 3: reverse_left (tracked_car.yaml, line 39)
  * control function: u = 2, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -630,8 +700,9 @@ static double segment_cost_forward_right(const double *hg_x0, double t, const do
  * y(t) = t*sin(t - theta0)*sinc(t) + y0
  * theta(t) = -2*t + theta0
  */
-static void flow_reverse_left(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_reverse_left(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -648,7 +719,7 @@ static void flow_reverse_left(const double *hg_x0, double t, const double *hg_p,
 }
 
 /* Margins of the invariants of reverse_left (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_reverse_left(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -681,23 +752,26 @@ static double accel_reverse_left(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_reverse_left(const double *hg_x, const double *hg_p)
+static double running_cost_reverse_left(const double *hg_x, const tracked_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_reverse_left(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_reverse_left(const double *hg_x0, double t, const tracked_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -705,15 +779,15 @@ static double segment_cost_reverse_left(const double *hg_x0, double t, const dou
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_reverse_left(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_reverse_left(x, hg_p);
+            flow_reverse_left(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_reverse_left(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 4: reverse_straight (tracked_car.yaml, line 37)
+ * Mode 4: reverse_straight (tracked_car.yaml, line 39)
  * control function: u = 0, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -725,8 +799,9 @@ static double segment_cost_reverse_left(const double *hg_x0, double t, const dou
  * y(t) = -t*sin(theta0) + y0
  * theta(t) = theta0
  */
-static void flow_reverse_straight(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_reverse_straight(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -739,7 +814,7 @@ static void flow_reverse_straight(const double *hg_x0, double t, const double *h
 }
 
 /* Margins of the invariants of reverse_straight (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_reverse_straight(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -771,30 +846,43 @@ static double accel_reverse_straight(const double *hg_x, const double *hg_p)
     return hg_a;
 }
 
-/* Running cost over a dwell in closed form:
- * J(t) = t**3*(sin(theta0)**2/3 + cos(theta0)**2/3) + t**2*(goal_x*cos(theta0) + goal_y*sin(theta0)
- *     - x0*cos(theta0) - y0*sin(theta0)) + t*(goal_x**2 - 2*goal_x*x0 + goal_y**2 - 2*goal_y*y0 +
- *     x0**2 + y0**2)
+/* Running cost along the flow:
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double segment_cost_reverse_straight(const double *hg_x0, double t, const double *hg_p)
+static double running_cost_reverse_straight(const double *hg_x, const tracked_car_env *env)
 {
-    double hg_J;
+    const double *hg_p = env->params;
+    double hg_g;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const double x = hg_x[0];
+    const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* intermediate terms */
-    const double hg_c0 = sin(theta);
-    const double hg_c1 = cos(theta);
-    /* outputs (34 operations) */
-    hg_J = pow(t, 3.0)*((0.3333333333333333)*pow(hg_c0, 2.0) + (0.3333333333333333)*pow(hg_c1, 2.0)) + pow(t, 2.0)*(goal_x*hg_c1 + goal_y*hg_c0 - hg_c0*y - hg_c1*x) + t*(pow(goal_x, 2.0) - 2.0*goal_x*x + pow(goal_y, 2.0) - 2.0*goal_y*y + pow(x, 2.0) + pow(y, 2.0));
-    return hg_J;
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    return hg_g;
+}
+
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
+static double segment_cost_reverse_straight(const double *hg_x0, double t, const tracked_car_env *env)
+{
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
+    const double h = t / panels;
+    double x[N_STATES], J = 0.0;
+    int i, k;
+    for (i = 0; i < panels; ++i) {
+        for (k = 0; k < 8; ++k) {
+            flow_reverse_straight(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_reverse_straight(x, env);
+        }
+    }
+    return J;
 }
 
 /* ==========================================================================================
- * Mode 5: reverse_right (tracked_car.yaml, line 37)
+ * Mode 5: reverse_right (tracked_car.yaml, line 39)
  * control function: u = -2, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -806,8 +894,9 @@ static double segment_cost_reverse_straight(const double *hg_x0, double t, const
  * y(t) = -t*sin(t + theta0)*sinc(t) + y0
  * theta(t) = 2*t + theta0
  */
-static void flow_reverse_right(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_reverse_right(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -823,7 +912,7 @@ static void flow_reverse_right(const double *hg_x0, double t, const double *hg_p
 }
 
 /* Margins of the invariants of reverse_right (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_reverse_right(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -856,23 +945,26 @@ static double accel_reverse_right(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_reverse_right(const double *hg_x, const double *hg_p)
+static double running_cost_reverse_right(const double *hg_x, const tracked_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_reverse_right(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_reverse_right(const double *hg_x0, double t, const tracked_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -880,15 +972,15 @@ static double segment_cost_reverse_right(const double *hg_x0, double t, const do
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_reverse_right(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_reverse_right(x, hg_p);
+            flow_reverse_right(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_reverse_right(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 6: stop (tracked_car.yaml, line 41)
+ * Mode 6: stop (tracked_car.yaml, line 43)
  * control function: u = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -900,8 +992,9 @@ static double segment_cost_reverse_right(const double *hg_x0, double t, const do
  * y(t) = y0
  * theta(t) = theta0
  */
-static void flow_stop(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_stop(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     (void)t;
     /* inputs */
@@ -915,7 +1008,7 @@ static void flow_stop(const double *hg_x0, double t, const double *hg_p, double 
 }
 
 /* Margins of the invariants of stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 36)
  */
 static void margins_stop(const double *hg_x, const tracked_car_env *env, double *hg_out)
 {
@@ -948,18 +1041,24 @@ static double accel_stop(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost over a dwell in closed form:
- * J(t) = t*(goal_x**2 - 2*goal_x*x0 + goal_y**2 - 2*goal_y*y0 + x0**2 + y0**2)
+ * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
  */
-static double segment_cost_stop(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_stop(const double *hg_x0, double t, const tracked_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (14 operations) */
-    hg_J = t*(pow(goal_x, 2.0) - 2.0*goal_x*x + pow(goal_y, 2.0) - 2.0*goal_y*y + pow(x, 2.0) + pow(y, 2.0));
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* intermediate terms */
+    const double hg_c0 = 2.0*w_goal;
+    /* outputs (23 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
     return hg_J;
 }
 
@@ -989,16 +1088,16 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop */
 };
 
-static void flow_any(int mode, const double *x0, double t, const double *p, double *out)
+static void flow_any(int mode, const double *x0, double t, const tracked_car_env *env, double *out)
 {
     switch (mode) {
-    case 0: flow_forward_left(x0, t, p, out); break;
-    case 1: flow_forward_straight(x0, t, p, out); break;
-    case 2: flow_forward_right(x0, t, p, out); break;
-    case 3: flow_reverse_left(x0, t, p, out); break;
-    case 4: flow_reverse_straight(x0, t, p, out); break;
-    case 5: flow_reverse_right(x0, t, p, out); break;
-    case 6: flow_stop(x0, t, p, out); break;
+    case 0: flow_forward_left(x0, t, env, out); break;
+    case 1: flow_forward_straight(x0, t, env, out); break;
+    case 2: flow_forward_right(x0, t, env, out); break;
+    case 3: flow_reverse_left(x0, t, env, out); break;
+    case 4: flow_reverse_straight(x0, t, env, out); break;
+    case 5: flow_reverse_right(x0, t, env, out); break;
+    case 6: flow_stop(x0, t, env, out); break;
     default: break;
     }
 }
@@ -1056,16 +1155,16 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
     { 1, },  /* stop */
 };
 
-static double segment_cost_any(int mode, const double *x0, double t, const double *p)
+static double segment_cost_any(int mode, const double *x0, double t, const tracked_car_env *env)
 {
     switch (mode) {
-    case 0: return segment_cost_forward_left(x0, t, p);
-    case 1: return segment_cost_forward_straight(x0, t, p);
-    case 2: return segment_cost_forward_right(x0, t, p);
-    case 3: return segment_cost_reverse_left(x0, t, p);
-    case 4: return segment_cost_reverse_straight(x0, t, p);
-    case 5: return segment_cost_reverse_right(x0, t, p);
-    case 6: return segment_cost_stop(x0, t, p);
+    case 0: return segment_cost_forward_left(x0, t, env);
+    case 1: return segment_cost_forward_straight(x0, t, env);
+    case 2: return segment_cost_forward_right(x0, t, env);
+    case 3: return segment_cost_reverse_left(x0, t, env);
+    case 4: return segment_cost_reverse_straight(x0, t, env);
+    case 5: return segment_cost_reverse_right(x0, t, env);
+    case 6: return segment_cost_stop(x0, t, env);
     default: return NAN;
     }
 }
@@ -1103,7 +1202,7 @@ typedef struct {
 static void evaluate(int mode, const double *x0, double t, const tracked_car_env *env, double *x, double *m,
                      double *l)
 {
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
@@ -1186,7 +1285,7 @@ static int first_violation(int mode, const double *x0, double t_cap, double t_bl
         }
         if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
             int worst = 0;
-            for (k = 1; k < nm; ++k) {
+            for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
                 if (iv.ma[k] < iv.ma[worst]) {
                     worst = k;
                 }
@@ -1277,7 +1376,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         c->lower = cost;
         if (o->bound) {
             /* g >= 0, so no dwell of q can cost less than its shortest one */
-            c->lower += segment_cost_any(c->q, c->xr, shortest, p);
+            c->lower += segment_cost_any(c->q, c->xr, shortest, st->env);
             if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
                 st->best->pruned += 1;
                 continue;
@@ -1316,7 +1415,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (which >= 0 && status == TRACKED_CAR_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, c->xr, dwell, p);
+        total = cost + segment_cost_any(q, c->xr, dwell, st->env);
         if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
             st->best->pruned += 1;
             continue;
@@ -1339,7 +1438,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
             }
         } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, c->xr, dwell, p, xn);
+            flow_any(q, c->xr, dwell, st->env, xn);
             expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
         }
     }
@@ -1359,8 +1458,17 @@ static int check_env(const tracked_car_env *env)
         || !isfinite(env->clearance_cap)) {
         return TRACKED_CAR_ERR_ARG;
     }
+    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > 0.0)
+                               || !isfinite(env->field_h) || env->field_nx > INT_LIMIT / env->field_ny
+                               || !isfinite(env->field_x0) || !isfinite(env->field_y0))) {
+        return TRACKED_CAR_ERR_ARG;
+    }
+    /* the grid: its grid_nx * grid_ny + 1 offsets must be indexable by an int, and the cells
+     * finite (an infinite origin or cell size would hide every wall) */
     if (env->cell_start != NULL && (env->cell_walls == NULL || env->grid_nx <= 0 || env->grid_ny <= 0
-                                    || !(env->grid_cell > 0.0))) {
+                                    || env->grid_nx > (INT_LIMIT - 1) / env->grid_ny
+                                    || !(env->grid_cell > 0.0) || !isfinite(env->grid_cell)
+                                    || !isfinite(env->grid_x0) || !isfinite(env->grid_y0))) {
         return TRACKED_CAR_ERR_ARG;
     }
     return TRACKED_CAR_OK;
@@ -1423,7 +1531,7 @@ int tracked_car_flow(int mode, const double *x0, double t, const tracked_car_env
     if (x == NULL) {
         return TRACKED_CAR_ERR_NULL;
     }
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     return TRACKED_CAR_OK;
 }
 
@@ -1468,7 +1576,7 @@ int tracked_car_segment_cost(int mode, const double *x0, double t, const tracked
     if (J == NULL) {
         return TRACKED_CAR_ERR_NULL;
     }
-    *J = segment_cost_any(mode, x0, t, env->params);
+    *J = segment_cost_any(mode, x0, t, env);
     return TRACKED_CAR_OK;
 }
 
@@ -1511,7 +1619,8 @@ int tracked_car_search(int mode, int forced, const double *x0, const tracked_car
     }
     if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
         || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
-        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0) {
+        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0
+        || check_time(opts->t_max) != TRACKED_CAR_OK) {  /* every dwell is at most t_max */
         return TRACKED_CAR_ERR_ARG;
     }
     best->n_segments = 0;

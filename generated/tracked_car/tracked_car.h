@@ -14,7 +14,7 @@ extern "C" {
 #endif
 
 #define TRACKED_CAR_N_STATES 3
-#define TRACKED_CAR_N_PARAMS 2
+#define TRACKED_CAR_N_PARAMS 4
 #define TRACKED_CAR_N_MODES 7
 #define TRACKED_CAR_MAX_MARGINS 1
 #define TRACKED_CAR_MAX_SEGMENTS 64
@@ -29,7 +29,7 @@ extern "C" {
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const double *params;    /* TRACKED_CAR_N_PARAMS values: goal_x, goal_y */
+    const double *params;    /* TRACKED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
     const double *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
     double safety;           /* clearance kept from every wall (m), >= 0 */
@@ -41,6 +41,13 @@ typedef struct {
     double grid_x0;          /* lower-left corner of the grid (m) */
     double grid_y0;
     double grid_cell;        /* cell side (m) */
+    const double *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+                                (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
+    int field_nx;
+    int field_ny;
+    double field_x0;         /* position of value 0, 0 (m) */
+    double field_y0;
+    double field_h;          /* grid step (m) */
 } tracked_car_env;
 
 /* Options of the trace search (the paper's Definition 4.2). */

@@ -23,12 +23,14 @@
 #define QUAD_PANEL 0.5       /* Gauss-Legendre panel length (s) */
 #define T_LIMIT 1.0e6        /* longest dwell a kernel accepts (s) */
 #define RK4_MAX_STEPS 10000000.0
+#define INT_LIMIT ((int)(~0u >> 1))  /* INT_MAX, without <limits.h> */
 
-typedef void (*rhs_fn)(const double *hg_x, const double *hg_p, double *hg_dx);
+typedef void (*rhs_fn)(const double *hg_x, const two_tanks_env *env, double *hg_dx);
 
 /* Classical fourth-order Runge-Kutta on the state and the running cost J' = g, with
  * ceil(t / RK4_MAX_STEP) equal steps. */
-static void integrate_rk4(rhs_fn f, const double *x0, double t, const double *p, double *x_out, double *J)
+static void integrate_rk4(rhs_fn f, const double *x0, double t, const two_tanks_env *p, double *x_out,
+                          double *J)
 {
     double x[N_STATES + 1], k1[N_STATES + 1], k2[N_STATES + 1], k3[N_STATES + 1], k4[N_STATES + 1];
     double tmp[N_STATES + 1];
@@ -64,8 +66,9 @@ static void integrate_rk4(rhs_fn f, const double *x0, double t, const double *p,
  */
 
 /* No closed form found: x' = f(x) and J' = g(x) are integrated by RK4 (step <= 0.005 s). */
-static void rhs_open(const double *hg_x, const double *hg_p, double *hg_dx)
+static void rhs_open(const double *hg_x, const two_tanks_env *env, double *hg_dx)
 {
+    const double *hg_p = env->params;
     /* inputs */
     const double h1 = hg_x[0];
     const double h2 = hg_x[1];
@@ -80,10 +83,10 @@ static void rhs_open(const double *hg_x, const double *hg_p, double *hg_dx)
     hg_dx[2] = pow(h2 - level, 2.0);
 }
 
-static void flow_open(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_open(const double *hg_x0, double t, const two_tanks_env *env, double *hg_out)
 {
     double J;
-    integrate_rk4(rhs_open, hg_x0, t, hg_p, hg_out, &J);
+    integrate_rk4(rhs_open, hg_x0, t, env, hg_out, &J);
 }
 
 /* Margins of the invariants of open (>= 0 holds):
@@ -125,10 +128,10 @@ static void rates_open(const double *hg_x, const double *hg_p, double *hg_out)
 }
 
 /* Running cost over a dwell, J = ∫_0^t g dt, integrated together with the flow. */
-static double segment_cost_open(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_open(const double *hg_x0, double t, const two_tanks_env *env)
 {
     double x[N_STATES], J;
-    integrate_rk4(rhs_open, hg_x0, t, hg_p, x, &J);
+    integrate_rk4(rhs_open, hg_x0, t, env, x, &J);
     return J;
 }
 
@@ -140,8 +143,9 @@ static double segment_cost_open(const double *hg_x0, double t, const double *hg_
  */
 
 /* No closed form found: x' = f(x) and J' = g(x) are integrated by RK4 (step <= 0.005 s). */
-static void rhs_shut(const double *hg_x, const double *hg_p, double *hg_dx)
+static void rhs_shut(const double *hg_x, const two_tanks_env *env, double *hg_dx)
 {
+    const double *hg_p = env->params;
     /* inputs */
     const double h1 = hg_x[0];
     const double h2 = hg_x[1];
@@ -156,10 +160,10 @@ static void rhs_shut(const double *hg_x, const double *hg_p, double *hg_dx)
     hg_dx[2] = pow(h2 - level, 2.0);
 }
 
-static void flow_shut(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_shut(const double *hg_x0, double t, const two_tanks_env *env, double *hg_out)
 {
     double J;
-    integrate_rk4(rhs_shut, hg_x0, t, hg_p, hg_out, &J);
+    integrate_rk4(rhs_shut, hg_x0, t, env, hg_out, &J);
 }
 
 /* Margins of the invariants of shut (>= 0 holds):
@@ -201,10 +205,10 @@ static void rates_shut(const double *hg_x, const double *hg_p, double *hg_out)
 }
 
 /* Running cost over a dwell, J = ∫_0^t g dt, integrated together with the flow. */
-static double segment_cost_shut(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_shut(const double *hg_x0, double t, const two_tanks_env *env)
 {
     double x[N_STATES], J;
-    integrate_rk4(rhs_shut, hg_x0, t, hg_p, x, &J);
+    integrate_rk4(rhs_shut, hg_x0, t, env, x, &J);
     return J;
 }
 
@@ -224,11 +228,11 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 1, 0, -1 },  /* shut */
 };
 
-static void flow_any(int mode, const double *x0, double t, const double *p, double *out)
+static void flow_any(int mode, const double *x0, double t, const two_tanks_env *env, double *out)
 {
     switch (mode) {
-    case 0: flow_open(x0, t, p, out); break;
-    case 1: flow_shut(x0, t, p, out); break;
+    case 0: flow_open(x0, t, env, out); break;
+    case 1: flow_shut(x0, t, env, out); break;
     default: break;
     }
 }
@@ -251,11 +255,11 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
-static double segment_cost_any(int mode, const double *x0, double t, const double *p)
+static double segment_cost_any(int mode, const double *x0, double t, const two_tanks_env *env)
 {
     switch (mode) {
-    case 0: return segment_cost_open(x0, t, p);
-    case 1: return segment_cost_shut(x0, t, p);
+    case 0: return segment_cost_open(x0, t, env);
+    case 1: return segment_cost_shut(x0, t, env);
     default: return NAN;
     }
 }
@@ -293,7 +297,7 @@ typedef struct {
 static void evaluate(int mode, const double *x0, double t, const two_tanks_env *env, double *x, double *m,
                      double *l)
 {
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
@@ -364,7 +368,7 @@ static int first_violation(int mode, const double *x0, double t_cap, double t_bl
         }
         if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
             int worst = 0;
-            for (k = 1; k < nm; ++k) {
+            for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
                 if (iv.ma[k] < iv.ma[worst]) {
                     worst = k;
                 }
@@ -455,7 +459,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         c->lower = cost;
         if (o->bound) {
             /* g >= 0, so no dwell of q can cost less than its shortest one */
-            c->lower += segment_cost_any(c->q, c->xr, shortest, p);
+            c->lower += segment_cost_any(c->q, c->xr, shortest, st->env);
             if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
                 st->best->pruned += 1;
                 continue;
@@ -494,7 +498,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (which >= 0 && status == TWO_TANKS_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, c->xr, dwell, p);
+        total = cost + segment_cost_any(q, c->xr, dwell, st->env);
         if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
             st->best->pruned += 1;
             continue;
@@ -517,7 +521,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
             }
         } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, c->xr, dwell, p, xn);
+            flow_any(q, c->xr, dwell, st->env, xn);
             expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
         }
     }
@@ -537,8 +541,17 @@ static int check_env(const two_tanks_env *env)
         || !isfinite(env->clearance_cap)) {
         return TWO_TANKS_ERR_ARG;
     }
+    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > 0.0)
+                               || !isfinite(env->field_h) || env->field_nx > INT_LIMIT / env->field_ny
+                               || !isfinite(env->field_x0) || !isfinite(env->field_y0))) {
+        return TWO_TANKS_ERR_ARG;
+    }
+    /* the grid: its grid_nx * grid_ny + 1 offsets must be indexable by an int, and the cells
+     * finite (an infinite origin or cell size would hide every wall) */
     if (env->cell_start != NULL && (env->cell_walls == NULL || env->grid_nx <= 0 || env->grid_ny <= 0
-                                    || !(env->grid_cell > 0.0))) {
+                                    || env->grid_nx > (INT_LIMIT - 1) / env->grid_ny
+                                    || !(env->grid_cell > 0.0) || !isfinite(env->grid_cell)
+                                    || !isfinite(env->grid_x0) || !isfinite(env->grid_y0))) {
         return TWO_TANKS_ERR_ARG;
     }
     return TWO_TANKS_OK;
@@ -601,7 +614,7 @@ int two_tanks_flow(int mode, const double *x0, double t, const two_tanks_env *en
     if (x == NULL) {
         return TWO_TANKS_ERR_NULL;
     }
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     return TWO_TANKS_OK;
 }
 
@@ -646,7 +659,7 @@ int two_tanks_segment_cost(int mode, const double *x0, double t, const two_tanks
     if (J == NULL) {
         return TWO_TANKS_ERR_NULL;
     }
-    *J = segment_cost_any(mode, x0, t, env->params);
+    *J = segment_cost_any(mode, x0, t, env);
     return TWO_TANKS_OK;
 }
 
@@ -689,7 +702,8 @@ int two_tanks_search(int mode, int forced, const double *x0, const two_tanks_env
     }
     if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
         || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
-        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0) {
+        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0
+        || check_time(opts->t_max) != TWO_TANKS_OK) {  /* every dwell is at most t_max */
         return TWO_TANKS_ERR_ARG;
     }
     best->n_segments = 0;

@@ -23,6 +23,28 @@
 #define QUAD_PANEL 0.5       /* Gauss-Legendre panel length (s) */
 #define T_LIMIT 1.0e6        /* longest dwell a kernel accepts (s) */
 #define RK4_MAX_STEPS 10000000.0
+#define INT_LIMIT ((int)(~0u >> 1))  /* INT_MAX, without <limits.h> */
+
+/* cost_to_go(x, y): bilinear interpolation of env->field, clamped to the grid; 0 without one. */
+static double field_value(const wheeled_car_env *env, double x, double y)
+{
+    double fx, fy, ax, ay;
+    int i, j;
+    if (env->field == NULL) {
+        return 0.0;
+    }
+    fx = fmin(fmax((x - env->field_x0) / env->field_h, 0.0), (double)(env->field_nx - 1));
+    fy = fmin(fmax((y - env->field_y0) / env->field_h, 0.0), (double)(env->field_ny - 1));
+    i = (int)fmin(floor(fx), (double)(env->field_nx - 2));
+    j = (int)fmin(floor(fy), (double)(env->field_ny - 2));
+    ax = fx - i;
+    ay = fy - j;
+    {
+        const double *f = env->field + (size_t)i * env->field_ny + j;
+        return (1.0 - ax) * ((1.0 - ay) * f[0] + ay * f[1])
+               + ax * ((1.0 - ay) * f[env->field_ny] + ay * f[env->field_ny + 1]);
+    }
+}
 
 /* ------------------------------------------------------------------------------------------
  * Body vs walls. In the body frame (origin at the pose point x, y, x along
@@ -170,6 +192,26 @@ static double world_wall_margin(const double *w, double x, double y, double c, d
     return wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
 }
 
+/* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
+ * outside [0, cell_start[nx * ny]] or a wall outside [0, n_walls): the env is inconsistent and
+ * the caller answers as for a collision, rather than read outside the caller's arrays. */
+static int cell_items(const wheeled_car_env *env, int cell, int *k0, int *k1)
+{
+    const int n_items = env->cell_start[env->grid_nx * env->grid_ny];
+    int k;
+    *k0 = env->cell_start[cell];
+    *k1 = env->cell_start[cell + 1];
+    if (*k0 < 0 || *k1 > n_items) {
+        return 0;
+    }
+    for (k = *k0; k < *k1; ++k) {
+        if (env->cell_walls[k] < 0 || env->cell_walls[k] >= env->n_walls) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 /* no_collision margin: min over walls of the signed clearance, clamped at env->clearance_cap,
  * minus env->safety. With a grid only the cells within reach of the clamp are visited; walls
  * farther away cannot lower the clamped minimum, so the result equals brute force. */
@@ -196,8 +238,11 @@ static double body_margin(const double *hg_x, const wheeled_car_env *env)
             int ix, iy, k;
             for (iy = iy0; iy <= iy1; ++iy) {
                 for (ix = ix0; ix <= ix1; ++ix) {
-                    const int cell = iy * env->grid_nx + ix;
-                    for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
+                    int k0, k1;
+                    if (!cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
+                        return NAN;  /* counts as violated */
+                    }
+                    for (k = k0; k < k1; ++k) {
                         best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s, best));
                     }
                 }
@@ -310,8 +355,11 @@ static int sweep_is_clear(const double *xa, const double *xb, double stray, cons
                 int ix, iy, k;
                 for (iy = (int)fy0; iy <= (int)fy1; ++iy) {
                     for (ix = (int)fx0; ix <= (int)fx1; ++ix) {
-                        const int cell = iy * env->grid_nx + ix;
-                        for (k = env->cell_start[cell]; k < env->cell_start[cell + 1]; ++k) {
+                        int k0, k1;
+                        if (!cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
+                            return 0;  /* not certified */
+                        }
+                        for (k = k0; k < k1; ++k) {
                             const double *w = env->walls + 4 * env->cell_walls[k];
                             if (!(wall_polygon_distance(w, hx, hy, n) > need)) {
                                 return 0;
@@ -348,7 +396,7 @@ static const double GL_WEIGHT[8] = {
 };
 
 /* ==========================================================================================
- * Mode 0: steer_left_fwd (wheeled_car.yaml, line 35)
+ * Mode 0: steer_left_fwd (wheeled_car.yaml, line 37)
  * control function: du = 5, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -366,8 +414,9 @@ static const double GL_WEIGHT[8] = {
  * theta(t) = 5*t**2/2 + t*u0 + theta0
  * u(t) = 5*t + u0
  */
-static void flow_steer_left_fwd(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_steer_left_fwd(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -395,8 +444,8 @@ static void flow_steer_left_fwd(const double *hg_x0, double t, const double *hg_
 }
 
 /* Margins of the invariants of steer_left_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
- * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 40), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 34)
+ * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_fwd
  */
 static void margins_steer_left_fwd(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -436,23 +485,26 @@ static double accel_steer_left_fwd(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_steer_left_fwd(const double *hg_x, const double *hg_p)
+static double running_cost_steer_left_fwd(const double *hg_x, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -460,15 +512,15 @@ static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const d
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_steer_left_fwd(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_left_fwd(x, hg_p);
+            flow_steer_left_fwd(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_left_fwd(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 1: steer_left_stop (wheeled_car.yaml, line 35)
+ * Mode 1: steer_left_stop (wheeled_car.yaml, line 37)
  * control function: du = 5, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -482,8 +534,9 @@ static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const d
  * theta(t) = theta0
  * u(t) = 5*t + u0
  */
-static void flow_steer_left_stop(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_steer_left_stop(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -498,8 +551,8 @@ static void flow_steer_left_stop(const double *hg_x0, double t, const double *hg
 }
 
 /* Margins of the invariants of steer_left_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
- * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 40), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 34)
+ * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_stop
  */
 static void margins_steer_left_stop(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -537,23 +590,29 @@ static double accel_steer_left_stop(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost over a dwell in closed form:
- * J(t) = t*(goal_x**2 - 2*goal_x*x0 + goal_y**2 - 2*goal_y*y0 + x0**2 + y0**2)
+ * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
  */
-static double segment_cost_steer_left_stop(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_steer_left_stop(const double *hg_x0, double t, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (14 operations) */
-    hg_J = t*(pow(goal_x, 2.0) - 2.0*goal_x*x + pow(goal_y, 2.0) - 2.0*goal_y*y + pow(x, 2.0) + pow(y, 2.0));
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* intermediate terms */
+    const double hg_c0 = 2.0*w_goal;
+    /* outputs (23 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
     return hg_J;
 }
 
 /* ==========================================================================================
- * Mode 2: steer_left_rev (wheeled_car.yaml, line 35)
+ * Mode 2: steer_left_rev (wheeled_car.yaml, line 37)
  * control function: du = 5, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -571,8 +630,9 @@ static double segment_cost_steer_left_stop(const double *hg_x0, double t, const 
  * theta(t) = -5*t**2/2 - t*u0 + theta0
  * u(t) = 5*t + u0
  */
-static void flow_steer_left_rev(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_steer_left_rev(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -600,8 +660,8 @@ static void flow_steer_left_rev(const double *hg_x0, double t, const double *hg_
 }
 
 /* Margins of the invariants of steer_left_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
- * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 40), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 34)
+ * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_rev
  */
 static void margins_steer_left_rev(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -641,23 +701,26 @@ static double accel_steer_left_rev(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_steer_left_rev(const double *hg_x, const double *hg_p)
+static double running_cost_steer_left_rev(const double *hg_x, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_left_rev(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_steer_left_rev(const double *hg_x0, double t, const wheeled_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -665,15 +728,15 @@ static double segment_cost_steer_left_rev(const double *hg_x0, double t, const d
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_steer_left_rev(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_left_rev(x, hg_p);
+            flow_steer_left_rev(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_left_rev(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 3: hold_fwd (wheeled_car.yaml, line 35)
+ * Mode 3: hold_fwd (wheeled_car.yaml, line 37)
  * control function: du = 0, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -687,8 +750,9 @@ static double segment_cost_steer_left_rev(const double *hg_x0, double t, const d
  * theta(t) = t*u0 + theta0
  * u(t) = u0
  */
-static void flow_hold_fwd(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_hold_fwd(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -708,7 +772,7 @@ static void flow_hold_fwd(const double *hg_x0, double t, const double *hg_p, dou
 }
 
 /* Margins of the invariants of hold_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
+ * [0] body vs walls  (invariants[0], line 34)
  */
 static void margins_hold_fwd(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -743,23 +807,26 @@ static double accel_hold_fwd(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_hold_fwd(const double *hg_x, const double *hg_p)
+static double running_cost_hold_fwd(const double *hg_x, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_hold_fwd(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_hold_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -767,15 +834,15 @@ static double segment_cost_hold_fwd(const double *hg_x0, double t, const double 
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_hold_fwd(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_hold_fwd(x, hg_p);
+            flow_hold_fwd(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_hold_fwd(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 4: hold_stop (wheeled_car.yaml, line 35)
+ * Mode 4: hold_stop (wheeled_car.yaml, line 37)
  * control function: du = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -789,8 +856,9 @@ static double segment_cost_hold_fwd(const double *hg_x0, double t, const double 
  * theta(t) = theta0
  * u(t) = u0
  */
-static void flow_hold_stop(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_hold_stop(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     (void)t;
     /* inputs */
@@ -806,7 +874,7 @@ static void flow_hold_stop(const double *hg_x0, double t, const double *hg_p, do
 }
 
 /* Margins of the invariants of hold_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
+ * [0] body vs walls  (invariants[0], line 34)
  */
 static void margins_hold_stop(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -839,23 +907,29 @@ static double accel_hold_stop(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost over a dwell in closed form:
- * J(t) = t*(goal_x**2 - 2*goal_x*x0 + goal_y**2 - 2*goal_y*y0 + x0**2 + y0**2)
+ * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
  */
-static double segment_cost_hold_stop(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_hold_stop(const double *hg_x0, double t, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (14 operations) */
-    hg_J = t*(pow(goal_x, 2.0) - 2.0*goal_x*x + pow(goal_y, 2.0) - 2.0*goal_y*y + pow(x, 2.0) + pow(y, 2.0));
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* intermediate terms */
+    const double hg_c0 = 2.0*w_goal;
+    /* outputs (23 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
     return hg_J;
 }
 
 /* ==========================================================================================
- * Mode 5: hold_rev (wheeled_car.yaml, line 35)
+ * Mode 5: hold_rev (wheeled_car.yaml, line 37)
  * control function: du = 0, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -869,8 +943,9 @@ static double segment_cost_hold_stop(const double *hg_x0, double t, const double
  * theta(t) = -t*u0 + theta0
  * u(t) = u0
  */
-static void flow_hold_rev(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_hold_rev(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -891,7 +966,7 @@ static void flow_hold_rev(const double *hg_x0, double t, const double *hg_p, dou
 }
 
 /* Margins of the invariants of hold_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
+ * [0] body vs walls  (invariants[0], line 34)
  */
 static void margins_hold_rev(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -926,23 +1001,26 @@ static double accel_hold_rev(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_hold_rev(const double *hg_x, const double *hg_p)
+static double running_cost_hold_rev(const double *hg_x, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_hold_rev(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_hold_rev(const double *hg_x0, double t, const wheeled_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -950,15 +1028,15 @@ static double segment_cost_hold_rev(const double *hg_x0, double t, const double 
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_hold_rev(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_hold_rev(x, hg_p);
+            flow_hold_rev(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_hold_rev(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 6: steer_right_fwd (wheeled_car.yaml, line 35)
+ * Mode 6: steer_right_fwd (wheeled_car.yaml, line 37)
  * control function: du = -5, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -976,8 +1054,9 @@ static double segment_cost_hold_rev(const double *hg_x0, double t, const double 
  * theta(t) = -5*t**2/2 + t*u0 + theta0
  * u(t) = -5*t + u0
  */
-static void flow_steer_right_fwd(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_steer_right_fwd(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -1005,8 +1084,8 @@ static void flow_steer_right_fwd(const double *hg_x0, double t, const double *hg
 }
 
 /* Margins of the invariants of steer_right_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
- * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 44), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 34)
+ * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_fwd
  */
 static void margins_steer_right_fwd(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -1046,23 +1125,26 @@ static double accel_steer_right_fwd(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_steer_right_fwd(const double *hg_x, const double *hg_p)
+static double running_cost_steer_right_fwd(const double *hg_x, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -1070,15 +1152,15 @@ static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const 
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_steer_right_fwd(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_right_fwd(x, hg_p);
+            flow_steer_right_fwd(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_right_fwd(x, env);
         }
     }
     return J;
 }
 
 /* ==========================================================================================
- * Mode 7: steer_right_stop (wheeled_car.yaml, line 35)
+ * Mode 7: steer_right_stop (wheeled_car.yaml, line 37)
  * control function: du = -5, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -1092,8 +1174,9 @@ static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const 
  * theta(t) = theta0
  * u(t) = -5*t + u0
  */
-static void flow_steer_right_stop(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_steer_right_stop(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -1108,8 +1191,8 @@ static void flow_steer_right_stop(const double *hg_x0, double t, const double *h
 }
 
 /* Margins of the invariants of steer_right_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
- * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 44), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 34)
+ * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_stop
  */
 static void margins_steer_right_stop(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -1147,23 +1230,29 @@ static double accel_steer_right_stop(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost over a dwell in closed form:
- * J(t) = t*(goal_x**2 - 2*goal_x*x0 + goal_y**2 - 2*goal_y*y0 + x0**2 + y0**2)
+ * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
  */
-static double segment_cost_steer_right_stop(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_steer_right_stop(const double *hg_x0, double t, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_J;
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (14 operations) */
-    hg_J = t*(pow(goal_x, 2.0) - 2.0*goal_x*x + pow(goal_y, 2.0) - 2.0*goal_y*y + pow(x, 2.0) + pow(y, 2.0));
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* intermediate terms */
+    const double hg_c0 = 2.0*w_goal;
+    /* outputs (23 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
     return hg_J;
 }
 
 /* ==========================================================================================
- * Mode 8: steer_right_rev (wheeled_car.yaml, line 35)
+ * Mode 8: steer_right_rev (wheeled_car.yaml, line 37)
  * control function: du = -5, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -1181,8 +1270,9 @@ static double segment_cost_steer_right_stop(const double *hg_x0, double t, const
  * theta(t) = 5*t**2/2 - t*u0 + theta0
  * u(t) = -5*t + u0
  */
-static void flow_steer_right_rev(const double *hg_x0, double t, const double *hg_p, double *hg_out)
+static void flow_steer_right_rev(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
 {
+    const double *hg_p = env->params;
     (void)hg_p;
     /* inputs */
     const double x = hg_x0[0];
@@ -1210,8 +1300,8 @@ static void flow_steer_right_rev(const double *hg_x0, double t, const double *hg
 }
 
 /* Margins of the invariants of steer_right_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 32)
- * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 44), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 34)
+ * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_rev
  */
 static void margins_steer_right_rev(const double *hg_x, const wheeled_car_env *env, double *hg_out)
 {
@@ -1251,23 +1341,26 @@ static double accel_steer_right_rev(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = (-goal_x + x)**2 + (-goal_y + y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
  */
-static double running_cost_steer_right_rev(const double *hg_x, const double *hg_p)
+static double running_cost_steer_right_rev(const double *hg_x, const wheeled_car_env *env)
 {
+    const double *hg_p = env->params;
     double hg_g;
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
-    /* outputs (5 operations) */
-    hg_g = pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0);
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (10 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_right_rev(const double *hg_x0, double t, const double *hg_p)
+static double segment_cost_steer_right_rev(const double *hg_x0, double t, const wheeled_car_env *env)
 {
     const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
@@ -1275,8 +1368,8 @@ static double segment_cost_steer_right_rev(const double *hg_x0, double t, const 
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < 8; ++k) {
-            flow_steer_right_rev(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), hg_p, x);
-            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_right_rev(x, hg_p);
+            flow_steer_right_rev(hg_x0, h * (i + 0.5 + 0.5 * GL_NODE[k]), env, x);
+            J += 0.5 * h * GL_WEIGHT[k] * running_cost_steer_right_rev(x, env);
         }
     }
     return J;
@@ -1312,18 +1405,18 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev */
 };
 
-static void flow_any(int mode, const double *x0, double t, const double *p, double *out)
+static void flow_any(int mode, const double *x0, double t, const wheeled_car_env *env, double *out)
 {
     switch (mode) {
-    case 0: flow_steer_left_fwd(x0, t, p, out); break;
-    case 1: flow_steer_left_stop(x0, t, p, out); break;
-    case 2: flow_steer_left_rev(x0, t, p, out); break;
-    case 3: flow_hold_fwd(x0, t, p, out); break;
-    case 4: flow_hold_stop(x0, t, p, out); break;
-    case 5: flow_hold_rev(x0, t, p, out); break;
-    case 6: flow_steer_right_fwd(x0, t, p, out); break;
-    case 7: flow_steer_right_stop(x0, t, p, out); break;
-    case 8: flow_steer_right_rev(x0, t, p, out); break;
+    case 0: flow_steer_left_fwd(x0, t, env, out); break;
+    case 1: flow_steer_left_stop(x0, t, env, out); break;
+    case 2: flow_steer_left_rev(x0, t, env, out); break;
+    case 3: flow_hold_fwd(x0, t, env, out); break;
+    case 4: flow_hold_stop(x0, t, env, out); break;
+    case 5: flow_hold_rev(x0, t, env, out); break;
+    case 6: flow_steer_right_fwd(x0, t, env, out); break;
+    case 7: flow_steer_right_stop(x0, t, env, out); break;
+    case 8: flow_steer_right_rev(x0, t, env, out); break;
     default: break;
     }
 }
@@ -1389,18 +1482,18 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
     { 1, 0, },  /* steer_right_rev */
 };
 
-static double segment_cost_any(int mode, const double *x0, double t, const double *p)
+static double segment_cost_any(int mode, const double *x0, double t, const wheeled_car_env *env)
 {
     switch (mode) {
-    case 0: return segment_cost_steer_left_fwd(x0, t, p);
-    case 1: return segment_cost_steer_left_stop(x0, t, p);
-    case 2: return segment_cost_steer_left_rev(x0, t, p);
-    case 3: return segment_cost_hold_fwd(x0, t, p);
-    case 4: return segment_cost_hold_stop(x0, t, p);
-    case 5: return segment_cost_hold_rev(x0, t, p);
-    case 6: return segment_cost_steer_right_fwd(x0, t, p);
-    case 7: return segment_cost_steer_right_stop(x0, t, p);
-    case 8: return segment_cost_steer_right_rev(x0, t, p);
+    case 0: return segment_cost_steer_left_fwd(x0, t, env);
+    case 1: return segment_cost_steer_left_stop(x0, t, env);
+    case 2: return segment_cost_steer_left_rev(x0, t, env);
+    case 3: return segment_cost_hold_fwd(x0, t, env);
+    case 4: return segment_cost_hold_stop(x0, t, env);
+    case 5: return segment_cost_hold_rev(x0, t, env);
+    case 6: return segment_cost_steer_right_fwd(x0, t, env);
+    case 7: return segment_cost_steer_right_stop(x0, t, env);
+    case 8: return segment_cost_steer_right_rev(x0, t, env);
     default: return NAN;
     }
 }
@@ -1438,7 +1531,7 @@ typedef struct {
 static void evaluate(int mode, const double *x0, double t, const wheeled_car_env *env, double *x, double *m,
                      double *l)
 {
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
@@ -1521,7 +1614,7 @@ static int first_violation(int mode, const double *x0, double t_cap, double t_bl
         }
         if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
             int worst = 0;
-            for (k = 1; k < nm; ++k) {
+            for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
                 if (iv.ma[k] < iv.ma[worst]) {
                     worst = k;
                 }
@@ -1612,7 +1705,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         c->lower = cost;
         if (o->bound) {
             /* g >= 0, so no dwell of q can cost less than its shortest one */
-            c->lower += segment_cost_any(c->q, c->xr, shortest, p);
+            c->lower += segment_cost_any(c->q, c->xr, shortest, st->env);
             if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
                 st->best->pruned += 1;
                 continue;
@@ -1651,7 +1744,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
         if (which >= 0 && status == WHEELED_CAR_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, c->xr, dwell, p);
+        total = cost + segment_cost_any(q, c->xr, dwell, st->env);
         if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
             st->best->pruned += 1;
             continue;
@@ -1674,7 +1767,7 @@ static void expand(search_state *st, int prev, int forced, const double *x, doub
             }
         } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, c->xr, dwell, p, xn);
+            flow_any(q, c->xr, dwell, st->env, xn);
             expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
         }
     }
@@ -1694,8 +1787,17 @@ static int check_env(const wheeled_car_env *env)
         || !isfinite(env->clearance_cap)) {
         return WHEELED_CAR_ERR_ARG;
     }
+    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > 0.0)
+                               || !isfinite(env->field_h) || env->field_nx > INT_LIMIT / env->field_ny
+                               || !isfinite(env->field_x0) || !isfinite(env->field_y0))) {
+        return WHEELED_CAR_ERR_ARG;
+    }
+    /* the grid: its grid_nx * grid_ny + 1 offsets must be indexable by an int, and the cells
+     * finite (an infinite origin or cell size would hide every wall) */
     if (env->cell_start != NULL && (env->cell_walls == NULL || env->grid_nx <= 0 || env->grid_ny <= 0
-                                    || !(env->grid_cell > 0.0))) {
+                                    || env->grid_nx > (INT_LIMIT - 1) / env->grid_ny
+                                    || !(env->grid_cell > 0.0) || !isfinite(env->grid_cell)
+                                    || !isfinite(env->grid_x0) || !isfinite(env->grid_y0))) {
         return WHEELED_CAR_ERR_ARG;
     }
     return WHEELED_CAR_OK;
@@ -1758,7 +1860,7 @@ int wheeled_car_flow(int mode, const double *x0, double t, const wheeled_car_env
     if (x == NULL) {
         return WHEELED_CAR_ERR_NULL;
     }
-    flow_any(mode, x0, t, env->params, x);
+    flow_any(mode, x0, t, env, x);
     return WHEELED_CAR_OK;
 }
 
@@ -1803,7 +1905,7 @@ int wheeled_car_segment_cost(int mode, const double *x0, double t, const wheeled
     if (J == NULL) {
         return WHEELED_CAR_ERR_NULL;
     }
-    *J = segment_cost_any(mode, x0, t, env->params);
+    *J = segment_cost_any(mode, x0, t, env);
     return WHEELED_CAR_OK;
 }
 
@@ -1846,7 +1948,8 @@ int wheeled_car_search(int mode, int forced, const double *x0, const wheeled_car
     }
     if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
         || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
-        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0) {
+        || opts->horizon / opts->t_min > (double)(MAX_SEGMENTS - 1) || opts->max_nodes <= 0
+        || check_time(opts->t_max) != WHEELED_CAR_OK) {  /* every dwell is at most t_max */
         return WHEELED_CAR_ERR_ARG;
     }
     best->n_segments = 0;
