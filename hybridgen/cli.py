@@ -23,6 +23,8 @@ EXAMPLES = {
     "plot": "hybridgen plot runs/paper_tracked",
     "sweep": "hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2\n"
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786",
+    "bench": "hybridgen bench          # -> BENCHMARKS.md, bench/results.json, bench/scaling.png (~5 min)\n"
+             "  hybridgen bench --quick  # fewer states and repeats (~1 min)",
 }
 
 
@@ -89,6 +91,12 @@ def _parser():
     pl = command("plot", "draw the figures of a saved run again",
                  "Read a run folder written by 'hybridgen run' and write maze.png and controls.png.")
     pl.add_argument("run", help="run folder")
+
+    b = command("bench", "measure the kernels, the closed loop, scaling and builds",
+                "Measure hybridgen's compiled kernels and search side by side with lambdify + NumPy and\n"
+                "solve_ivp with events, the closed loop on the paper maze, the search's scaling and\n"
+                "'hybridgen compile' cold and warm; write BENCHMARKS.md and bench/results.json.")
+    b.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
     return p
 
 
@@ -100,7 +108,7 @@ def main(argv=None):
         return 2
     try:
         return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot,
-                "sweep": _sweep}[args.command](args)
+                "sweep": _sweep, "bench": _bench}[args.command](args)
     except HybridgenError as exc:
         print(f"hybridgen: error: {exc}", file=sys.stderr)
         return 2
@@ -299,6 +307,17 @@ def _sweep(args):
                      progress=not args.quiet)
     print(summary_table(rows), end="")
     print(f"results: {Path(args.out) / 'results.csv'}  figure: {Path(args.out) / 'summary.png'}")
+    return 0
+
+
+def _bench(args):
+    from .bench import run_benchmarks
+
+    t0 = time.perf_counter()
+    results = run_benchmarks(quick=args.quick, progress=_say)
+    misses = [t["target"] for t in results["targets"] if not t["pass"]]
+    print(f"BENCHMARKS.md and bench/results.json written in {time.perf_counter() - t0:.0f} s; "
+          f"targets met: {len(results['targets']) - len(misses)} of {len(results['targets'])}")
     return 0
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
-from .model import load_model
+from .model import MAX_SECONDS, load_model
 from .source import read_source
 
 __all__ = ["Maze", "Scenario", "load_maze", "load_scenario", "wall_array"]
@@ -44,6 +44,11 @@ class Scenario:
     hook: str | None = None
     noise: dict = field(default_factory=dict)
     goal_after: float = 0.0
+    sensing: float | None = None      # sensor range (m); None: the whole maze is known
+    explore: dict | None = None       # cost-to-go grid options (see hybridgen.explore), or None
+
+
+MAX_COORDINATE = 1e6  # m: differences and their squares stay far from overflowing a double
 
 
 def _finite(value):
@@ -62,8 +67,8 @@ def wall_array(src, raw, keys):
         if (not isinstance(row, list) or len(row) != 4
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row)):
             src.fail(keys + (i,), "expected a wall [x1, y1, x2, y2] of four numbers (m)")
-        if not all(_finite(v) for v in row):
-            src.fail(keys + (i,), "wall coordinates must be finite")
+        if not all(_finite(v) and abs(v) <= MAX_COORDINATE for v in row):
+            src.fail(keys + (i,), f"wall coordinates must be finite, at most {MAX_COORDINATE:g} m in size")
         if row[0] == row[2] and row[1] == row[3]:
             src.fail(keys + (i,), "wall has zero length")
         rows.append([float(v) for v in row])
@@ -93,11 +98,14 @@ def load_maze(path):
         if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
             src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
         bounds = tuple(float(v) for v in bounds)
-    return Maze(str(path), walls, bounds, str(data.get("description", "")))
+    description = data.get("description")
+    if description is not None and not isinstance(description, str):
+        src.fail(("description",), "expected a string")
+    return Maze(str(path), walls, bounds, description or "")
 
 
 _TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", "hook", "schedule",
-        "description", "safety", "noise")
+        "description", "safety", "noise", "sensing", "explore")
 
 
 def load_scenario(path):
@@ -113,6 +121,11 @@ def load_scenario(path):
     for key in ("model", "start", "goal"):
         if key not in data:
             src.fail((), f"missing required key {key!r}")
+    if data.get("description") is not None and not isinstance(data["description"], str):
+        src.fail(("description",), "expected a string")
+
+    def optional(key, default):  # a missing key and an empty one (YAML null) both mean the default
+        return default if data.get(key) is None else data[key]
 
     def ref(key):
         value = data[key]
@@ -124,7 +137,7 @@ def load_scenario(path):
         return target
 
     model = load_model(ref("model"))
-    maze = load_maze(ref("maze")) if data.get("maze") is not None else None
+    maze, maze_start, maze_goals = _maze(src, data.get("maze"), base)
     states = [s.name for s in model.states]
 
     def number(value, keys, positive=False, nonnegative=False):
@@ -141,7 +154,12 @@ def load_scenario(path):
             src.fail(keys, "expected a mapping")
         return value
 
-    start_raw = mapping(data["start"], ("start",))
+    start_raw = dict(mapping(data["start"], ("start",)))
+    if start_raw.pop("from_maze", False):
+        if maze_start is None or model.body is None:
+            src.fail(("start", "from_maze"), "the maze file marks no start cell (S)")
+        start_raw.setdefault(model.body.pose[0], maze_start[0])
+        start_raw.setdefault(model.body.pose[1], maze_start[1])
     start = {}
     for key, value in start_raw.items():
         if key != "mode" and key not in states:
@@ -154,7 +172,13 @@ def load_scenario(path):
     if start_mode not in [m.name for m in model.modes]:
         src.fail(("start", "mode"), f"unknown mode {start_mode!r}")
 
-    goal_raw = mapping(data["goal"], ("goal",))
+    goal_raw = dict(mapping(data["goal"], ("goal",)))
+    if goal_raw.pop("from_maze", False):
+        if not maze_goals or model.body is None:
+            src.fail(("goal", "from_maze"), "the maze file marks no goal cells (G)")
+        centre = np.mean(np.array(maze_goals), axis=0)
+        goal_raw.setdefault(model.body.pose[0], float(centre[0]))
+        goal_raw.setdefault(model.body.pose[1], float(centre[1]))
     goal = {}
     for key, value in goal_raw.items():
         if key in ("tolerance", "after"):
@@ -169,12 +193,12 @@ def load_scenario(path):
 
     params = {}
     known = {p.name for p in model.parameters}
-    for key, value in mapping(data.get("parameters", {}) or {}, ("parameters",)).items():
+    for key, value in mapping(optional("parameters", {}), ("parameters",)).items():
         if key not in known:
             src.fail(("parameters", key), f"{key!r} is not a parameter of model {model.name}")
         params[key] = number(value, ("parameters", key))
 
-    ctl = mapping(data.get("controller", {}) or {}, ("controller",))
+    ctl = mapping(optional("controller", {}), ("controller",))
     for key in ctl:
         if key not in ("horizon", "t_min", "t_max", "t_run"):
             src.fail(("controller", key), f"unknown key {key!r} (allowed: horizon, t_min, t_max, t_run)")
@@ -182,6 +206,9 @@ def load_scenario(path):
     t_min = number(ctl.get("t_min", model.t_min), ("controller", "t_min"), positive=True)
     t_max = number(ctl.get("t_max", model.t_max), ("controller", "t_max"), positive=True)
     t_run = number(ctl.get("t_run", 0.0), ("controller", "t_run"), nonnegative=True)
+    for key, value in (("horizon", horizon), ("t_max", t_max)):
+        if value > MAX_SECONDS:
+            src.fail(("controller", key), f"expected at most {MAX_SECONDS:g} s, got {value:g}")
     if t_min > t_max:
         src.fail(("controller", "t_min"), f"t_min ({t_min:g} s) must not exceed t_max ({t_max:g} s)")
     if t_run > t_min:
@@ -189,19 +216,24 @@ def load_scenario(path):
     if horizon / t_min > 60:
         src.fail(("controller", "horizon"), "horizon / t_min must be at most 60 (trace length limit)")
 
-    limits = mapping(data.get("limits", {}) or {}, ("limits",))
+    limits = mapping(optional("limits", {}), ("limits",))
     for key in limits:
         if key != "time":
             src.fail(("limits", key), f"unknown key {key!r} (allowed: time)")
     time_limit = number(limits.get("time", 60.0), ("limits", "time"), positive=True)
+    if time_limit > MAX_SECONDS:
+        src.fail(("limits", "time"), f"expected at most {MAX_SECONDS:g} s, got {time_limit:g}")
     safety = number(data.get("safety", 0.0), ("safety",), nonnegative=True)
 
     schedule = []
-    raw_schedule = data.get("schedule", []) or []
+    raw_schedule = optional("schedule", [])
     if not isinstance(raw_schedule, list):
         src.fail(("schedule",), "expected a list of {t: seconds, parameters: {...}}")
     for i, item in enumerate(raw_schedule):
         item = mapping(item, ("schedule", i))
+        for key in item:
+            if key not in ("t", "parameters"):
+                src.fail(("schedule", i, key), f"unknown key {key!r} (allowed: t, parameters)")
         t = number(item.get("t"), ("schedule", i, "t"), nonnegative=True)
         values = {}
         for key, value in mapping(item.get("parameters", {}), ("schedule", i, "parameters")).items():
@@ -219,15 +251,59 @@ def load_scenario(path):
             src.fail(("hook",), f"no such file: {file_part}")
 
     noise = {}
-    for key, value in mapping(data.get("noise", {}) or {}, ("noise",)).items():
+    for key, value in mapping(optional("noise", {}), ("noise",)).items():
         if key not in ("heading", "position", "speed", "delay", "seed"):
             src.fail(("noise", key), f"unknown key {key!r} (allowed: heading, position, speed, delay, seed)")
         noise[key] = number(value, ("noise", key), nonnegative=True)
+        if key == "seed" and (not isinstance(value, int) or isinstance(value, bool)):
+            src.fail(("noise", key), "expected a whole number >= 0")
+
+    sensing = None
+    if data.get("sensing") is not None:
+        raw = mapping(data["sensing"], ("sensing",))
+        for key in raw:
+            if key != "range":
+                src.fail(("sensing", key), f"unknown key {key!r} (allowed: range)")
+        sensing = number(raw.get("range", 2.5), ("sensing", "range"), positive=True)
+    explore = None
+    if data.get("explore") is not None:
+        raw = mapping(data["explore"], ("explore",))
+        for key in raw:
+            if key not in ("resolution", "clearance"):
+                src.fail(("explore", key), f"unknown key {key!r} (allowed: resolution, clearance)")
+        if maze is None or model.body is None:
+            src.fail(("explore",), "exploring needs a maze and a model with a body")
+        if "cost_to_go" not in str(model.cost):
+            src.fail(("explore",), f"the cost of model {model.name} does not use cost_to_go(x, y)")
+        explore = {"resolution": number(raw.get("resolution", 0.1), ("explore", "resolution"), positive=True),
+                   "clearance": number(raw.get("clearance", 0.1), ("explore", "clearance"), nonnegative=True)}
 
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
-                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after)
+                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after, sensing, explore)
     _check_geometry(src, sc)
     return sc
+
+
+def _maze(src, raw, base):
+    """Read ``maze:`` (a path, or ``{file:, cell_size:, kind:}``): give (Maze, start, goals)."""
+    from .mazes import DEFAULT_CELL_SIZE, load_maze_file  # mazes builds on this module
+
+    if raw is None:
+        return None, None, None
+    cell, kind, keys = DEFAULT_CELL_SIZE, None, ("maze",)
+    if isinstance(raw, dict):
+        for key in raw:
+            if key not in ("file", "cell_size", "kind"):
+                src.fail(("maze", key), f"unknown key {key!r} (allowed: file, cell_size, kind)")
+        cell = raw.get("cell_size", cell)
+        kind = raw.get("kind")
+        raw, keys = raw.get("file"), ("maze", "file")
+    if not isinstance(raw, str):
+        src.fail(keys, "expected a path relative to the scenario file")
+    target = base / raw
+    if not target.is_file():
+        src.fail(keys, f"no such file: {raw}")
+    return load_maze_file(target, cell_size=cell, kind=kind)
 
 
 def _check_geometry(src, sc):
@@ -241,6 +317,8 @@ def _check_geometry(src, sc):
         for name, lo, hi in ((px, xmin, xmax), (py, ymin, ymax)):
             if name in sc.goal and not lo <= sc.goal[name] <= hi:
                 src.fail(("goal", name), f"goal {name} = {sc.goal[name]:g} lies outside the maze bounds")
+            if not lo <= sc.start[name] <= hi:
+                src.fail(("start", name), f"start {name} = {sc.start[name]:g} lies outside the maze bounds")
     x, y, th = (sc.start[n] for n in body.pose)
     c, s = math.cos(th), math.sin(th)
     corners = [(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in body.corners]
@@ -256,6 +334,9 @@ def _polygon_hits_walls(corners, walls):
     def crosses(p, q, a, b):
         d1, d2 = orient(a, b, p), orient(a, b, q)
         d3, d4 = orient(p, q, a), orient(p, q, b)
+        if d1 == d2 == d3 == d4 == 0:  # collinear: they meet only where their extents overlap
+            return all(max(min(p[k], q[k]), min(a[k], b[k])) <= min(max(p[k], q[k]), max(a[k], b[k]))
+                       for k in (0, 1))
         return (d1 * d2 <= 0) and (d3 * d4 <= 0)
 
     def inside(pt):

@@ -21,6 +21,8 @@ SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
 # up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
 SEARCH_CLEARANCE_CAP = 0.5  # m
+SENSE_DT = 0.05  # s, how often the sensor looks during a dwell
+STALL_S, STALL_PROGRESS = 3.0, 0.2  # s, m: less progress than this along the cost-to-go is a stall
 
 
 class HookError(ScenarioError):
@@ -37,6 +39,7 @@ class RunRecord:
     time_to_goal: float | None = None
     blocked_stops: int = 0
     relaxed: int = 0                                 # decisions planned with a reduced margin
+    walls_seen: list | None = None                   # indices of the walls sensed, when sensing
     min_clearance: float | None = None
     collision: bool = False
     interrupted: str | None = None
@@ -61,6 +64,7 @@ class RunRecord:
             "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
             "simulated_time": self.samples[-1][0] if self.samples else 0.0,
             "interrupted": self.interrupted,
+            "walls_seen": self.walls_seen,
         }
 
 
@@ -94,6 +98,25 @@ class _Writer:
         tmp = self.dir / ".summary.json.tmp"
         tmp.write_text(json.dumps(summary, indent=2) + "\n")
         os.replace(tmp, self.dir / "summary.json")
+
+
+def _explorer(scenario, walls):
+    """Give the scenario's Explorer (sensing and waypoints), or None when it has neither."""
+    if scenario.sensing is None and scenario.explore is None:
+        return None
+    from .explore import Explorer
+
+    model, maze = scenario.model, scenario.maze
+    if maze.bounds is not None:
+        bounds = maze.bounds
+    else:
+        lo = np.minimum(walls[:, :2], walls[:, 2:]).min(axis=0) - 1.0
+        hi = np.maximum(walls[:, :2], walls[:, 2:]).max(axis=0) + 1.0
+        bounds = (lo[0], lo[1], hi[0], hi[1])
+    goal = (scenario.goal.get(model.body.pose[0], 0.0), scenario.goal.get(model.body.pose[1], 0.0))
+    opts = scenario.explore or {}
+    return Explorer(walls, bounds, goal, model.body, sense_range=scenario.sensing,
+                    resolution=opts.get("resolution", 0.1), clearance=opts.get("clearance", 0.1) + scenario.safety)
 
 
 def _clearance(kernels, mode, x, probe):
@@ -132,16 +155,35 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     plant = Plant(kernels, scenario.noise, params)
     schedule = sorted(scenario.schedule)
 
+    explorer = _explorer(scenario, walls)
+
+    def cost_field():
+        return explorer.field() if explorer is not None and scenario.explore else None
+
+    def known():
+        """The walls the controller knows: all of them, or those seen so far."""
+        return explorer.known_walls if explorer is not None else walls
+
     def environment():
-        return kernels.environment(walls, params, safety=safety,
-                                   clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * safety))
+        return kernels.environment(known(), params, safety=safety,
+                                   clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * safety), field=cost_field())
 
     def supervisor():
         return Supervisor(kernels, environment(), horizon=scenario.horizon, t_min=scenario.t_min,
                           t_max=scenario.t_max, t_run=scenario.t_run, reference=reference)
 
     sup = supervisor()
-    probe = kernels.environment(walls, params, safety=0.0)  # true clearance, without the safety margin
+    probe = kernels.environment(walls, params, safety=0.0)
+    progress_log = []  # (t, cost-to-go at the pose) while exploring
+
+    def stalled(now, state):
+        pose = [state[names[n]] for n in model.body.pose]
+        value = explorer.distance(pose[0], pose[1])
+        progress_log.append((now, value))
+        while progress_log and progress_log[0][0] < now - STALL_S:
+            progress_log.pop(0)
+        return (progress_log[-1][0] - progress_log[0][0] >= 0.9 * STALL_S
+                and min(v for _, v in progress_log) > progress_log[0][1] - STALL_PROGRESS)  # true clearance, without the safety margin
     x = np.array([scenario.start[s.name] for s in model.states], dtype=float)
     mode = scenario.start_mode
     forced = None
@@ -183,7 +225,17 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
             while schedule and schedule[0][0] <= t + 1e-12:
                 params.update(schedule.pop(0)[1])
                 sup = supervisor()
+            if explorer is not None and explorer.sense([x[names[n]] for n in model.body.pose]):
+                sup = supervisor()  # new walls: new environment, new cost-to-go
             decision = sup.decide(t, mode, x, forced)
+            if explorer is not None and decision.trace is not None and stalled(t, x):
+                # No progress along the cost-to-go for STALL_S: look twice as far ahead (with
+                # coarser dwells, so the trace set stays small) to find the way out.
+                far = Supervisor(kernels, sup.environment, horizon=2 * scenario.horizon,
+                                 t_min=2 * scenario.t_min, t_max=scenario.t_max, t_run=scenario.t_run)
+                wide = far.decide(t, mode, x, forced)
+                if wide.trace is not None:
+                    decision = wide
             if decision.trace is None and safety > 0 and model.has_collision and walls is not None:
                 # A disturbance pushed the plant inside its safety margin: plan once with the
                 # margin it still has (never closer to a wall than it is now), but never with
@@ -191,8 +243,10 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                 clearance = _clearance(kernels, mode, x, probe)
                 if 0.9 * clearance >= 0.5 * safety:
                     relaxed_sup = Supervisor(kernels, kernels.environment(
-                        walls, params, safety=0.9 * min(safety, clearance),
-                        clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * safety)), horizon=scenario.horizon,
+                        known(), params, safety=0.9 * min(safety, clearance),
+                        clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * safety),
+                        field=cost_field()),
+                        horizon=scenario.horizon,
                         t_min=scenario.t_min, t_max=scenario.t_max, t_run=scenario.t_run,
                         reference=reference)
                     decision = relaxed_sup.decide(t, mode, x, forced)
@@ -232,9 +286,26 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                         break
                 moved = kernels.transition(mode, to_mode, x_switch, sup.environment)
                 x_switch = x_switch if moved is None else moved
-            x = advance(to_mode, x_switch, run_for, start) if run_for > 0 else x_switch
-            mode, forced = to_mode, decision.trace.forced_next
-            t += decision.dwell
+            dwell_end = start + run_for
+            if explorer is None:
+                x = advance(to_mode, x_switch, run_for, start) if run_for > 0 else x_switch
+            else:
+                # The sensor runs on during the dwell: a wall that comes into view ends it early,
+                # so the next decision plans with it (walls unseen at decision time were open space).
+                x, now = x_switch, start
+                while now < dwell_end - 1e-12 and not record.reached:
+                    step = min(SENSE_DT, dwell_end - now)
+                    x = advance(to_mode, x, step, now)
+                    now += step
+                    if explorer.sense([x[names[n]] for n in model.body.pose]):
+                        sup = supervisor()
+                        break
+                dwell_end = now
+            if record.reached:
+                break
+            forced = decision.trace.forced_next if dwell_end >= start + run_for - 1e-12 else None
+            mode = to_mode
+            t = dwell_end
             if progress:
                 progress(t, len(record.decisions), _goal_distance(scenario, names, x))
     except KeyboardInterrupt:
@@ -248,6 +319,8 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         raise
     record.min_clearance = None if min_clear == math.inf else min_clear
     record.collision = min_clear < 0
+    if explorer is not None:
+        record.walls_seen = [int(i) for i in np.nonzero(explorer.seen)[0]]
     if writer:
         writer.close(record.summary())
     return record

@@ -267,7 +267,7 @@ def test_segment_cost_matches_quad(kernels, name, mode_name):
     states = model.state_symbols
     params = model.parameter_symbols
     inputs = {sym: sp.sympify(mode.inputs[sym.name]) for sym in model.inputs}
-    g = sp.lambdify(states + params, sp.sympify(model.cost).xreplace(inputs), modules="math")
+    g = sp.lambdify(states + params, sp.sympify(model.cost).xreplace(inputs), modules=[{"cost_to_go": lambda x, y: 0.0}, "math"])  # no field given: 0
     pvals = model.parameter_values()
     rng = np.random.default_rng(sum(map(ord, mode_name)) + 99)
     x0s = random_states(name, rng, 6)

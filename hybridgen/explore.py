@@ -1,0 +1,194 @@
+"""Exploring a maze with no map: sensing, a memory of walls, and an optimistic cost-to-go.
+
+The paper's supervisor minimises the distance to its goal and sees walls only within its horizon,
+so in a serpentine or a dead end it stalls in a local minimum. An :class:`Explorer` keeps every
+wall the car has seen (walls within ``range`` metres and in line of sight of a body corner or its
+centre) and computes the cost-to-go: the shortest-path distance to the goal over those walls, with
+unknown space assumed open (Dijkstra on a grid, recomputed when new walls appear). The grid goes to
+the kernels as run-time data, where a model's running cost reads it as ``cost_to_go(x, y)``; the
+trace search itself is unchanged.
+"""
+
+import math
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+__all__ = ["Explorer"]
+
+_NEIGHBOURS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+
+
+def _segments_cross(p, q, walls):
+    """For one segment PQ and walls (n x 4): True where the wall properly crosses PQ."""
+    ax, ay, bx, by = walls[:, 0], walls[:, 1], walls[:, 2], walls[:, 3]
+
+    def orient(x1, y1, x2, y2, x3, y3):
+        return (x2 - x1) * (y3 - y1) - (y2 - y1) * (x3 - x1)
+
+    d1 = orient(ax, ay, bx, by, p[0], p[1])
+    d2 = orient(ax, ay, bx, by, q[0], q[1])
+    d3 = orient(p[0], p[1], q[0], q[1], ax, ay)
+    d4 = orient(p[0], p[1], q[0], q[1], bx, by)
+    return (d1 * d2 < 0) & (d3 * d4 < 0)
+
+
+def _point_segment_distance(px, py, walls):
+    """Distances from points (arrays) to every wall: shape (points, walls)."""
+    ax, ay = walls[None, :, 0], walls[None, :, 1]
+    ex, ey = walls[None, :, 2] - ax, walls[None, :, 3] - ay
+    len2 = np.maximum(ex * ex + ey * ey, 1e-300)
+    s = np.clip(((px[:, None] - ax) * ex + (py[:, None] - ay) * ey) / len2, 0.0, 1.0)
+    return np.hypot(px[:, None] - ax - s * ex, py[:, None] - ay - s * ey)
+
+
+class Explorer:
+    """Sensing, wall memory and the optimistic shortest path of one run.
+
+    Parameters
+    ----------
+    walls : ndarray (n, 4)
+        The true walls (what the sensor can see), m.
+    bounds : tuple
+        (xmin, ymin, xmax, ymax) of the region to plan in, m.
+    goal : tuple
+        Goal position (x, y), m.
+    body : Body
+        The car's rectangle: the path keeps half its width plus ``clearance`` from known walls.
+    sense_range : float or None
+        Walls farther than this (m) are not seen; None means the whole map is known from the start.
+    resolution, clearance : float
+        Grid step, and the extra clearance (beyond half the body's width) the path prefers, m.
+    """
+
+    def __init__(self, walls, bounds, goal, body, sense_range=2.5, resolution=0.1, clearance=0.1,
+                 samples=6):
+        self.walls = np.asarray(walls, dtype=float)
+        self.goal = (float(goal[0]), float(goal[1]))
+        self.body = body
+        self.range = sense_range
+        self.h = float(resolution)
+        self.inflate = body.width / 2 + clearance
+        self.samples = samples
+        xmin, ymin, xmax, ymax = bounds
+        self.x0, self.y0 = xmin, ymin
+        self.nx = max(2, int(math.ceil((xmax - xmin) / self.h)) + 1)
+        self.ny = max(2, int(math.ceil((ymax - ymin) / self.h)) + 1)
+        gx, gy = np.meshgrid(xmin + self.h * np.arange(self.nx), ymin + self.h * np.arange(self.ny), indexing="ij")
+        self.cx, self.cy = gx.ravel(), gy.ravel()
+        self.blocked = np.zeros(self.nx * self.ny, dtype=bool)   # near a known wall: costly
+        self.hard = np.zeros(self.nx * self.ny, dtype=bool)      # on a known wall: impassable
+        self.seen = np.zeros(len(self.walls), dtype=bool)
+        if sense_range is None:
+            self.seen[:] = True
+            self._block(self.walls)
+        self._field = None
+        self.updates = 0
+
+    @property
+    def known_walls(self):
+        """The walls seen so far (n x 4)."""
+        return self.walls[self.seen]
+
+    # ---- sensing -----------------------------------------------------------------------------
+    def sense(self, pose):
+        """Add the walls visible from the body at ``pose`` (x, y, theta); True when any is new."""
+        if self.range is None or not len(self.walls):
+            return False
+        x, y, th = pose
+        c, s = math.cos(th), math.sin(th)
+        eyes = [(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in self.body.corners]
+        mid = self.body.length / 2 - self.body.rear_offset
+        eyes.append((x + c * mid, y + s * mid))
+        near = np.nonzero(_point_segment_distance(np.array([x]), np.array([y]), self.walls)[0]
+                          <= self.range + self.body.radius)[0]
+        fresh = [i for i in near if not self.seen[i]]
+        if not fresh:
+            return False
+        occluders = self.walls[near]
+        found = []
+        ts = np.linspace(0.0, 1.0, self.samples)
+        for i in fresh:
+            w = self.walls[i]
+            points = np.stack([w[0] + ts * (w[2] - w[0]), w[1] + ts * (w[3] - w[1])], axis=1)
+            others = occluders[near != i]
+            visible = False
+            for ex, ey in eyes:
+                for pt in points:
+                    if math.hypot(pt[0] - ex, pt[1] - ey) > self.range:
+                        continue
+                    if not _segments_cross((ex, ey), pt, others).any():
+                        visible = True
+                        break
+                if visible:
+                    break
+            if visible:
+                found.append(i)
+        if not found:
+            return False
+        self.seen[found] = True
+        self._block(self.walls[found])
+        self._field = None
+        return True
+
+    def _block(self, walls):
+        for w in walls:
+            lo_x, hi_x = min(w[0], w[2]) - self.inflate, max(w[0], w[2]) + self.inflate
+            lo_y, hi_y = min(w[1], w[3]) - self.inflate, max(w[1], w[3]) + self.inflate
+            ix0, ix1 = max(0, int((lo_x - self.x0) / self.h)), min(self.nx - 1, int((hi_x - self.x0) / self.h) + 1)
+            iy0, iy1 = max(0, int((lo_y - self.y0) / self.h)), min(self.ny - 1, int((hi_y - self.y0) / self.h) + 1)
+            ii, jj = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1), indexing="ij")
+            cells = (ii * self.ny + jj).ravel()
+            d = _point_segment_distance(self.cx[cells], self.cy[cells], w[None, :])[:, 0]
+            self.blocked[cells[d < self.inflate]] = True
+            self.hard[cells[d < 0.75 * self.h]] = True
+
+    # ---- planning ----------------------------------------------------------------------------
+    def _cell(self, x, y):
+        i = min(self.nx - 1, max(0, int(round((x - self.x0) / self.h))))
+        j = min(self.ny - 1, max(0, int(round((y - self.y0) / self.h))))
+        return i * self.ny + j
+
+    def _open_near(self, cell):
+        if not self.hard[cell]:
+            return cell
+        free = np.nonzero(~self.hard)[0]
+        d = np.hypot(self.cx[free] - self.cx[cell], self.cy[free] - self.cy[cell])
+        return int(free[np.argmin(d)]) if len(free) else cell
+
+    def distance(self, x, y):
+        """Give the cost-to-go (m) at (x, y), from the nearest grid point."""
+        values = self.field()[0]
+        return float(values.ravel()[self._cell(x, y)])
+
+    def field(self):
+        """Give the cost-to-go grid ``(values, (x0, y0), step)`` for ``Environment(field=...)``.
+
+        Values are shortest-path lengths (m) to the goal over the walls seen so far, unknown space
+        counted as open: 8-neighbour Dijkstra where cells on a wall are impassable and cells
+        within ``clearance`` plus half the body's width of one cost five times as much to cross.
+        Cells that cannot reach the goal get the largest finite value plus 1 m.
+        """
+        if self._field is None:
+            idx = np.arange(self.nx * self.ny).reshape(self.nx, self.ny)
+            rows, cols, weights = [], [], []
+            penalty = 1.0 + 4.0 * self.blocked
+            for di, dj in _NEIGHBOURS:
+                a = idx[max(0, -di):self.nx - max(0, di), max(0, -dj):self.ny - max(0, dj)].ravel()
+                b = idx[max(0, di):self.nx + min(0, di) or None, max(0, dj):self.ny + min(0, dj) or None].ravel()
+                ok = ~self.hard[a] & ~self.hard[b]
+                if di and dj:  # no squeezing diagonally between two wall cells
+                    ok &= ~self.hard[a + dj] & ~self.hard[a + di * self.ny]
+                rows.append(a[ok])
+                cols.append(b[ok])
+                weights.append(self.h * math.hypot(di, dj) * 0.5 * (penalty[a[ok]] + penalty[b[ok]]))
+            n = self.nx * self.ny
+            graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                               shape=(n, n)).tocsr()
+            dist = dijkstra(graph, directed=True, indices=self._open_near(self._cell(*self.goal)))
+            finite = np.isfinite(dist)
+            dist[~finite] = (dist[finite].max() if finite.any() else 0.0) + 1.0
+            self.updates += 1
+            self._field = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
+        return self._field

@@ -1,0 +1,26 @@
+"""Smoke test of ``hybridgen bench --quick``: it runs and writes its report. Speed is never asserted."""
+
+import json
+
+from hybridgen.bench import run_benchmarks
+
+
+def test_quick_benchmark_writes_the_report(tmp_path):
+    md, js = tmp_path / "BENCHMARKS.md", tmp_path / "bench" / "results.json"
+    results = run_benchmarks(out_md=md, out_json=js, quick=True)
+    text = md.read_text()
+    for heading in ("## Targets of issue 4", "## Where the time goes", "## 1. Kernels per call",
+                    "## 2. Closed loop on the paper maze", "## 3. Scaling of the compiled search", "## 4. Build"):
+        assert heading in text, heading
+    assert "| car | kernel | C | C batched | lambdify + NumPy | solve_ivp (+ events)" in text
+    assert "(b) reference search on lambdify + NumPy" in text and "(c) reference search on solve_ivp" in text
+    assert "![scaling](bench/scaling.png)" in text and (tmp_path / "bench" / "scaling.png").stat().st_size > 0
+    assert "PASS" in text or "MISS" in text
+    saved = json.loads(js.read_text())
+    assert saved["machine"]["cores"] >= 1 and saved["quick"] is True
+    assert set(saved["closed_loop"]) == {"tracked_car", "wheeled_car"}
+    assert [row["walls"] for row in saved["margins"]][::2] == [20, 100, 1000]
+    assert all(row["grid_equals_brute"] for row in saved["margins"])
+    for name, cl in saved["closed_loop"].items():
+        assert 0.0 <= cl["lambdify"]["agreement"] <= 1.0 and cl["ivp"]["decisions"] >= 1, name
+    assert results["targets"] == saved["targets"]
