@@ -2,18 +2,25 @@
 
 The pipeline, one module a stage: ``model`` (load and validate) -> ``solve`` (SymPy) -> ``emit``
 (C from templates) -> ``build`` (cffi) -> ``kernels`` -> ``search``/``supervisor`` -> ``simulate``
--> ``plot``.
+-> ``plot``. The names below are imported on first use, so the command line starts fast.
 """
+
+import importlib
 
 __version__ = "0.1.0"
 
-from .errors import BuildError, HybridgenError, ModelError, ScenarioError  # noqa: E402
-from .kernels import Environment, Kernels, Trace, compile_model  # noqa: E402
-from .model import Mode, Model, load_model  # noqa: E402
-from .scenario import load_maze, load_scenario  # noqa: E402
-from .simulate import RunRecord, run_scenario  # noqa: E402
-from .supervisor import Decision, Supervisor  # noqa: E402
+_PUBLIC = {
+    "Model": "model", "Mode": "model", "load_model": "model",
+    "Trace": "kernels", "Kernels": "kernels", "Environment": "kernels", "compile_model": "kernels",
+    "Supervisor": "supervisor", "Decision": "supervisor",
+    "RunRecord": "simulate", "run_scenario": "simulate",
+    "load_scenario": "scenario", "load_maze": "scenario",
+    "HybridgenError": "errors", "ModelError": "errors", "ScenarioError": "errors", "BuildError": "errors",
+}
+__all__ = sorted(_PUBLIC) + ["__version__"]
 
-__all__ = ["Model", "Mode", "Trace", "Supervisor", "Decision", "Kernels", "Environment", "RunRecord",
-           "load_model", "compile_model", "load_scenario", "load_maze", "run_scenario",
-           "HybridgenError", "ModelError", "ScenarioError", "BuildError", "__version__"]
+
+def __getattr__(name):
+    if name in _PUBLIC:
+        return getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
+    raise AttributeError(f"module 'hybridgen' has no attribute {name!r}")

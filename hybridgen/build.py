@@ -24,10 +24,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import __version__
-from .emit import TEMPLATE_DIR, emit_model
 from .errors import BuildError
-from .model import load_model
-from .solve import solve_model
+
+TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
+if not TEMPLATE_DIR.is_dir():  # installed without the source tree
+    TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
 
 __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "write_generated"]
 
@@ -96,6 +97,16 @@ def build_key(model_path, extra_flags=()):
     for var in BUILD_ENV:
         h.update(f"\n{var}={os.environ.get(var, '')}".encode())
     return h.hexdigest()
+
+
+def find_cached(model_path):
+    """Give the cache folder of an unchanged, already built model file, or None.
+
+    Only hashes files, so a warm ``hybridgen compile`` needs neither SymPy nor the compiler.
+    """
+    key = build_key(model_path)
+    hits = [d for d in cache_root().glob(f"*-{key[:20]}") if d.is_dir() and any(d.glob("_hg_*.so"))]
+    return hits[0] if len(hits) == 1 else None
 
 
 def write_generated(code, out_dir):
@@ -185,6 +196,8 @@ def build_model(model_or_path, generated_dir=None, progress=None):
     path = Path(model_or_path.path if hasattr(model_or_path, "path") else model_or_path)
     say = progress or (lambda message: None)
     timings = {"solve": 0.0, "emit": 0.0, "compile": 0.0}
+    from .model import load_model  # SymPy: only when the model must be read
+
     model = model_or_path if hasattr(model_or_path, "modes") else load_model(path)
     key = build_key(path)
     root = cache_root()
@@ -212,7 +225,10 @@ def build_model(model_or_path, generated_dir=None, progress=None):
 
 
 def _build_into(model, final, module_name, timings, say):
-    import cffi  # imported here: only a real build needs it
+    import cffi  # imported here: only a real build needs these
+
+    from .emit import emit_model
+    from .solve import solve_model
 
     t0 = time.perf_counter()
     say(f"solving {len(model.modes)} modes of {model.name} with SymPy")

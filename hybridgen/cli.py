@@ -125,10 +125,27 @@ def _say(message):
 
 
 def _compile(args):
+    from .build import find_cached, write_generated
+
+    t0 = time.perf_counter()
+    hit = find_cached(args.model)
+    if hit is not None:  # unchanged: copy the cached sources, no SymPy, no compiler
+        sources = {f.name: f.read_text() for f in sorted((hit / "src").iterdir())}
+        name = next(f[:-2] for f in sources if f.endswith(".c"))
+        write_generated(sources, Path(args.out) / name)
+        print(f"{name}: cached (unchanged) in {time.perf_counter() - t0:.2f} s "
+              "(solve 0.00 s, emit 0.00 s, C compile 0.00 s)")
+        print(f"  C sources: {Path(args.out) / name}/")
+        print(f"  module:    {hit}")
+        notes = hit / "notes.txt"
+        for line in (notes.read_text().splitlines() if notes.is_file() else []):
+            if "numeric" in line:
+                print(f"  note: {line}")
+        return 0
+
     from .kernels import compile_model
     from .model import load_model
 
-    t0 = time.perf_counter()
     model = load_model(args.model)
     kernels = compile_model(model, generated_dir=args.out, progress=_say)
     b = kernels.build

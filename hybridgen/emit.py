@@ -22,9 +22,7 @@ from .model import TIME
 
 __all__ = ["TEMPLATE_DIR", "emit_model", "GeneratedCode", "c_expression", "QUADRATURE_NODES"]
 
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
-if not TEMPLATE_DIR.is_dir():  # installed without the source tree
-    TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+from .build import TEMPLATE_DIR  # noqa: E402  (one definition, shared with the cache key)
 RUNTIME = "hg_runtime.h"
 QUADRATURE_NODES = 8
 MAX_SEGMENTS = 64

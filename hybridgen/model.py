@@ -48,7 +48,7 @@ MAX_SECONDS = 1e6  # the longest dwell the kernels accept (T_LIMIT in the templa
 @functools.lru_cache(maxsize=1)
 def _c_names():
     """_C_NAMES and the macros the templates define under fixed names."""
-    from .emit import TEMPLATE_DIR  # emit imports this module: import it only when needed
+    from .build import TEMPLATE_DIR  # build imports this module lazily: import it only when needed
 
     names = set(_C_NAMES)
     for f in sorted(TEMPLATE_DIR.iterdir()):

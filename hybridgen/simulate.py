@@ -23,6 +23,7 @@ SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
 SEARCH_CLEARANCE_CAP = 0.5  # m
 SENSE_DT = 0.05  # s, how often the sensor looks during a dwell
 STALL_S, STALL_PROGRESS = 3.0, 0.2  # s, m: less progress than this along the cost-to-go is a stall
+STALL_NODES = 50_000  # budget of the widened search (its best trace so far is used)
 
 
 class HookError(ScenarioError):
@@ -232,7 +233,8 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                 # No progress along the cost-to-go for STALL_S: look twice as far ahead (with
                 # coarser dwells, so the trace set stays small) to find the way out.
                 far = Supervisor(kernels, sup.environment, horizon=2 * scenario.horizon,
-                                 t_min=2 * scenario.t_min, t_max=scenario.t_max, t_run=scenario.t_run)
+                                 t_min=2 * scenario.t_min, t_max=scenario.t_max, t_run=scenario.t_run,
+                                 max_nodes=STALL_NODES)
                 wide = far.decide(t, mode, x, forced)
                 if wide.trace is not None:
                     decision = wide

@@ -26,7 +26,7 @@ from .source import read_source
 
 __all__ = ["Sweep", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
-COLUMNS = ["run_id", "scenario", "parameters", "reached", "time_to_goal", "path_length", "collision",
+COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
            "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "blocked_stops",
            "relaxed_decisions", "wall_s"]
 _FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
@@ -41,12 +41,14 @@ class Sweep:
     scenarios: tuple
     grid: dict
     save_runs: bool
+    variants: dict = dataclasses.field(default_factory=dict)
 
     @property
     def runs(self):
         keys = sorted(self.grid)
         combos = list(itertools.product(*[self.grid[k] for k in keys])) if keys else [()]
-        return [(s, dict(zip(keys, c))) for s in self.scenarios for c in combos]
+        variants = list(self.variants.values()) or [{}]
+        return [(s, {**v, **dict(zip(keys, c))}) for s in self.scenarios for v in variants for c in combos]
 
 
 def load_sweep(path):
@@ -57,8 +59,8 @@ def load_sweep(path):
     if not isinstance(data, dict):
         src.fail((), "expected a mapping with 'scenarios' and 'grid'")
     for key in data:
-        if key not in ("scenarios", "grid", "description", "save_runs"):
-            src.fail((key,), f"unknown key {key!r} (allowed: scenarios, grid, description, save_runs)")
+        if key not in ("scenarios", "grid", "variants", "description", "save_runs"):
+            src.fail((key,), f"unknown key {key!r} (allowed: scenarios, grid, variants, description, save_runs)")
     raw = data.get("scenarios")
     if not isinstance(raw, list) or not raw:
         src.fail(("scenarios",), "expected a non-empty list of scenario files")
@@ -67,11 +69,26 @@ def load_sweep(path):
         if not isinstance(item, str) or not (base / item).is_file():
             src.fail(("scenarios", i), f"no such scenario file: {item!r}")
         scenarios.append(str((base / item).resolve()))
-    grid = {}
-    for key, values in (data.get("grid") or {}).items():
+    def check_key(keys, key):
         if key not in _FIELDS and key.split(".")[0] not in _DICTS:
             allowed = ", ".join(sorted(_FIELDS) + [f"{d}.NAME" for d in _DICTS])
-            src.fail(("grid", key), f"unknown override {key!r} (allowed: {allowed})")
+            src.fail(keys, f"unknown override {key!r} (allowed: {allowed})")
+
+    variants = {}
+    raw_variants = data.get("variants") or {}
+    if not isinstance(raw_variants, dict):
+        src.fail(("variants",), "expected a mapping: variant name -> {key.path: value}")
+    for vname, overrides in raw_variants.items():
+        if not isinstance(overrides, dict) or not overrides:
+            src.fail(("variants", vname), "expected a mapping of overrides")
+        for key, value in overrides.items():
+            check_key(("variants", vname, key), key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                src.fail(("variants", vname, key), "expected a finite number")
+        variants[vname] = dict(overrides)
+    grid = {}
+    for key, values in (data.get("grid") or {}).items():
+        check_key(("grid", key), key)
         if isinstance(values, dict) and set(values) == {"range"}:
             lo_hi = values["range"]
             if (not isinstance(lo_hi, list) or len(lo_hi) != 2
@@ -84,7 +101,7 @@ def load_sweep(path):
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 src.fail(("grid", key, j), "expected a finite number")
         grid[key] = values
-    return Sweep(str(path), tuple(scenarios), grid, bool(data.get("save_runs", False)))
+    return Sweep(str(path), tuple(scenarios), grid, bool(data.get("save_runs", False)), variants)
 
 
 def apply_overrides(scenario, overrides):
@@ -113,7 +130,7 @@ def _run_one(task):
     from .scenario import load_scenario
     from .simulate import run_scenario
 
-    scenario_path, overrides, out_dir = task
+    scenario_path, overrides, out_dir, variant = task
     start = time.perf_counter()
     scenario = apply_overrides(load_scenario(scenario_path), overrides)
     kernels = compile_model(scenario.model)
@@ -126,7 +143,7 @@ def _run_one(task):
         xy = np.array([[x[index[model.body.pose[0]]], x[index[model.body.pose[1]]]] for _, _, x in record.samples])
         length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
     return {
-        "run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem,
+        "run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem, "variant": variant,
         "parameters": json.dumps(overrides, sort_keys=True), "reached": summary["reached"],
         "time_to_goal": summary["time_to_goal"], "path_length": round(length, 6),
         "collision": summary["collision"], "min_clearance": summary["min_clearance"],
@@ -160,7 +177,9 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
         rid = run_id(scenario_path, overrides)
         if rid not in done:
             run_dir = str(out / "runs" / rid) if sweep.save_runs else None
-            tasks.append((scenario_path, overrides, run_dir))
+            variant = next((n for n, v in sweep.variants.items()
+                            if all(overrides.get(k) == x for k, x in v.items())), "")
+            tasks.append((scenario_path, overrides, run_dir, variant))
     total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
     new_file = not results.is_file()
     with open(results, "a", newline="") as fh:
@@ -206,10 +225,16 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
 
 
 def _groups(rows):
+    """Group rows by scenario, variant and the overrides other than seeds and the variant's own."""
     groups = {}
     for row in rows:
-        params = {k: v for k, v in json.loads(row["parameters"]).items() if k != "noise.seed"}
-        groups.setdefault((row["scenario"], json.dumps(params, sort_keys=True)), []).append(row)
+        params = json.loads(row["parameters"])
+        variant = row.get("variant") or ""
+        rest = {k: v for k, v in params.items() if k != "noise.seed"}
+        if variant:
+            rest = {k: v for k, v in rest.items() if not k.startswith("parameters.")}
+        label = " ".join(filter(None, [variant, json.dumps(rest, sort_keys=True) if rest else ""]))
+        groups.setdefault((row["scenario"], label or "{}"), []).append(row)
     return groups
 
 

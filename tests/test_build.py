@@ -23,6 +23,7 @@ from hybridgen.build import build_key, build_model
 from hybridgen.cli import main
 from hybridgen.errors import BuildError
 from hybridgen.kernels import Kernels
+from hybridgen.model import load_model
 
 MODEL = model_path("steering_wheel")  # one state, three modes: the quickest example to build
 
@@ -112,7 +113,7 @@ def test_a_build_killed_during_the_c_compile_leaves_the_cache_usable(tmp_path, f
     monkeypatch.setenv("CC", str(cc))  # the same key as the killed build
     result = build_model(MODEL)
     assert not result.cached and result.directory.is_dir()
-    _assert_correct(Kernels(build.load_model(MODEL), result.module, result))
+    _assert_correct(Kernels(load_model(MODEL), result.module, result))
     assert not [p for p in fresh_cache.iterdir() if p.name.startswith(".build-")]  # cleaned up
 
 
@@ -166,7 +167,7 @@ def test_a_changed_template_or_flag_is_never_served_a_stale_module(tmp_path, mon
         m.setattr(build, "MODULE_FLAGS", build.MODULE_FLAGS + ["-DHG_TEST_FLAG=1"])
         flagged = build_model(MODEL)
     assert not flagged.cached and flagged.directory != first.directory
-    _assert_correct(Kernels(build.load_model(MODEL), flagged.module, flagged))
+    _assert_correct(Kernels(load_model(MODEL), flagged.module, flagged))
 
     templates = tmp_path / "templates"
     shutil.copytree(build.TEMPLATE_DIR, templates)
@@ -179,7 +180,7 @@ def test_a_changed_template_or_flag_is_never_served_a_stale_module(tmp_path, mon
     assert not changed.cached and changed.directory not in (first.directory, flagged.directory)
     assert "a changed template" in (changed.directory / "src" / "steering_wheel.c").read_text()
     assert "a changed template" not in (first.directory / "src" / "steering_wheel.c").read_text()
-    _assert_correct(Kernels(build.load_model(MODEL), changed.module, changed))
+    _assert_correct(Kernels(load_model(MODEL), changed.module, changed))
 
     assert build_model(MODEL).directory == first.directory  # and the original is still served
 

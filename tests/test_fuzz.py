@@ -128,8 +128,10 @@ def _absolute_refs(path):
     """A scenario document whose model and maze paths are absolute (it is written elsewhere)."""
     data = yaml.safe_load(path.read_text())
     for key in ("model", "maze"):
-        if key in data:
+        if isinstance(data.get(key), str):
             data[key] = str((path.parent / data[key]).resolve())
+        elif isinstance(data.get(key), dict) and "file" in data[key]:  # {file: ..., cell_size: ...}
+            data[key]["file"] = str((path.parent / data[key]["file"]).resolve())
     return data
 
 
