@@ -105,11 +105,12 @@ class Body:
     unused: list
 
 
-def function_body(outputs, targets, unpack, out="hg_out"):
+def function_body(outputs, targets, unpack, out="hg_out", arrays=("hg_p",)):
     """Print ``targets[i] = outputs[i]`` with common subexpressions eliminated.
 
     ``unpack`` maps each symbol that may appear to the C expression that reads it
-    (e.g. ``x -> hg_x0[0]``); only the symbols used are unpacked.
+    (e.g. ``x -> hg_x0[0]``); only the symbols used are unpacked. ``arrays`` names arrays the
+    function has even when ``unpack`` reads none of them (a model without parameters).
     """
     outputs = [sp.sympify(e) for e in outputs]
     temps, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("hg_c"), optimizations=None,
@@ -130,7 +131,7 @@ def function_body(outputs, targets, unpack, out="hg_out"):
     ops = int(sum(sp.count_ops(e) for _, e in temps) + sum(sp.count_ops(e) for e in reduced))
     lines.append(f"/* outputs ({ops} operations) */")
     lines.extend(f"{target} = {c_expression(e)};" for target, e in zip(targets, reduced))
-    sources = sorted({unpack[s].split("[")[0] for s in unpack})
+    sources = sorted({unpack[s].split("[")[0] for s in unpack} | set(arrays))
     read = {unpack[s].split("[")[0] for s in inputs} | ({"t"} if any(s.name == "t" for s in used) else set())
     unused = [f"(void){name};" for name in sources if name not in read]
     if not targets:
@@ -141,7 +142,7 @@ def function_body(outputs, targets, unpack, out="hg_out"):
 def _margin_body(rows, scalar_exprs, scalar_targets, read_x, params):
     """The body of ``margins_<mode>(hg_x, env, hg_out)``: wall clearances, then scalar margins."""
     read_env_p = {p: f"env->params[{i}]" for i, p in enumerate(params)}
-    scalar = function_body(scalar_exprs, scalar_targets, {**read_x, **read_env_p})
+    scalar = function_body(scalar_exprs, scalar_targets, {**read_x, **read_env_p}, arrays=())
     collision = [f"hg_out[{r['k']}] = body_margin(hg_x, env);" for r in rows if r["collision"]]
     lines = [ln for ln in scalar.lines if not ln.startswith("(void)")]
     voids = []

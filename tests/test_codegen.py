@@ -71,6 +71,37 @@ json.dump(out, sys.stdout)
 """
 
 
+COAST = """
+name: coast
+states: {v: {unit: m/s}}
+inputs: {a: {unit: m/s^2}}
+plant: {v: a}
+clock: {t_min: 0.1, t_max: 1}
+modes:
+  - {name: brake, inputs: {a: -1}, invariants: ["v >= 0"]}
+  - {name: idle, inputs: {a: 0}}
+safe_mode: idle
+transitions: [{from: "*", to: "*"}]
+cost: v**2
+"""
+
+
+def test_a_model_without_parameters_compiles_strictly(tmp_path):
+    """No parameters: the parameter array is still an argument, and must not trip -Wunused."""
+    from hybridgen.emit import emit_model
+    from hybridgen.model import load_model
+    from hybridgen.solve import solve_model
+
+    (tmp_path / "coast.yaml").write_text(COAST)
+    files = emit_model(solve_model(load_model(tmp_path / "coast.yaml"))).files
+    for fname, text in files.items():
+        (tmp_path / fname).write_text(text)
+    assert "#define COAST_N_PARAMS 0" in files["coast.h"]
+    out = subprocess.run([_compiler(), *GCC_FLAGS, "-c", "coast.c", "-o", "coast.o"], cwd=tmp_path,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+
+
 def test_emission_is_deterministic_across_hash_seeds():
     """Two fresh interpreters with different PYTHONHASHSEED emit byte-identical files."""
     paths = json.dumps({n: str(model_path(n)) for n in MODEL_NAMES})
