@@ -10,8 +10,9 @@ from .errors import HybridgenError
 __all__ = ["Kernels", "Environment", "KernelError", "Trace", "compile_model"]
 
 DEFAULT_CLEARANCE_CAP = 2.0  # m
-GRID_MIN_WALLS = 24
+GRID_MIN_WALLS = 64  # below this a brute-force scan beats the grid's cell walk (BENCHMARKS.md, section 3)
 GRID_CELL = 0.5  # m
+GRID_MAX_CELLS, GRID_MAX_ITEMS = 1 << 20, 1 << 22  # bounds on the grid's size (4 and 16 MB of offsets and items)
 
 
 class KernelError(HybridgenError):
@@ -72,11 +73,11 @@ class Environment:
         c.cell_start = ffi.NULL
         c.cell_walls = ffi.NULL
         if use_grid and len(self.walls):
-            start, items, nx, ny, x0, y0 = _grid(self.walls, GRID_CELL)
+            start, items, nx, ny, x0, y0, cell = _grid(self.walls, GRID_CELL)
             self._keep += [start, items]
             c.cell_start = ffi.cast("int *", ffi.from_buffer(start))
             c.cell_walls = ffi.cast("int *", ffi.from_buffer(items))
-            c.grid_nx, c.grid_ny, c.grid_x0, c.grid_y0, c.grid_cell = nx, ny, x0, y0, GRID_CELL
+            c.grid_nx, c.grid_ny, c.grid_x0, c.grid_y0, c.grid_cell = nx, ny, x0, y0, cell
         c.field = ffi.NULL
         if field is not None:
             values, (fx0, fy0), step = field
@@ -92,11 +93,23 @@ class Environment:
 
 
 def _grid(walls, cell):
-    """Bucket walls into square cells: every cell a wall's bounding box touches lists it."""
+    """Bucket walls into square cells: every cell a wall's bounding box touches lists it.
+
+    Cells are ``cell`` m wide, or wider where the walls' extent would need more than
+    GRID_MAX_CELLS of them, or where long walls would be listed more than GRID_MAX_ITEMS times
+    (a sparse maze kilometres wide must not cost gigabytes). Gives (offsets, items, nx, ny, x0,
+    y0, cell).
+    """
     lo = np.minimum(walls[:, :2], walls[:, 2:]).min(axis=0)
     hi = np.maximum(walls[:, :2], walls[:, 2:]).max(axis=0)
-    nx = max(1, int(math.floor((hi[0] - lo[0]) / cell)) + 1)
-    ny = max(1, int(math.floor((hi[1] - lo[1]) / cell)) + 1)
+    span = np.abs(walls[:, 2:] - walls[:, :2])
+    while True:
+        nx = max(1, int(math.floor((hi[0] - lo[0]) / cell)) + 1)
+        ny = max(1, int(math.floor((hi[1] - lo[1]) / cell)) + 1)
+        listed = float(np.sum((span[:, 0] // cell + 2) * (span[:, 1] // cell + 2)))  # an upper bound
+        if nx * ny <= GRID_MAX_CELLS and listed <= GRID_MAX_ITEMS:
+            break
+        cell *= 2.0
     buckets = [[] for _ in range(nx * ny)]
     for i, (x1, y1, x2, y2) in enumerate(walls):
         ix0 = int((min(x1, x2) - lo[0]) // cell)
@@ -109,7 +122,7 @@ def _grid(walls, cell):
     start = np.zeros(nx * ny + 1, dtype=np.intc)
     start[1:] = np.cumsum([len(b) for b in buckets])
     items = np.array([i for b in buckets for i in b] or [0], dtype=np.intc)
-    return start, items, nx, ny, float(lo[0]), float(lo[1])
+    return start, items, nx, ny, float(lo[0]), float(lo[1]), cell
 
 
 class Kernels:

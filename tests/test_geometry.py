@@ -189,6 +189,25 @@ def test_grid_is_identical_to_brute_force(kernels):
     assert (k.margins("stop", poses, walls) == mb).all()
 
 
+def test_grid_of_a_sparse_maze_kilometres_wide_stays_small_and_exact(kernels):
+    """Walls 100 km apart and one long diagonal: the grid coarsens instead of taking gigabytes."""
+    from hybridgen.kernels import GRID_MAX_CELLS, GRID_MAX_ITEMS
+
+    k = kernels("tracked_car")
+    rng = np.random.default_rng(5)
+    near = rng.uniform(-3, 3, (200, 2))
+    far = rng.uniform(1e5 - 3, 1e5 + 3, (200, 2))
+    walls = np.vstack([np.c_[p, p + rng.normal(size=(200, 2)) * 0.5] for p in (near, far)]
+                      + [[[0.0, 0.0, 1e5, 1e5]]])
+    grid = k.environment(walls, grid=True)
+    assert grid.c.grid_nx * grid.c.grid_ny <= GRID_MAX_CELLS
+    assert grid.c.cell_start[grid.c.grid_nx * grid.c.grid_ny] <= GRID_MAX_ITEMS
+    poses = np.c_[rng.uniform(-4, 4, (300, 2)), rng.uniform(-math.pi, math.pi, 300)]
+    for offset in (0.0, 1e5):
+        at = poses + [offset, offset, 0.0]
+        assert (k.margins("stop", at, grid) == k.margins("stop", at, k.environment(walls, grid=False))).all()
+
+
 FAR_POSE_SCRIPT = r"""
 import os, sys
 sys.path.insert(0, {root!r})
