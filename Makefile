@@ -12,7 +12,8 @@ help:
 	@echo "make demo     create .venv, install, compile the example models, run the paper's maze"
 	@echo "make test     run the test suite"
 	@echo "make sanitize the C kernel suite under ASan + UBSan for every example model, and cppcheck"
-	@echo "make figures  refresh the README figures under docs/ from a demo run"
+	@echo "make figures  refresh the README figures under docs/ (demo runs, exploration, sweeps; ~10 min)"
+	@echo "make bench    measure speed and exploration, write BENCHMARKS.md (~30 min)"
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +40,18 @@ figures: demo
 	cp runs/paper_tracked/controls.png docs/paper_tracked_controls.png
 	cp runs/paper_wheeled/maze.png docs/paper_wheeled_maze.png
 	cp runs/paper_wheeled/controls.png docs/paper_wheeled_controls.png
+	$(HG) run examples/scenarios/steering_wheel.yaml --out runs/steering_wheel
+	cp runs/steering_wheel/controls.png docs/steering_wheel_controls.png
+	@if [ -d ../shared/mazes/micromouse ]; then \
+		$(HG) run examples/scenarios/micromouse/aamc15_wheeled.yaml --out runs/mm_aamc15_wheeled && \
+		cp runs/mm_aamc15_wheeled/maze.png docs/explore_aamc15_wheeled.png; \
+	else echo "../shared/mazes/micromouse is not next to this repository: docs/explore_aamc15_wheeled.png kept"; fi
+	$(HG) run examples/scenarios/explore_blind_alley_wheeled.yaml --out runs/blind_alley_wheeled
+	cp runs/blind_alley_wheeled/maze.png docs/explore_blind_alley_wheeled.png
+	$(HG) sweep examples/sweeps/micromouse.yaml --out runs/micromouse --workers 2
+	cp runs/micromouse/summary.png docs/explore_sweep.png
+	$(HG) sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2
+	cp runs/noisy/summary.png docs/noisy_summary.png
 
 test: venv
 	$(PY) -m pytest -q tests

@@ -11,7 +11,9 @@ Measures, in one run on one machine, the four parts of issue 4 and writes ``BENC
    :class:`~hybridgen.predictors.IvpPredictor`, replayed on the decision states of (a);
 3. scaling of the compiled search with the horizon, ``t_min`` and the number of walls, with the
    branch and bound on and off;
-4. ``hybridgen compile`` cold (empty cache) and warm per example model.
+4. ``hybridgen compile`` cold (empty cache) and warm per example model;
+5. exploration of unseen mazes, the paper's cost against the exploration cost: the sweep
+   ``examples/sweeps/explore.yaml`` (issue 6), its table and figure under ``bench/explore``.
 
 Times are ``time.perf_counter`` medians over repeats (p99 where stated). Speed is reported,
 never asserted.
@@ -33,12 +35,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kernels import DEFAULT_CLEARANCE_CAP, compile_model
+from .kernels import DEFAULT_CLEARANCE_CAP, GRID_MIN_WALLS, compile_model
 from .model import load_model
 from .predictors import IvpPredictor, LambdifyPredictor, WallGeometry
 from .scenario import load_scenario
 from .search import reference_search
-from .simulate import SEARCH_CLEARANCE_CAP, run_scenario
+from .simulate import SEARCH_CLEARANCE_CAP, STALL_NODES, STALL_S, run_scenario
 from .solve import solve_model
 
 __all__ = ["run_benchmarks", "Settings", "FULL", "QUICK"]
@@ -67,13 +69,19 @@ class Settings:
     bound_states: int      # states of the bound on/off comparison
     max_nodes: int         # node budget of the unpruned search
     build_models: tuple    # example models of the build benchmark
+    explore_shared: bool   # include the micromouse mazes of ../shared in the exploration sweep
+    explore_horizons: tuple
+    explore_time_limit: float  # s simulated; 0 keeps the sweep file's
 
 
 FULL = Settings(states=40, repeats=15, slow_repeats=3, poses=500, runs=10, replay=20, scaling_states=6,
                 scaling_repeats=3, bound_states=3, max_nodes=50_000,
-                build_models=("tracked_car", "wheeled_car", "steering_wheel", "two_tanks"))
+                build_models=("tracked_car", "wheeled_car", "steering_wheel", "two_tanks"),
+                explore_shared=True, explore_horizons=(1.0, 1.5), explore_time_limit=0)
 QUICK = Settings(states=8, repeats=3, slow_repeats=1, poses=100, runs=2, replay=2, scaling_states=1,
-                 scaling_repeats=1, bound_states=1, max_nodes=3_000, build_models=("tracked_car",))
+                 scaling_repeats=1, bound_states=1, max_nodes=3_000, build_models=("tracked_car",),
+                 explore_shared=False, explore_horizons=(1.0,), explore_time_limit=60)
+EXPLORE_SWEEP = "examples/sweeps/explore.yaml"
 
 
 def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=False, progress=None):
@@ -114,6 +122,8 @@ def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=
     say("build: hybridgen compile cold and warm")
     results["build"] = _bench_build(settings)
     results["start_up"] = _start_up()
+    say("exploration: the paper's cost against the exploration cost on unseen mazes (a sweep)")
+    results["explore"] = _bench_explore(settings, Path(out_json).parent / "explore")
     results["targets"] = _targets(results)
     results["profile"] = _profile(results)
     results["duration_s"] = time.perf_counter() - started
@@ -125,7 +135,7 @@ def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=
     results["plot"] = str(plot)
     out_json.write_text(json.dumps(results, indent=2) + "\n")
     out_md.parent.mkdir(parents=True, exist_ok=True)
-    out_md.write_text(_markdown(results, os.path.relpath(plot, out_md.parent)))
+    out_md.write_text(_markdown(results, out_md.parent))
     return results
 
 
@@ -441,7 +451,7 @@ def _bench_scaling(car, record, s):
     for n_walls in (len(car.walls),) + tuple(n for n in WALL_COUNTS if n > len(car.walls)):
         walls = np.vstack([car.walls, _far_clutter(n_walls - len(car.walls), rng)])
         row = {"walls": n_walls}
-        for label, grid in (("grid", None), ("brute", False)):
+        for label, grid in (("grid", True), ("brute", False)):
             env = k.environment(walls, sc.parameters, safety=sc.safety, grid=grid)
             lat, traces = _search_latencies(k, env, states, s.scaling_repeats, **car.search_opts)
             row[label] = _stats(lat)
@@ -559,6 +569,37 @@ def _bench_build(s):
     return rows
 
 
+def _bench_explore(s, out):
+    """Run the exploration sweep afresh into ``out``; give its rows, what was left out and the figure."""
+    import shutil
+
+    from .errors import ScenarioError
+    from .sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(ROOT / EXPLORE_SWEEP)
+    kept, left_out = [], []
+    shared = [p for p in sweep.scenarios if Path(p).parent.name == "micromouse"]
+    if shared and not s.explore_shared:
+        left_out.append(f"the {len(shared)} micromouse scenarios (a quick run)")
+    for path in sweep.scenarios:
+        if path in shared and not s.explore_shared:
+            continue
+        try:
+            load_scenario(path)
+            kept.append(path)
+        except ScenarioError as exc:  # e.g. ../shared/mazes is not next to the repository
+            left_out.append(f"{Path(path).stem}: {exc}")
+    grid = {**sweep.grid, "controller.horizon": list(s.explore_horizons)}
+    if s.explore_time_limit:
+        grid["limits.time"] = [s.explore_time_limit]
+    sweep = dataclasses.replace(sweep, scenarios=tuple(kept), grid=grid)
+    shutil.rmtree(out, ignore_errors=True)  # a benchmark measures afresh: no resumed rows
+    started = time.perf_counter()
+    rows = run_sweep(sweep, out, workers=2, progress=False)
+    return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2,
+            "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png")}
+
+
 # ---------------------------------------------------------------------------------------------
 # targets and profile
 
@@ -634,7 +675,9 @@ def _table(header, rows):
     return "\n".join(lines) + "\n"
 
 
-def _markdown(r, plot):
+def _markdown(r, md_dir):
+    """The report; figure links are relative to ``md_dir``, the folder of BENCHMARKS.md."""
+    plot = os.path.relpath(r["plot"], md_dir)
     m, s = r["machine"], r["settings"]
     md = [f"# Benchmarks\n\nGenerated by `{r['command']}` (`make bench`) on {r['date']} in "
           f"{r['duration_s']:.0f} s; raw numbers in `bench/results.json`. Times are `time.perf_counter` "
@@ -757,8 +800,8 @@ def _markdown(r, plot):
     md.append("\nAgainst the number of walls (H = 1 s, t_min = 0.1 s): the paper maze's own walls (it has "
               f"{sc_any['walls'][0]['walls']}, "
               "so the smallest point is the maze itself rather than 20) plus random clutter far away "
-              "(x in [20, 40] m), which changes no trace; `grid` is the default environment (a grid index "
-              "from 24 walls), `brute` forces `grid=False`.\n")
+              "(x in [20, 40] m), which changes no trace; `grid` forces the uniform grid index, `brute` the "
+              f"scan of every wall; an `Environment` uses the grid from {GRID_MIN_WALLS} walls on.\n")
     rows = []
     for name, res in r["scaling"].items():
         for row in res["walls"]:
@@ -807,4 +850,51 @@ def _markdown(r, plot):
     md.append(f"\nStart-up a warm compile pays before its own work (fresh processes, median of 3): interpreter "
               f"{up['interpreter']:.2f} s, `import sympy` {up['import sympy']:.2f} s, `import hybridgen` (the CLI "
               f"and everything `hybridgen/__init__.py` imports, SymPy included) {up['import hybridgen']:.2f} s.\n")
+    md.extend(_explore_markdown(r["explore"], os.path.relpath(r["explore"]["figure"], md_dir)))
     return "\n".join(md)
+
+
+def _explore_markdown(e, figure):
+    """Section 5: per maze and car, the paper's cost against the exploration cost."""
+    rows, by_cost = [], {}
+    groups = {}
+    for row in e["rows"]:
+        scenario = row["scenario"].removeprefix("explore_")
+        maze, car = scenario.rsplit("_", 1)
+        groups.setdefault((maze, car, row["variant"]), []).append(row)
+        by_cost.setdefault(row["variant"], []).append(row)
+
+    def cells(group):
+        reached = [g for g in group if g["reached"] == "True"]
+        times = [float(g["time_to_goal"]) for g in reached]
+        return (f"{len(reached)}/{len(group)}", f"{np.median(times):.1f}" if times else "-",
+                f"{np.median([float(g['latency_median_ms']) for g in group]):.2f}",
+                sum(g["collision"] == "True" for g in group),
+                f"{min(float(g['min_clearance']) for g in group):.3f}")
+
+    for (maze, car, cost), group in sorted(groups.items()):
+        rows.append((maze, car, cost, *cells(group)))
+    md = ["\n## 5. Exploration of unseen mazes: the paper's cost against the exploration cost\n",
+          f"`hybridgen sweep {e['sweep']}` run afresh by the benchmark ({len(e['rows'])} runs on "
+          f"{e['workers']} local workers, {e['wall_s']:.0f} s wall time; latencies are measured with both "
+          "cores busy). Every run senses walls within 2.5 m in line of sight and keeps a memory of them; "
+          "*paper* minimises the squared distance to the goal (the paper's cost), *explore* the squared "
+          "cost-to-go over the walls seen so far (unknown space open). Each row pools the horizons "
+          "H = " + ", ".join(f"{h:g}" for h in sorted({json.loads(g['parameters'])['controller.horizon']
+                                                      for g in e['rows']})) + " s; "
+          "a run that has not arrived within " + " or ".join(sorted({f"{json.loads(g['parameters'])['limits.time']:g}"
+                                                                     for g in e["rows"]})) +
+          " s of simulated time counts as not reached. Micromouse cells are 1.5 m. A run that makes no "
+          f"progress for {STALL_S:g} s searches once with twice the horizon (up to {STALL_NODES:,} nodes), "
+          "which is why the stalling paper cost has the higher latencies.\n"]
+    if e["left_out"]:
+        md.append("Left out: " + "; ".join(e["left_out"]) + ".\n")
+    md.append(_table(["maze", "car", "cost", "reached", "median time to goal (s)", "median latency (ms)",
+                      "collisions", "smallest clearance (m)"], rows))
+    md.append("\nAll mazes together:\n")
+    md.append(_table(["cost", "runs", "success rate", "median time to goal (s)", "median latency (ms)",
+                      "collisions"], [
+        (cost, len(group), f"{100 * np.mean([g['reached'] == 'True' for g in group]):.0f}%",
+         *[c for k, c in enumerate(cells(group)) if k in (1, 2, 3)]) for cost, group in sorted(by_cost.items())]))
+    md.append(f"\n![exploration sweep]({figure})\n")
+    return md

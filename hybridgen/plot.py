@@ -1,6 +1,7 @@
 """Figures of a run: the maze with the path and the car (Figures 2/3), controls and heading (Figure 4)."""
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -33,16 +34,39 @@ def _forced_times(run_dir):
         return [float(r["time"]) for r in csv.DictReader(fh) if r.get("forced") == "1" and r["from_mode"] != r["to_mode"]]
 
 
+def _walls_seen(run_dir):
+    """The indices of the walls the car sensed (summary.json of an exploring run), else None."""
+    path = Path(run_dir) / "summary.json"
+    try:
+        seen = json.loads(path.read_text()).get("walls_seen")
+    except (OSError, ValueError):
+        return None
+    return set(seen) if isinstance(seen, list) else None
+
+
 def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
-    """Write maze.png (when the model has a body) and controls.png into ``out_dir`` (default: run_dir)."""
+    """Write maze.png (when the model has a body) and controls.png into ``out_dir`` (default: run_dir).
+
+    In a run that sensed its walls, walls the car never saw are drawn dashed in grey.
+    """
     out_dir = Path(out_dir or run_dir)
     names, t, modes, x = read_trajectory(run_dir)
     index = {n: i for i, n in enumerate(names)}
     written = []
     if model.body is not None and maze is not None:
-        fig, ax = plt.subplots(figsize=(9, 5))
-        for x1, y1, x2, y2 in maze.walls:
-            ax.plot([x1, x2], [y1, y2], color="black", lw=2.5, solid_capstyle="round")
+        walls = np.asarray(maze.walls, dtype=float).reshape(-1, 4)
+        span_x = np.ptp(walls[:, [0, 2]]) if len(walls) else 1.0
+        span_y = np.ptp(walls[:, [1, 3]]) if len(walls) else 1.0
+        square = span_x <= 1.4 * span_y  # a square maze gets its legend outside, on the right
+        fig, ax = plt.subplots(figsize=(10, 8) if square else (9, 5))
+        seen = _walls_seen(run_dir)
+        unseen_label = "wall never seen"
+        for k, (x1, y1, x2, y2) in enumerate(walls):
+            if seen is None or k in seen:
+                ax.plot([x1, x2], [y1, y2], color="black", lw=2.5, solid_capstyle="round")
+            else:
+                ax.plot([x1, x2], [y1, y2], color="0.7", lw=1.5, ls="--", label=unseen_label)
+                unseen_label = None
         px, py, th = (index[n] for n in model.body.pose)
         ax.plot(x[:, px], x[:, py], color="tab:blue", lw=1.5, label="path (rear axle)")
         step = max(1, int(round(0.5 / max(np.median(np.diff(t)) if len(t) > 1 else 0.01, 1e-3))))
@@ -59,7 +83,7 @@ def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_title(f"{model.name}: path through the maze (car outline every 0.5 s)")
-        ax.legend(loc="upper left", fontsize=8)
+        ax.legend(loc="upper left", fontsize=8, **({"bbox_to_anchor": (1.01, 1)} if square else {}))
         fig.tight_layout()
         fig.savefig(out_dir / "maze.png", dpi=110)
         plt.close(fig)

@@ -6,6 +6,7 @@ import math
 import os
 import sys
 import time
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -131,6 +132,24 @@ def _goal_distance(scenario, names, x):
     return math.sqrt(sum((x[names[k]] - v) ** 2 for k, v in scenario.goal.items()))
 
 
+def _without_idling(sup, mode, x, decision):
+    """``decision`` of a stall search, its idle start dropped.
+
+    When the least-cost trace begins by waiting in a mode that does not move (a stopped car
+    turning its wheels waits as cheaply now as later), the receding horizon would put the move
+    off at every decision; search again with the trace's next mode as the first move.
+    """
+    trace = decision.trace
+    if trace is None or len(trace.modes) < 2 or trace.modes[0] != mode or decision.forced:
+        return decision
+    if not np.allclose(sup.kernels.flow(mode, x, trace.dwells[0], sup.environment), x, rtol=0.0, atol=1e-12):
+        return decision
+    move = sup.decide(decision.time, mode, x, forced=trace.modes[1])
+    if move.trace is None:
+        return decision
+    return dataclasses.replace(move, forced=False, latency_ms=decision.latency_ms + move.latency_ms)
+
+
 def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None):
     """Run the closed loop of ``scenario`` with compiled ``kernels``.
 
@@ -174,7 +193,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                           t_max=scenario.t_max, t_run=scenario.t_run, reference=reference)
 
     sup = supervisor()
-    probe = kernels.environment(walls, params, safety=0.0)
+    probe = kernels.environment(walls, params, safety=0.0)  # true clearance, without the safety margin
     progress_log = []  # (t, cost-to-go at the pose) while exploring
 
     def stalled(now, state):
@@ -184,7 +203,8 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         while progress_log and progress_log[0][0] < now - STALL_S:
             progress_log.pop(0)
         return (progress_log[-1][0] - progress_log[0][0] >= 0.9 * STALL_S
-                and min(v for _, v in progress_log) > progress_log[0][1] - STALL_PROGRESS)  # true clearance, without the safety margin
+                and min(v for _, v in progress_log) > progress_log[0][1] - STALL_PROGRESS)
+
     x = np.array([scenario.start[s.name] for s in model.states], dtype=float)
     mode = scenario.start_mode
     forced = None
@@ -235,7 +255,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                 far = Supervisor(kernels, sup.environment, horizon=2 * scenario.horizon,
                                  t_min=2 * scenario.t_min, t_max=scenario.t_max, t_run=scenario.t_run,
                                  max_nodes=STALL_NODES)
-                wide = far.decide(t, mode, x, forced)
+                wide = _without_idling(far, mode, x, far.decide(t, mode, x, forced))
                 if wide.trace is not None:
                     decision = wide
             if decision.trace is None and safety > 0 and model.has_collision and walls is not None:

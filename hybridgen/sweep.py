@@ -168,6 +168,10 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
     scheduler : str or dask.distributed.Client, optional
         A Dask scheduler address (``tcp://host:8786``) or a Client; else local processes.
     """
+    from .scenario import load_scenario
+
+    for path in sweep.scenarios:  # a bad scenario or maze fails here, before anything is written
+        load_scenario(path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     results = out / "results.csv"
@@ -256,8 +260,25 @@ def summary_table(rows):
     return "\n".join(lines) + "\n"
 
 
+_ALIASES = {"controller.horizon": "H", "controller.t_min": "t_min", "controller.t_max": "t_max",
+            "controller.t_run": "t_run", "limits.time": "limit"}
+
+
+def _short_labels(groups):
+    """Figure labels: the scenario, the variant and the overrides that differ between groups."""
+    settings = []
+    for (scenario, _), group in groups:
+        params = {k: v for k, v in json.loads(group[0]["parameters"]).items() if k != "noise.seed"}
+        settings.append((scenario, group[0].get("variant") or "", params))
+    varying = sorted({k for _, _, p in settings for k in p
+                      if len({json.dumps(q.get(k)) for _, _, q in settings}) > 1})
+    return [" ".join(filter(None, [scenario, variant] + [f"{_ALIASES.get(k, k)}={p[k]}" for k in varying
+                                                          if k in p and not (variant and k.startswith("parameters."))]))
+            for scenario, variant, p in settings]
+
+
 def write_summary(rows, out):
-    """Write summary.md (the table) and summary.png (success and latency per group)."""
+    """Write summary.md (the table) and summary.png (success, time to goal and latency per group)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -268,20 +289,26 @@ def write_summary(rows, out):
     groups = sorted(_groups(rows).items())
     if not groups:
         return
-    labels = [f"{s}\n{p if p != '{}' else ''}" for (s, p), _ in groups]
+    labels = _short_labels(groups)
     success = [np.mean([r["reached"] == "True" for r in g]) for _, g in groups]
+    times = [np.median(t) if (t := [float(r["time_to_goal"]) for r in g if r["reached"] == "True"]) else np.nan
+             for _, g in groups]
     latency = [np.median([float(r["latency_median_ms"]) for r in g]) for _, g in groups]
-    fig, axes = plt.subplots(1, 2, figsize=(max(8, 0.9 * len(groups) + 4), 4.5))
-    axes[0].barh(range(len(groups)), success, color="tab:green")
+    fig, axes = plt.subplots(1, 3, figsize=(13, max(3.0, 0.22 * len(groups) + 1.5)), sharey=True)
+    y = np.arange(len(groups))
+    axes[0].barh(y, success, color="tab:green")
     axes[0].set_xlim(0, 1)
     axes[0].set_xlabel("share of runs reaching the goal")
-    axes[1].barh(range(len(groups)), latency, color="tab:blue")
-    axes[1].set_xlabel("median decision latency (ms)")
-    for ax in axes:
-        ax.set_yticks(range(len(groups)))
-        ax.set_yticklabels(labels, fontsize=7)
-        ax.invert_yaxis()
-    axes[1].set_yticklabels([])
+    axes[1].barh(y, times, color="tab:purple")
+    for k in np.nonzero(np.isnan(times))[0]:  # no run of the group arrived
+        axes[1].text(0, k, " not reached", va="center", fontsize=7, color="tab:red")
+    axes[1].set_xlabel("median time to goal (s, runs that arrived)")
+    axes[2].barh(y, latency, color="tab:blue")
+    axes[2].set_xscale("log")
+    axes[2].set_xlabel("median decision latency (ms)")
+    axes[0].set_yticks(y)
+    axes[0].set_yticklabels(labels, fontsize=7)
+    axes[0].invert_yaxis()
     fig.suptitle(f"sweep: {len(rows)} runs")
     fig.tight_layout()
     fig.savefig(out / "summary.png", dpi=110)

@@ -16,6 +16,8 @@ if str(ROOT) not in sys.path:  # run from anywhere, installed or not
 
 MODELS_DIR = ROOT / "examples" / "models"
 MODEL_NAMES = ("tracked_car", "wheeled_car", "steering_wheel", "two_tanks")
+# the real micromouse files of ../shared, next to the repository (tests that need them skip without)
+MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
 
 
 def model_path(name):

@@ -5,6 +5,8 @@ Nothing here calls hybridgen's solver, emitter or C code. The right-hand side is
 Shapely polygon built from the model's body dimensions.
 """
 
+import csv
+
 import numpy as np
 import shapely
 import sympy as sp
@@ -57,6 +59,18 @@ def wall_geometry(walls):
     walls = np.atleast_2d(np.asarray(walls, dtype=float))
     lines = [shapely.LineString([(w[0], w[1]), (w[2], w[3])]) for w in walls]
     return lines[0] if len(lines) == 1 else shapely.MultiLineString(lines)
+
+
+def trajectory_clearance(model, walls, trajectory):
+    """The smallest Shapely distance (m) from the body at every row of ``trajectory`` (a
+    trajectory.csv path, or its rows as dicts) to ``walls`` (n x 4); 0 where any pose touches one."""
+    if not isinstance(trajectory, list):
+        with open(trajectory, newline="") as fh:
+            trajectory = list(csv.DictReader(fh))
+    poses = np.array([[float(r[n]) for n in model.body.pose] for r in trajectory])
+    lines = shapely.linestrings(np.asarray(walls, dtype=float).reshape(-1, 2, 2))
+    _, distance = shapely.STRtree(lines).query_nearest(body_polygons(model.body, poses), return_distance=True)
+    return float(distance.min())
 
 
 def pose_columns(model):

@@ -10,7 +10,8 @@ def test_quick_benchmark_writes_the_report(tmp_path):
     results = run_benchmarks(out_md=md, out_json=js, quick=True)
     text = md.read_text()
     for heading in ("## Targets of issue 4", "## Where the time goes", "## 1. Kernels per call",
-                    "## 2. Closed loop on the paper maze", "## 3. Scaling of the compiled search", "## 4. Build"):
+                    "## 2. Closed loop on the paper maze", "## 3. Scaling of the compiled search", "## 4. Build",
+                    "## 5. Exploration of unseen mazes"):
         assert heading in text, heading
     assert "| car | kernel | C | C batched | lambdify + NumPy | solve_ivp (+ events)" in text
     assert "(b) reference search on lambdify + NumPy" in text and "(c) reference search on solve_ivp" in text
@@ -24,3 +25,8 @@ def test_quick_benchmark_writes_the_report(tmp_path):
     for name, cl in saved["closed_loop"].items():
         assert 0.0 <= cl["lambdify"]["agreement"] <= 1.0 and cl["ivp"]["decisions"] >= 1, name
     assert results["targets"] == saved["targets"]
+    explore = saved["explore"]
+    assert {r["variant"] for r in explore["rows"]} == {"paper", "explore"}
+    assert all(r["collision"] == "False" for r in explore["rows"])
+    assert "![exploration sweep](bench/explore/summary.png)" in text
+    assert (tmp_path / "bench" / "explore" / "summary.png").stat().st_size > 0

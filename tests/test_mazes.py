@@ -6,7 +6,6 @@ text in this file (token positions by string search), not against the loader's o
 """
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,7 @@ from hybridgen.mazes import (KINDS, load_maze_file, load_shapes, parse_micromous
                              read_micromouse)
 from hybridgen.scenario import load_maze
 
-ROOT = Path(__file__).resolve().parent.parent
-MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
+from conftest import MM_DIR, ROOT
 MM_FILES = ("50.txt", "AAMC15Maze.txt", "test-zigzag-a.txt", "training-8x8-test1.txt")
 C = 0.18
 

@@ -11,26 +11,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import shapely
-from shapely.geometry import LineString
 
 from hybridgen.cli import main
 from hybridgen.scenario import load_scenario
 from hybridgen.sweep import load_sweep, run_sweep
 
 from conftest import ROOT
+from hg_reference import trajectory_clearance
 
 DATA = ROOT / "tests" / "data"
-
-
-def _body_polygons(model, rows):
-    index = [model.body.pose[0], model.body.pose[1], model.body.pose[2]]
-    pose = np.array([[float(r[n]) for n in index] for r in rows])
-    corners = np.array(model.body.corners)
-    c, s = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
-    xs = pose[:, :1] + c * corners[:, 0] - s * corners[:, 1]
-    ys = pose[:, 1:2] + s * corners[:, 0] + c * corners[:, 1]
-    return shapely.polygons(np.stack([xs, ys], axis=-1))
 
 
 def test_fifty_noisy_runs_per_car_and_maze_never_collide(tmp_path, hybridgen_cache):
@@ -41,11 +30,7 @@ def test_fifty_noisy_runs_per_car_and_maze_never_collide(tmp_path, hybridgen_cac
     for row in rows:
         folder = tmp_path / "runs" / row["run_id"]
         scenario = load_scenario(next(p for p in sweep.scenarios if Path(p).stem == row["scenario"]))
-        with open(folder / "trajectory.csv", newline="") as fh:
-            samples = list(csv.DictReader(fh))
-        bodies = _body_polygons(scenario.model, samples)
-        walls = shapely.linestrings([[(w[0], w[1]), (w[2], w[3])] for w in scenario.maze.walls])
-        clearance = shapely.distance(bodies[:, None], walls[None, :]).min()
+        clearance = trajectory_clearance(scenario.model, scenario.maze.walls, folder / "trajectory.csv")
         assert clearance > 0, f"{row['scenario']} {row['parameters']}: body touches a wall"
         assert row["collision"] == "False"
         by_scenario.setdefault(row["scenario"], []).append(row["reached"] == "True")

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Polygon
 
 from hybridgen.cli import main
 from hybridgen.scenario import load_scenario
 
 from conftest import ROOT
+from hg_reference import trajectory_clearance
 
 SCENARIOS = ROOT / "examples" / "scenarios"
 MAZE_RUNS = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
@@ -21,12 +21,6 @@ MAZE_RUNS = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled
 def _rows(path):
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
-
-
-def _body(model, row):
-    x, y, th = (float(row[n]) for n in model.body.pose)
-    c, s = math.cos(th), math.sin(th)
-    return Polygon([(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in model.body.corners])
 
 
 @pytest.fixture(scope="module")
@@ -45,11 +39,10 @@ def test_car_reaches_goal_without_touching_a_wall(runs, name):
     summary = json.loads((folder / "summary.json").read_text())
     assert status == 0 and summary["reached"] and summary["collision"] is False
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
-    walls = [LineString([(w[0], w[1]), (w[2], w[3])]) for w in scenario.maze.walls]
     rows = _rows(folder / "trajectory.csv")
     times = np.array([float(r["t"]) for r in rows])
     assert np.all(np.diff(times) <= 0.01 + 1e-9)
-    clearance = min(_body(scenario.model, r).distance(w) for r in rows for w in walls)
+    clearance = trajectory_clearance(scenario.model, scenario.maze.walls, rows)
     assert clearance > 0.0
     assert summary["min_clearance"] == pytest.approx(min(clearance, 2.0), abs=1e-9)
     last = rows[-1]

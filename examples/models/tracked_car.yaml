@@ -51,5 +51,7 @@ transitions:                  # delta; self transitions are implicit
   - {from: stop, to: "*"}
 
 # running cost g(x, u): the paper's squared distance to the goal; exploring scenarios set w_goal = 0
-# and w_path = 1 to follow cost_to_go(x, y), the run-time shortest-path distance over the walls seen.
-cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y)**2
+# and w_path = 1 to follow cost_to_go, the run-time shortest-path distance over the walls seen, read
+# at the body's centre (0.15 m ahead of the rear axle: length / 2 - rear_offset) so that the whole
+# rectangle, not the rear axle alone, follows the path round corners.
+cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x + 0.15*cos(theta), y + 0.15*sin(theta))**2

@@ -53,5 +53,7 @@ transitions:
   - {from: "*_rev", to: ["*_rev", "*_stop"]}     # reverse only after a full stop
   - {from: "*_stop", to: "*"}
 
-# the paper's cost by default; exploring scenarios weight the run-time cost-to-go instead
-cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y)**2
+# the paper's cost by default; exploring scenarios weight the run-time cost-to-go instead, read at
+# the body's centre (0.15 m ahead of the rear axle: length / 2 - rear_offset): following it with the
+# rear axle alone cuts corners, and in 1.2 m cells the front then wedges against the wall
+cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x + 0.15*cos(theta), y + 0.15*sin(theta))**2

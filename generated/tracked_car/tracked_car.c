@@ -459,7 +459,8 @@ static double accel_forward_left(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_forward_left(const double *hg_x, const tracked_car_env *env)
 {
@@ -468,12 +469,13 @@ static double running_cost_forward_left(const double *hg_x, const tracked_car_en
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -554,7 +556,8 @@ static double accel_forward_straight(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_forward_straight(const double *hg_x, const tracked_car_env *env)
 {
@@ -563,12 +566,13 @@ static double running_cost_forward_straight(const double *hg_x, const tracked_ca
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -653,7 +657,8 @@ static double accel_forward_right(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_forward_right(const double *hg_x, const tracked_car_env *env)
 {
@@ -662,12 +667,13 @@ static double running_cost_forward_right(const double *hg_x, const tracked_car_e
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -752,7 +758,8 @@ static double accel_reverse_left(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_reverse_left(const double *hg_x, const tracked_car_env *env)
 {
@@ -761,12 +768,13 @@ static double running_cost_reverse_left(const double *hg_x, const tracked_car_en
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -847,7 +855,8 @@ static double accel_reverse_straight(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_reverse_straight(const double *hg_x, const tracked_car_env *env)
 {
@@ -856,12 +865,13 @@ static double running_cost_reverse_straight(const double *hg_x, const tracked_ca
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -945,7 +955,8 @@ static double accel_reverse_right(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_reverse_right(const double *hg_x, const tracked_car_env *env)
 {
@@ -954,12 +965,13 @@ static double running_cost_reverse_right(const double *hg_x, const tracked_car_e
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -1042,7 +1054,8 @@ static double accel_stop(const double *hg_x, const double *hg_p)
 
 /* Running cost over a dwell in closed form:
  * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
- *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
+ *     3*sin(theta0)/20)**2)
  */
 static double segment_cost_stop(const double *hg_x0, double t, const tracked_car_env *env)
 {
@@ -1051,14 +1064,15 @@ static double segment_cost_stop(const double *hg_x0, double t, const tracked_car
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
+    const double theta = hg_x0[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
     /* intermediate terms */
     const double hg_c0 = 2.0*w_goal;
-    /* outputs (23 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
+    /* outputs (31 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
 }
 

@@ -485,7 +485,8 @@ static double accel_steer_left_fwd(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_steer_left_fwd(const double *hg_x, const wheeled_car_env *env)
 {
@@ -494,12 +495,13 @@ static double running_cost_steer_left_fwd(const double *hg_x, const wheeled_car_
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -591,7 +593,8 @@ static double accel_steer_left_stop(const double *hg_x, const double *hg_p)
 
 /* Running cost over a dwell in closed form:
  * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
- *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
+ *     3*sin(theta0)/20)**2)
  */
 static double segment_cost_steer_left_stop(const double *hg_x0, double t, const wheeled_car_env *env)
 {
@@ -600,14 +603,15 @@ static double segment_cost_steer_left_stop(const double *hg_x0, double t, const 
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
+    const double theta = hg_x0[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
     /* intermediate terms */
     const double hg_c0 = 2.0*w_goal;
-    /* outputs (23 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
+    /* outputs (31 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
 }
 
@@ -701,7 +705,8 @@ static double accel_steer_left_rev(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_steer_left_rev(const double *hg_x, const wheeled_car_env *env)
 {
@@ -710,12 +715,13 @@ static double running_cost_steer_left_rev(const double *hg_x, const wheeled_car_
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -807,7 +813,8 @@ static double accel_hold_fwd(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_hold_fwd(const double *hg_x, const wheeled_car_env *env)
 {
@@ -816,12 +823,13 @@ static double running_cost_hold_fwd(const double *hg_x, const wheeled_car_env *e
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -908,7 +916,8 @@ static double accel_hold_stop(const double *hg_x, const double *hg_p)
 
 /* Running cost over a dwell in closed form:
  * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
- *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
+ *     3*sin(theta0)/20)**2)
  */
 static double segment_cost_hold_stop(const double *hg_x0, double t, const wheeled_car_env *env)
 {
@@ -917,14 +926,15 @@ static double segment_cost_hold_stop(const double *hg_x0, double t, const wheele
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
+    const double theta = hg_x0[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
     /* intermediate terms */
     const double hg_c0 = 2.0*w_goal;
-    /* outputs (23 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
+    /* outputs (31 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
 }
 
@@ -1001,7 +1011,8 @@ static double accel_hold_rev(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_hold_rev(const double *hg_x, const wheeled_car_env *env)
 {
@@ -1010,12 +1021,13 @@ static double running_cost_hold_rev(const double *hg_x, const wheeled_car_env *e
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -1125,7 +1137,8 @@ static double accel_steer_right_fwd(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_steer_right_fwd(const double *hg_x, const wheeled_car_env *env)
 {
@@ -1134,12 +1147,13 @@ static double running_cost_steer_right_fwd(const double *hg_x, const wheeled_car
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
@@ -1231,7 +1245,8 @@ static double accel_steer_right_stop(const double *hg_x, const double *hg_p)
 
 /* Running cost over a dwell in closed form:
  * J(t) = t*(goal_x**2*w_goal - 2*goal_x*w_goal*x0 + goal_y**2*w_goal - 2*goal_y*w_goal*y0 +
- *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0, y0)**2)
+ *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
+ *     3*sin(theta0)/20)**2)
  */
 static double segment_cost_steer_right_stop(const double *hg_x0, double t, const wheeled_car_env *env)
 {
@@ -1240,14 +1255,15 @@ static double segment_cost_steer_right_stop(const double *hg_x0, double t, const
     /* inputs */
     const double x = hg_x0[0];
     const double y = hg_x0[1];
+    const double theta = hg_x0[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
     /* intermediate terms */
     const double hg_c0 = 2.0*w_goal;
-    /* outputs (23 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x, y), 2.0));
+    /* outputs (31 operations) */
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
 }
 
@@ -1341,7 +1357,8 @@ static double accel_steer_right_rev(const double *hg_x, const double *hg_p)
 }
 
 /* Running cost along the flow:
- * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x, y)**2
+ * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
+ *     3*sin(theta)/20)**2
  */
 static double running_cost_steer_right_rev(const double *hg_x, const wheeled_car_env *env)
 {
@@ -1350,12 +1367,13 @@ static double running_cost_steer_right_rev(const double *hg_x, const wheeled_car
     /* inputs */
     const double x = hg_x[0];
     const double y = hg_x[1];
+    const double theta = hg_x[2];
     const double goal_x = hg_p[0];
     const double goal_y = hg_p[1];
     const double w_goal = hg_p[2];
     const double w_path = hg_p[3];
-    /* outputs (10 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x, y), 2.0);
+    /* outputs (18 operations) */
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 

@@ -1,0 +1,169 @@
+"""Exploration without a map: every maze of examples/sweeps/micromouse.yaml reached by both cars at
+two horizons, run as a sweep on a Dask LocalCluster with two workers, each trajectory checked for
+collisions by Shapely (not the kernels) against the true walls, most of which the car never knew.
+"""
+
+import csv
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from hybridgen.explore import Explorer
+from hybridgen.scenario import load_scenario
+from hybridgen.simulate import run_scenario
+from hybridgen.sweep import COLUMNS, apply_overrides, load_sweep, run_sweep
+
+from conftest import MM_DIR, ROOT
+from hg_reference import trajectory_clearance
+
+SWEEP = ROOT / "examples" / "sweeps" / "micromouse.yaml"
+SCENARIOS = ROOT / "examples" / "scenarios"
+TRAPS = ["serpentine", "dead_end_goal", "u_trap"]
+
+
+def _needs(path):
+    """The sweep's scenarios that need ../shared (the micromouse files) run only where it is."""
+    return Path(path).parent.name == "micromouse" and not MM_DIR.is_dir()
+
+
+ABSENT = "../shared/mazes/micromouse not present"
+PARAMS = [pytest.param(Path(p).stem, marks=pytest.mark.skipif(_needs(p), reason=ABSENT))
+          for p in load_sweep(SWEEP).scenarios]
+
+
+@pytest.fixture(scope="module")
+def sweep_out(tmp_path_factory, hybridgen_cache):
+    """The exploration sweep run on a LocalCluster of two worker processes."""
+    distributed = pytest.importorskip("dask.distributed")
+    sweep = load_sweep(SWEEP)
+    sweep = dataclasses.replace(sweep, scenarios=tuple(p for p in sweep.scenarios if not _needs(p)))
+    out = tmp_path_factory.mktemp("explore_sweep")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        rows = run_sweep(sweep, out, scheduler=client, progress=False)
+    return sweep, out, rows
+
+
+def test_sweep_writes_one_row_per_run_and_the_figure(sweep_out):
+    sweep, out, rows = sweep_out
+    assert len(rows) == len(sweep.runs) == 2 * len(sweep.scenarios)
+    with open(out / "results.csv", newline="") as fh:
+        assert csv.DictReader(fh).fieldnames == COLUMNS
+    assert {json.loads(r["parameters"])["controller.horizon"] for r in rows} == {1.0, 1.5}
+    assert (out / "summary.png").stat().st_size > 10_000
+    assert (out / "summary.md").read_text().count("\n") == 2 + len(rows)
+
+
+@pytest.mark.parametrize("name", PARAMS)
+def test_exploration_reaches_the_goal_without_touching_a_wall(sweep_out, name):
+    sweep, out, rows = sweep_out
+    path = next(p for p in sweep.scenarios if Path(p).stem == name)
+    mine = [r for r in rows if r["scenario"] == name]
+    assert len(mine) == 2
+    for row in mine:
+        label = f"{name} {row['parameters']}"
+        assert row["reached"] == "True", f"{label}: did not reach the goal"
+        assert row["collision"] == "False" and int(row["blocked_stops"]) == 0, label
+        scenario = apply_overrides(load_scenario(path), json.loads(row["parameters"]))
+        clearance = trajectory_clearance(scenario.model, scenario.maze.walls,
+                                         out / "runs" / row["run_id"] / "trajectory.csv")
+        assert clearance > 0.0, f"{label}: the body touches a wall"
+        assert float(row["min_clearance"]) == pytest.approx(min(clearance, 2.0), abs=1e-9), label
+        seen = json.loads((out / "runs" / row["run_id"] / "summary.json").read_text())["walls_seen"]
+        assert seen, f"{label}: no wall was ever sensed"
+        if not name.startswith("explore_"):  # a first run through a competition maze sees only part of it
+            assert len(seen) < len(scenario.maze.walls), f"{label}: every wall was seen"
+
+
+@pytest.mark.parametrize("maze", TRAPS)
+def test_the_paper_cost_is_trapped_where_exploration_is_not(tmp_path, kernels, maze):
+    """The trap mazes do trap a greedy controller: with the paper's cost the tracked car never arrives."""
+    scenario = load_scenario(SCENARIOS / f"explore_{maze}_tracked.yaml")
+    greedy = apply_overrides(scenario, {"parameters.w_goal": 1, "parameters.w_path": 0, "limits.time": 60})
+    record = run_scenario(greedy, kernels("tracked_car"), out_dir=tmp_path)
+    summary = record.summary()
+    assert summary["reached"] is False and summary["collision"] is False
+    assert trajectory_clearance(scenario.model, scenario.maze.walls, tmp_path / "trajectory.csv") > 0
+
+
+def _backed_up(samples, reverse):
+    """Metres driven in modes whose name contains ``reverse``; asserts each reverse follows a stop."""
+    backed = 0.0
+    for a, b in zip(samples, samples[1:]):
+        if reverse in a["mode"]:
+            backed += math.hypot(float(b["x"]) - float(a["x"]), float(b["y"]) - float(a["y"]))
+        if reverse in b["mode"] and reverse not in a["mode"]:
+            assert "stop" in a["mode"], f"{a['mode']} -> {b['mode']} without a stop"
+    return backed
+
+
+REVERSING = [pytest.param("explore_blind_alley_wheeled", "_rev"),
+             pytest.param("explore_blind_alley_tracked", "reverse_"),
+             pytest.param("aamc15_wheeled", "_rev", marks=pytest.mark.skipif(not MM_DIR.is_dir(), reason=ABSENT))]
+
+
+@pytest.mark.parametrize("name, reverse", REVERSING)
+def test_backs_out_of_dead_ends_after_a_stop(sweep_out, name, reverse):
+    """Where there is no room to turn, the car stops and reverses out (>= 2 m at each horizon)."""
+    sweep, out, rows = sweep_out
+    for row in (r for r in rows if r["scenario"] == name):
+        with open(out / "runs" / row["run_id"] / "trajectory.csv", newline="") as fh:
+            samples = list(csv.DictReader(fh))
+        assert _backed_up(samples, reverse) >= 2.0, f"{name} {row['parameters']}"
+        if "blind_alley" in name:  # it went deep enough into the alley to need reversing
+            assert max(float(s["x"]) for s in samples if float(s["y"]) < 0.78) > 5.0
+
+
+def test_the_explorer_sees_only_walls_in_range_and_line_of_sight(models):
+    """A wall behind another is hidden; one beyond the range is not seen; one in view is."""
+    walls = [[2, -1, 2, 1],      # in view, 1.5 m ahead
+             [3, -0.5, 3, 0.5],  # hidden behind the first
+             [0, 5, 1, 5],       # 5 m away: out of range
+             [-1, 1, 1, 1]]      # beside the car
+    explorer = Explorer(walls, (-2, -2, 6, 6), (5, 0), models("tracked_car").body, sense_range=2.5)
+    assert explorer.sense((0.0, 0.0, 0.0))
+    assert explorer.seen.tolist() == [True, False, False, True]
+    assert not explorer.sense((0.0, 0.0, 0.0))  # nothing new
+    field, origin, step = explorer.field()
+    assert explorer.distance(5, 0) == pytest.approx(0.0, abs=step)
+    # unknown space counts as open: the way round the known wall, not through it
+    assert explorer.distance(0, 0) > 5.0
+
+
+
+def test_the_search_gets_only_the_walls_seen_so_far(monkeypatch, tmp_path, kernels):
+    """Every supervisor of an exploring run is handed the remembered walls, a growing subset."""
+    import hybridgen.simulate as simulate
+
+    handed = []
+
+    class Recording(simulate.Supervisor):
+        def __init__(self, kernels, environment, **kw):
+            handed.append(environment.walls.copy())
+            super().__init__(kernels, environment, **kw)
+
+    monkeypatch.setattr(simulate, "Supervisor", Recording)
+    scenario = load_scenario(SCENARIOS / "explore_serpentine_tracked.yaml")
+    record = run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path)
+    truth = {tuple(w) for w in scenario.maze.walls.tolist()}
+    sizes = [len(w) for w in handed]
+    assert record.summary()["reached"] and len(handed) > 2
+    assert sizes[0] < len(truth) and sizes == sorted(sizes) and sizes[-1] > sizes[0]
+    assert all({tuple(w) for w in walls.tolist()} <= truth for walls in handed)
+    assert sizes[-1] == len(record.walls_seen)
+
+
+def test_a_sweep_with_a_missing_maze_fails_before_writing(tmp_path, capsys):
+    from hybridgen.cli import main
+
+    scenario = (SCENARIOS / "explore_u_trap_tracked.yaml").read_text()
+    scenario = scenario.replace("../models/", f"{ROOT}/examples/models/").replace("../mazes/u_trap", "gone")
+    (tmp_path / "lost.yaml").write_text(scenario)
+    (tmp_path / "sweep.yaml").write_text("scenarios: [lost.yaml]\ngrid: {controller.horizon: [1.0]}\n")
+    status = main(["sweep", str(tmp_path / "sweep.yaml"), "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "lost.yaml" in err[0] and "maze" in err[0]
+    assert not (tmp_path / "out").exists()
