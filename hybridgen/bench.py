@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+import yaml
 
 from .kernels import DEFAULT_CLEARANCE_CAP, GRID_MIN_WALLS, compile_model
 from .model import load_model
@@ -52,6 +53,7 @@ KERNEL_MODES = {"tracked_car": "forward_left", "wheeled_car": "steer_left_fwd"} 
 HORIZONS = (0.5, 1.0, 1.5, 2.0)
 T_MINS = (0.1, 0.05)
 WALL_COUNTS = (20, 100, 1000)
+SPARSE_BOX = (0.0, 0.0, 40.0, 25.0)  # m: 1000 walls here are about as dense as the paper maze's 31 in 8 x 4
 TIE = 1e-9  # relative difference in J under which two traces are a tie
 
 
@@ -270,19 +272,20 @@ def _bench_margins(car, s):
     """
     k, body = car.kernels, car.model.body
     rng = np.random.default_rng(2)
-    bounds = car.scenario.maze.bounds
-    x0, y0, x1, y1 = bounds
-    poses = np.c_[rng.uniform([x0, y0], [x1, y1], (s.poses, 2)), rng.uniform(-math.pi, math.pi, s.poses)]
-    batch = np.array([poses[i % len(poses)] for i in range(1000)])
+    box = car.scenario.maze.bounds
     radius = body.radius
     rows = []
-    for n_walls in WALL_COUNTS:
+    for n_walls, bounds in [(n, box) for n in WALL_COUNTS] + [(WALL_COUNTS[-1], SPARSE_BOX)]:
         walls = _random_walls(n_walls, bounds, rng)
+        x0, y0, x1, y1 = bounds
+        poses = np.c_[rng.uniform([x0, y0], [x1, y1], (s.poses, 2)), rng.uniform(-math.pi, math.pi, s.poses)]
+        batch = np.array([poses[i % len(poses)] for i in range(1000)])
         for cap in (DEFAULT_CLEARANCE_CAP, car.cap):
             grid = k.environment(walls, grid=True, clearance_cap=cap)
             brute = k.environment(walls, grid=False, clearance_cap=cap)
             geometry = WallGeometry(body, walls, cap)
-            row = {"walls": n_walls, "cap": cap, "poses": len(poses)}
+            row = {"walls": n_walls, "cap": cap, "poses": len(poses),
+                   "area": f"{bounds[2] - bounds[0]:g} x {bounds[3] - bounds[1]:g}"}
             for label, env in (("grid", grid), ("brute", brute)):
                 row[label] = _median_time(lambda: [k.margins("stop", p, env) for p in poses], len(poses), s.repeats)
                 row[f"{label}_batched"] = _median_time(lambda: k.margins("stop", batch, env), len(batch), s.repeats)
@@ -596,7 +599,8 @@ def _bench_explore(s, out):
     shutil.rmtree(out, ignore_errors=True)  # a benchmark measures afresh: no resumed rows
     started = time.perf_counter()
     rows = run_sweep(sweep, out, workers=2, progress=False)
-    return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2,
+    cells = sorted({yaml.safe_load(Path(p).read_text())["maze"]["cell_size"] for p in kept if p in shared})
+    return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2, "cell_sizes": cells,
             "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png")}
 
 
@@ -624,7 +628,7 @@ def _targets(r):
                 rep["speedup"] >= factor and rep["agreement"] == 1.0)
     for m in (row for row in r["margins"] if row["walls"] == 1000):
         add(f"margin vs 1000 walls <= 0.5 us per pose through the grid, identical to brute force "
-            f"(clearance cap {m['cap']:g} m)",
+            f"({m['area']} m, clearance cap {m['cap']:g} m)",
             f"{m['grid_batched'] * 1e6:.2f} us batched ({m['grid'] * 1e6:.2f} us per single call); "
             f"identical: {m['grid_equals_brute']}", m["grid_batched"] <= 0.5e-6 and m["grid_equals_brute"])
     for row in r["build"]:
@@ -706,12 +710,15 @@ def _markdown(r, md_dir):
         (name, f"{p['decision_ms']:.3f}", f"{p['nodes']:.0f}", f"{p['per_node_us']:.2f}", f"{p['ttv_us']:.2f}",
          f"{p['flow_us']:.3f}", f"{p['python_overhead_us']:.2f}") for name, p in r["profile"].items()]))
     far = [row for row in r["margins"] if row["walls"] == 1000]
+    floor = min(row["brute_batched"] for row in r["margins"] if row["walls"] == WALL_COUNTS[0])
     md.append("\nMargins against 1000 walls: a margin must visit every wall within the clamp's reach "
-              "(body radius + clearance cap) of the pose; in the 8 m x 4 m box that is "
-              + " and ".join(f"{row['walls_in_reach']:.0f} walls at cap {row['cap']:g} m "
-                             f"({1e9 * row['grid_batched'] / max(row['walls_in_reach'], 1):.0f} ns per wall "
-                             "through the grid)" for row in far)
-              + ", so a dense maze bounds what any index can do.\n")
+              "(body radius + clearance cap) of the pose, and the grid visits the cells there that the best "
+              "clearance so far does not rule out; "
+              + "; ".join(f"{row['area']} m at cap {row['cap']:g} m: {row['walls_in_reach']:.0f} walls in reach, "
+                          f"{row['grid_batched'] * 1e6:.2f} µs" for row in far)
+              + f". A margin against {WALL_COUNTS[0]} walls by brute force costs {floor * 1e6:.2f} µs "
+              "(the call, the pose's rotation and the other invariants), so 0.5 µs leaves room for a few "
+              "walls at most; 1000 walls packed in the paper maze's box is a worst case no index avoids.\n")
     warm = [row for row in r["build"] if row["warm"] is not None and "error" not in row["warm"]]
     if warm:
         up = r["start_up"]
@@ -740,13 +747,14 @@ def _markdown(r, md_dir):
     md.append(f"\n{r['kernels']['tracked_car']['violations']} of {r['kernels']['tracked_car']['states']} tracked "
               f"and {r['kernels']['wheeled_car']['violations']} of {r['kernels']['wheeled_car']['states']} wheeled "
               "states hit a wall or a forced invariant within t_cap.\n")
-    md.append("\nBody-vs-walls margin per pose (µs), random walls 0.2-1 m long in the maze's 8 m x 4 m box, "
+    md.append("\nBody-vs-walls margin per pose (µs), random walls 0.2-1 m long in the maze's 8 m x 4 m box "
+              f"(and 1000 of them over {SPARSE_BOX[2]:g} m x {SPARSE_BOX[3]:g} m, about the paper maze's density), "
               f"{r['margins'][0]['poses']} random poses, at the `Environment`'s default clearance cap and at the "
               "cap of the closed loop's search. NumPy is the predictors' vectorised geometry (`WallGeometry`, "
               "all walls at once); *in reach* is the mean number of walls within body radius + cap of a pose.\n")
-    md.append(_table(["walls", "cap (m)", "C grid", "C grid batched", "C brute force", "C brute batched", "NumPy",
-                      "grid == brute", "max |NumPy - C| (m)", "colliding poses", "in reach"], [
-        (row["walls"], f"{row['cap']:g}", _us(row["grid"]), _us(row["grid_batched"]), _us(row["brute"]),
+    md.append(_table(["walls", "area (m)", "cap (m)", "C grid", "C grid batched", "C brute force", "C brute batched",
+                      "NumPy", "grid == brute", "max |NumPy - C| (m)", "colliding poses", "in reach"], [
+        (row["walls"], row["area"], f"{row['cap']:g}", _us(row["grid"]), _us(row["grid_batched"]), _us(row["brute"]),
          _us(row["brute_batched"]), _us(row["numpy"]), row["grid_equals_brute"], f"{row['numpy_max_diff']:.1e}",
          f"{100 * row['colliding_share']:.0f}%", f"{row['walls_in_reach']:.0f}") for row in r["margins"]]))
 
@@ -884,9 +892,11 @@ def _explore_markdown(e, figure):
                                                       for g in e['rows']})) + " s; "
           "a run that has not arrived within " + " or ".join(sorted({f"{json.loads(g['parameters'])['limits.time']:g}"
                                                                      for g in e["rows"]})) +
-          " s of simulated time counts as not reached. Micromouse cells are 1.5 m. A run that makes no "
-          f"progress for {STALL_S:g} s searches once with twice the horizon (up to {STALL_NODES:,} nodes), "
-          "which is why the stalling paper cost has the higher latencies.\n"]
+          " s of simulated time counts as not reached. "
+          + (f"Micromouse cells are {' or '.join(f'{c:g}' for c in e['cell_sizes'])} m. " if e["cell_sizes"] else "")
+          + f"While a car has made no progress for {STALL_S:g} s, each decision searches again with twice "
+          f"the horizon (up to {STALL_NODES:,} nodes): that is why the paper cost, which stalls, has the "
+          "higher latencies, and where the exploration runs' p99 comes from.\n"]
     if e["left_out"]:
         md.append("Left out: " + "; ".join(e["left_out"]) + ".\n")
     md.append(_table(["maze", "car", "cost", "reached", "median time to goal (s)", "median latency (ms)",

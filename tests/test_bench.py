@@ -20,7 +20,8 @@ def test_quick_benchmark_writes_the_report(tmp_path):
     saved = json.loads(js.read_text())
     assert saved["machine"]["cores"] >= 1 and saved["quick"] is True
     assert set(saved["closed_loop"]) == {"tracked_car", "wheeled_car"}
-    assert [row["walls"] for row in saved["margins"]][::2] == [20, 100, 1000]
+    assert [row["walls"] for row in saved["margins"]][::2] == [20, 100, 1000, 1000]
+    assert saved["margins"][-1]["area"] == "40 x 25"
     assert all(row["grid_equals_brute"] for row in saved["margins"])
     for name, cl in saved["closed_loop"].items():
         assert 0.0 <= cl["lambdify"]["agreement"] <= 1.0 and cl["ivp"]["decisions"] >= 1, name

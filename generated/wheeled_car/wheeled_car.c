@@ -193,28 +193,33 @@ static double world_wall_margin(const double *w, double x, double y, double c, d
 }
 
 /* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
- * outside [0, cell_start[nx * ny]] or a wall outside [0, n_walls): the env is inconsistent and
- * the caller answers as for a collision, rather than read outside the caller's arrays. */
+ * outside [0, cell_start[nx * ny]]: the env is inconsistent and the caller answers as for a
+ * collision, rather than read outside the caller's arrays. */
 static int cell_items(const wheeled_car_env *env, int cell, int *k0, int *k1)
 {
     const int n_items = env->cell_start[env->grid_nx * env->grid_ny];
-    int k;
     *k0 = env->cell_start[cell];
     *k1 = env->cell_start[cell + 1];
-    if (*k0 < 0 || *k1 > n_items) {
-        return 0;
-    }
-    for (k = *k0; k < *k1; ++k) {
-        if (env->cell_walls[k] < 0 || env->cell_walls[k] >= env->n_walls) {
-            return 0;
-        }
-    }
-    return 1;
+    return *k0 >= 0 && *k1 <= n_items;
+}
+
+/* The wall that item k of the grid names, or NULL when it names none in [0, n_walls). */
+static const double *cell_wall(const wheeled_car_env *env, int k)
+{
+    const int i = env->cell_walls[k];
+    return (i >= 0 && i < env->n_walls) ? env->walls + 4 * i : NULL;
+}
+
+/* Distance (m) from the point (x, y) to grid cell (ix, iy) along one axis each: 0 inside. */
+static double cell_gap(double p, double lo, double size)
+{
+    return fmax(fmax(lo - p, p - (lo + size)), 0.0);
 }
 
 /* no_collision margin: min over walls of the signed clearance, clamped at env->clearance_cap,
- * minus env->safety. With a grid only the cells within reach of the clamp are visited; walls
- * farther away cannot lower the clamped minimum, so the result equals brute force. */
+ * minus env->safety. With a grid only the cells within reach of the clamp are visited, and of
+ * those only the ones nearer the pose than BODY_RADIUS + max(best so far, 0): walls farther away
+ * cannot lower the minimum, so the result equals brute force. */
 static double body_margin(const double *hg_x, const wheeled_car_env *env)
 {
     const double x = hg_x[0], y = hg_x[1];
@@ -237,13 +242,23 @@ static double body_margin(const double *hg_x, const wheeled_car_env *env)
             const int ix0 = (int)fx0, ix1 = (int)fx1, iy0 = (int)fy0, iy1 = (int)fy1;
             int ix, iy, k;
             for (iy = iy0; iy <= iy1; ++iy) {
+                const double gy = cell_gap(y, env->grid_y0 + iy * env->grid_cell, env->grid_cell);
                 for (ix = ix0; ix <= ix1; ++ix) {
+                    const double gx = cell_gap(x, env->grid_x0 + ix * env->grid_cell, env->grid_cell);
+                    const double r = BODY_RADIUS + fmax(best, 0.0);
                     int k0, k1;
+                    if (gx * gx + gy * gy > r * r) {
+                        continue;  /* no point of the cell is within reach */
+                    }
                     if (!cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
                         return NAN;  /* counts as violated */
                     }
                     for (k = k0; k < k1; ++k) {
-                        best = fmin(best, world_wall_margin(env->walls + 4 * env->cell_walls[k], x, y, c, s, best));
+                        const double *w = cell_wall(env, k);
+                        if (w == NULL) {
+                            return NAN;
+                        }
+                        best = fmin(best, world_wall_margin(w, x, y, c, s, best));
                     }
                 }
             }
@@ -360,8 +375,8 @@ static int sweep_is_clear(const double *xa, const double *xb, double stray, cons
                             return 0;  /* not certified */
                         }
                         for (k = k0; k < k1; ++k) {
-                            const double *w = env->walls + 4 * env->cell_walls[k];
-                            if (!(wall_polygon_distance(w, hx, hy, n) > need)) {
+                            const double *w = cell_wall(env, k);
+                            if (w == NULL || !(wall_polygon_distance(w, hx, hy, n) > need)) {
                                 return 0;
                             }
                         }
