@@ -21,8 +21,10 @@ EXAMPLES = {
     "show": "hybridgen show examples/models/wheeled_car.yaml --mode steer_left",
     "run": "hybridgen run examples/scenarios/paper_tracked.yaml --out runs/paper_tracked",
     "plot": "hybridgen plot runs/paper_tracked",
-    "sweep": "hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2\n"
-             "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786",
+    "sweep": "hybridgen sweep examples/sweeps/micromouse.yaml --out runs/micromouse --workers 2\n"
+             "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
+             "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
+             "  the scenario and maze files must be at the same paths on every worker)",
     "bench": "hybridgen bench          # -> BENCHMARKS.md, bench/results.json, bench/scaling.png (~5 min)\n"
              "  hybridgen bench --quick  # fewer states and repeats (~1 min)",
 }

@@ -10,11 +10,13 @@ import math
 from pathlib import Path
 
 import pytest
+import yaml
 
+from hybridgen.cli import main
 from hybridgen.explore import Explorer
 from hybridgen.scenario import load_scenario
 from hybridgen.simulate import run_scenario
-from hybridgen.sweep import COLUMNS, apply_overrides, load_sweep, run_sweep
+from hybridgen.sweep import COLUMNS, apply_overrides, load_sweep
 
 from conftest import MM_DIR, ROOT
 from hg_reference import trajectory_clearance
@@ -36,15 +38,21 @@ PARAMS = [pytest.param(Path(p).stem, marks=pytest.mark.skipif(_needs(p), reason=
 
 @pytest.fixture(scope="module")
 def sweep_out(tmp_path_factory, hybridgen_cache):
-    """The exploration sweep run on a LocalCluster of two worker processes."""
+    """The exploration sweep, ``hybridgen sweep --scheduler ADDRESS`` on a two-worker LocalCluster."""
     distributed = pytest.importorskip("dask.distributed")
     sweep = load_sweep(SWEEP)
-    sweep = dataclasses.replace(sweep, scenarios=tuple(p for p in sweep.scenarios if not _needs(p)))
-    out = tmp_path_factory.mktemp("explore_sweep")
+    scenarios = [p for p in sweep.scenarios if not _needs(p)]
+    tmp = tmp_path_factory.mktemp("explore_sweep")
+    (tmp / "sweep.yaml").write_text(yaml.safe_dump({"scenarios": scenarios, "grid": sweep.grid, "save_runs": True}))
+    out = tmp / "out"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        rows = run_sweep(sweep, out, scheduler=client, progress=False)
-    return sweep, out, rows
+                                  dashboard_address=None) as cluster:
+        status = main(["sweep", str(tmp / "sweep.yaml"), "--out", str(out), "--quiet",
+                       "--scheduler", cluster.scheduler_address])
+    assert status == 0
+    with open(out / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return dataclasses.replace(sweep, scenarios=tuple(scenarios)), out, rows
 
 
 def test_sweep_writes_one_row_per_run_and_the_figure(sweep_out):
@@ -157,8 +165,6 @@ def test_the_search_gets_only_the_walls_seen_so_far(monkeypatch, tmp_path, kerne
 
 
 def test_a_sweep_with_a_missing_maze_fails_before_writing(tmp_path, capsys):
-    from hybridgen.cli import main
-
     scenario = (SCENARIOS / "explore_u_trap_tracked.yaml").read_text()
     scenario = scenario.replace("../models/", f"{ROOT}/examples/models/").replace("../mazes/u_trap", "gone")
     (tmp_path / "lost.yaml").write_text(scenario)
