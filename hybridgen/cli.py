@@ -25,7 +25,7 @@ EXAMPLES = {
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
              "  the scenario and maze files must be at the same paths on every worker)",
-    "bench": "hybridgen bench          # -> BENCHMARKS.md, bench/results.json, bench/scaling.png (~5 min)\n"
+    "bench": "hybridgen bench          # -> BENCHMARKS.md, bench/results.json, bench/*.png (~30 min)\n"
              "  hybridgen bench --quick  # fewer states and repeats (~1 min)",
 }
 
@@ -94,10 +94,11 @@ def _parser():
                  "Read a run folder written by 'hybridgen run' and write maze.png and controls.png.")
     pl.add_argument("run", help="run folder")
 
-    b = command("bench", "measure the kernels, the closed loop, scaling and builds",
+    b = command("bench", "measure the kernels, the closed loop, scaling, builds and exploration",
                 "Measure hybridgen's compiled kernels and search side by side with lambdify + NumPy and\n"
-                "solve_ivp with events, the closed loop on the paper maze, the search's scaling and\n"
-                "'hybridgen compile' cold and warm; write BENCHMARKS.md and bench/results.json.")
+                "solve_ivp with events, the closed loop on the paper maze, the search's scaling,\n"
+                "'hybridgen compile' cold and warm, and the paper's cost against the exploration cost\n"
+                "on unseen mazes (examples/sweeps/explore.yaml); write BENCHMARKS.md and bench/results.json.")
     b.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
     return p
 
