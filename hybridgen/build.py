@@ -30,7 +30,8 @@ TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
 if not TEMPLATE_DIR.is_dir():  # installed without the source tree
     TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
 
-__all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "write_generated"]
+__all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_sources", "find_cached",
+           "write_generated"]
 
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 MODULE_FLAGS = ["-O2", "-std=c99"]
@@ -100,13 +101,23 @@ def build_key(model_path, extra_flags=()):
 
 
 def find_cached(model_path):
-    """Give the cache folder of an unchanged, already built model file, or None.
+    """Give the :class:`BuildResult` of an unchanged, already built model file (its module not
+    loaded), or None.
 
     Only hashes files, so a warm ``hybridgen compile`` needs neither SymPy nor the compiler.
     """
     key = build_key(model_path)
     hits = [d for d in cache_root().glob(f"*-{key[:20]}") if d.is_dir() and any(d.glob("_hg_*.so"))]
-    return hits[0] if len(hits) == 1 else None
+    if len(hits) != 1:
+        return None
+    name = hits[0].name[: -len(key[:20]) - 1]
+    return BuildResult(name, key, hits[0], None, True, {"solve": 0.0, "emit": 0.0, "compile": 0.0})
+
+
+def export_sources(build, generated_dir):
+    """Copy a build's emitted C into ``generated_dir/<name>/`` (each file replaced whole)."""
+    sources = {f.name: f.read_text() for f in sorted((build.directory / "src").iterdir())}
+    write_generated(sources, Path(generated_dir) / build.name)
 
 
 def write_generated(code, out_dir):
@@ -218,10 +229,10 @@ def build_model(model_or_path, generated_dir=None, progress=None):
     cached = sum(timings.values()) == 0.0
     if module is None:
         raise BuildError("the build produced no extension module", file=str(final))
+    result = BuildResult(model.name, key, final, module, cached, timings)
     if generated_dir is not None:
-        sources = {f.name: f.read_text() for f in sorted((final / "src").iterdir())}
-        write_generated(sources, Path(generated_dir) / model.name)
-    return BuildResult(model.name, key, final, module, cached, timings)
+        export_sources(result, generated_dir)
+    return result
 
 
 def _build_into(model, final, module_name, timings, say):

@@ -128,34 +128,24 @@ def _say(message):
 
 
 def _compile(args):
-    from .build import find_cached, write_generated
+    from .build import export_sources, find_cached
 
     t0 = time.perf_counter()
-    hit = find_cached(args.model)
-    if hit is not None:  # unchanged: copy the cached sources, no SymPy, no compiler
-        sources = {f.name: f.read_text() for f in sorted((hit / "src").iterdir())}
-        name = next(f[:-2] for f in sources if f.endswith(".c"))
-        write_generated(sources, Path(args.out) / name)
-        print(f"{name}: cached (unchanged) in {time.perf_counter() - t0:.2f} s "
-              "(solve 0.00 s, emit 0.00 s, C compile 0.00 s)")
-        print(f"  C sources: {Path(args.out) / name}/")
-        print(f"  module:    {hit}")
-        notes = hit / "notes.txt"
-        for line in (notes.read_text().splitlines() if notes.is_file() else []):
-            if "numeric" in line:
-                print(f"  note: {line}")
-        return 0
+    b = find_cached(args.model)  # unchanged: copy the cached sources, no SymPy, no compiler
+    if b is not None:
+        export_sources(b, args.out)
+        modes = ""
+    else:
+        from .kernels import compile_model
+        from .model import load_model
 
-    from .kernels import compile_model
-    from .model import load_model
-
-    model = load_model(args.model)
-    kernels = compile_model(model, generated_dir=args.out, progress=_say)
-    b = kernels.build
+        model = load_model(args.model)
+        b = compile_model(model, generated_dir=args.out, progress=_say).build
+        modes = f"{len(model.modes)} modes, "
     state = "cached (unchanged)" if b.cached else "built"
-    print(f"{model.name}: {len(model.modes)} modes, {state} in {time.perf_counter() - t0:.2f} s "
+    print(f"{b.name}: {modes}{state} in {time.perf_counter() - t0:.2f} s "
           f"(solve {b.timings['solve']:.2f} s, emit {b.timings['emit']:.2f} s, C compile {b.timings['compile']:.2f} s)")
-    print(f"  C sources: {Path(args.out) / model.name}/")
+    print(f"  C sources: {Path(args.out) / b.name}/")
     print(f"  module:    {b.directory}")
     for line in b.notes:
         if "numeric" in line:
