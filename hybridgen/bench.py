@@ -581,12 +581,10 @@ def _bench_explore(s, out):
 
     sweep = load_sweep(ROOT / EXPLORE_SWEEP)
     kept, left_out = [], []
-    shared = [p for p in sweep.scenarios if Path(p).parent.name == "micromouse"]
+    shared = {p for p in sweep.scenarios if Path(p).parent.name == "micromouse"}
     if shared and not s.explore_shared:
         left_out.append(f"the {len(shared)} micromouse scenarios (a quick run)")
-    for path in sweep.scenarios:
-        if path in shared and not s.explore_shared:
-            continue
+    for path in (p for p in sweep.scenarios if s.explore_shared or p not in shared):
         try:
             load_scenario(path)
             kept.append(path)
@@ -875,13 +873,13 @@ def _explore_markdown(e, figure):
     def cells(group):
         reached = [g for g in group if g["reached"] == "True"]
         times = [float(g["time_to_goal"]) for g in reached]
-        return (f"{len(reached)}/{len(group)}", f"{np.median(times):.1f}" if times else "-",
-                f"{np.median([float(g['latency_median_ms']) for g in group]):.2f}",
-                sum(g["collision"] == "True" for g in group),
-                f"{min(float(g['min_clearance']) for g in group):.3f}")
+        return {"reached": f"{len(reached)}/{len(group)}", "time": f"{np.median(times):.1f}" if times else "-",
+                "latency": f"{np.median([float(g['latency_median_ms']) for g in group]):.2f}",
+                "collisions": sum(g["collision"] == "True" for g in group),
+                "clearance": f"{min(float(g['min_clearance']) for g in group):.3f}"}
 
     for (maze, car, cost), group in sorted(groups.items()):
-        rows.append((maze, car, cost, *cells(group)))
+        rows.append((maze, car, cost, *cells(group).values()))
     md = ["\n## 5. Exploration of unseen mazes: the paper's cost against the exploration cost\n",
           f"`hybridgen sweep {e['sweep']}` run afresh by the benchmark ({len(e['rows'])} runs on "
           f"{e['workers']} local workers, {e['wall_s']:.0f} s wall time; latencies are measured with both "
@@ -905,6 +903,6 @@ def _explore_markdown(e, figure):
     md.append(_table(["cost", "runs", "success rate", "median time to goal (s)", "median latency (ms)",
                       "collisions"], [
         (cost, len(group), f"{100 * np.mean([g['reached'] == 'True' for g in group]):.0f}%",
-         *[c for k, c in enumerate(cells(group)) if k in (1, 2, 3)]) for cost, group in sorted(by_cost.items())]))
+         *(cells(group)[k] for k in ("time", "latency", "collisions"))) for cost, group in sorted(by_cost.items())]))
     md.append(f"\n![exploration sweep]({figure})\n")
     return md

@@ -18,11 +18,11 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from . import __version__
+from .build import TEMPLATE_DIR  # one definition, shared with the cache key
 from .model import TIME
 
 __all__ = ["TEMPLATE_DIR", "emit_model", "GeneratedCode", "c_expression", "QUADRATURE_NODES"]
 
-from .build import TEMPLATE_DIR  # noqa: E402  (one definition, shared with the cache key)
 RUNTIME = "hg_runtime.h"
 QUADRATURE_NODES = 8
 MAX_SEGMENTS = 64

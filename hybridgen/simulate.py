@@ -6,8 +6,7 @@ import math
 import os
 import sys
 import time
-import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -147,7 +146,7 @@ def _without_idling(sup, mode, x, decision):
     move = sup.decide(decision.time, mode, x, forced=trace.modes[1])
     if move.trace is None:
         return decision
-    return dataclasses.replace(move, forced=False, latency_ms=decision.latency_ms + move.latency_ms)
+    return replace(move, forced=False, latency_ms=decision.latency_ms + move.latency_ms)
 
 
 def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None):

@@ -36,7 +36,7 @@ _DICTS = {"noise": "noise", "parameters": "parameters"}
 
 @dataclasses.dataclass(frozen=True)
 class Sweep:
-    """Scenario files and the grid of overrides; ``runs`` lists (scenario path, overrides)."""
+    """Scenario files and the grid of overrides; ``runs`` lists (scenario path, variant, overrides)."""
     path: str
     scenarios: tuple
     grid: dict
@@ -47,8 +47,9 @@ class Sweep:
     def runs(self):
         keys = sorted(self.grid)
         combos = list(itertools.product(*[self.grid[k] for k in keys])) if keys else [()]
-        variants = list(self.variants.values()) or [{}]
-        return [(s, {**v, **dict(zip(keys, c))}) for s in self.scenarios for v in variants for c in combos]
+        variants = list(self.variants.items()) or [("", {})]
+        return [(s, name, {**v, **dict(zip(keys, c))})
+                for s in self.scenarios for name, v in variants for c in combos]
 
 
 def load_sweep(path):
@@ -177,12 +178,10 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
     results = out / "results.csv"
     done = _done(results)
     tasks = []
-    for scenario_path, overrides in sweep.runs:
+    for scenario_path, variant, overrides in sweep.runs:
         rid = run_id(scenario_path, overrides)
         if rid not in done:
             run_dir = str(out / "runs" / rid) if sweep.save_runs else None
-            variant = next((n for n, v in sweep.variants.items()
-                            if all(overrides.get(k) == x for k, x in v.items())), "")
             tasks.append((scenario_path, overrides, run_dir, variant))
     total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
     new_file = not results.is_file()
@@ -228,15 +227,20 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
     return rows
 
 
+def _described(row):
+    """(variant, overrides) that tell a row's group apart: seeds pooled, a variant's own overrides
+    (its ``parameters.*``) named by the variant."""
+    variant = row.get("variant") or ""
+    rest = {k: v for k, v in json.loads(row["parameters"]).items()
+            if k != "noise.seed" and not (variant and k.startswith("parameters."))}
+    return variant, rest
+
+
 def _groups(rows):
     """Group rows by scenario, variant and the overrides other than seeds and the variant's own."""
     groups = {}
     for row in rows:
-        params = json.loads(row["parameters"])
-        variant = row.get("variant") or ""
-        rest = {k: v for k, v in params.items() if k != "noise.seed"}
-        if variant:
-            rest = {k: v for k, v in rest.items() if not k.startswith("parameters.")}
+        variant, rest = _described(row)
         label = " ".join(filter(None, [variant, json.dumps(rest, sort_keys=True) if rest else ""]))
         groups.setdefault((row["scenario"], label or "{}"), []).append(row)
     return groups
@@ -266,14 +270,10 @@ _ALIASES = {"controller.horizon": "H", "controller.t_min": "t_min", "controller.
 
 def _short_labels(groups):
     """Figure labels: the scenario, the variant and the overrides that differ between groups."""
-    settings = []
-    for (scenario, _), group in groups:
-        params = {k: v for k, v in json.loads(group[0]["parameters"]).items() if k != "noise.seed"}
-        settings.append((scenario, group[0].get("variant") or "", params))
+    settings = [(scenario, *_described(group[0])) for (scenario, _), group in groups]
     varying = sorted({k for _, _, p in settings for k in p
                       if len({json.dumps(q.get(k)) for _, _, q in settings}) > 1})
-    return [" ".join(filter(None, [scenario, variant] + [f"{_ALIASES.get(k, k)}={p[k]}" for k in varying
-                                                          if k in p and not (variant and k.startswith("parameters."))]))
+    return [" ".join(filter(None, [scenario, variant, *(f"{_ALIASES.get(k, k)}={p[k]}" for k in varying if k in p)]))
             for scenario, variant, p in settings]
 
 
