@@ -26,9 +26,11 @@ from pathlib import Path
 from . import __version__
 from .errors import BuildError
 
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
-if not TEMPLATE_DIR.is_dir():  # installed without the source tree
-    TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+# An installed package carries the templates inside it (the wheel maps the repository's top-level
+# templates/ there); a source checkout or editable install reads templates/ beside the package.
+TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+if not TEMPLATE_DIR.is_dir():
+    TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
 
 __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_sources", "find_cached",
            "write_generated"]
