@@ -67,11 +67,16 @@ class State:
 
 @dataclass(frozen=True)
 class Parameter:
-    """A named constant with a default; scenarios may override it at run time."""
+    """A named constant with a default; scenarios may override it at run time.
+
+    ``from_goal`` names a state: the parameter then takes the scenario goal's value of that state,
+    so a scenario states its goal once (``goal_x: {default: 7, from_goal: x}``).
+    """
     name: str
     default: float
     unit: str
     symbol: sp.Symbol
+    from_goal: str | None = None
 
 
 @dataclass(frozen=True)
@@ -319,7 +324,11 @@ def load_model(path):
 
     state_objs = tuple(State(n, u, sp.Symbol(n, real=True)) for n, (u, _) in states.items())
     input_syms = {n: sp.Symbol(n, real=True) for n in inputs}
-    param_objs = tuple(Parameter(n, d, u, sp.Symbol(n, real=True)) for n, (u, d) in params_raw.items())
+    param_objs = tuple(Parameter(n, d, u, sp.Symbol(n, real=True), g) for n, (u, d, g) in params_raw.items())
+    for p in param_objs:
+        if p.from_goal is not None and p.from_goal not in states:
+            r.fail(("parameters", p.name, "from_goal"),
+                   f"{p.from_goal!r} is not a declared state (states: {', '.join(states)})")
     state_names = {s.name: s.symbol for s in state_objs}
     param_names = {p.name: p.symbol for p in param_objs}
     in_state_param = {**state_names, **param_names}
@@ -411,18 +420,23 @@ def load_model(path):
 
 
 def _named_entries(r, raw, keys, what, with_default=False):
-    """Read ``{name: {unit:, default:}}`` (or ``{name: number}`` for parameters)."""
+    """Read ``{name: {unit:, description:}}``; parameters also take ``default:`` (or are
+    ``{name: number}``) and ``from_goal:`` (unit, default, state) -- states and inputs (unit, None)."""
     r.mapping(raw, keys)
     out = {}
     for n, spec in raw.items():
         r.ident(n, keys + (n,), what)
         if with_default:
             if isinstance(spec, dict):
-                r.mapping(spec, keys + (n,), ("default", "unit", "description"), required=("default",))
+                r.mapping(spec, keys + (n,), ("default", "unit", "description", "from_goal"),
+                          required=("default",))
                 unit = r.text(_opt(spec, "unit", ""), keys + (n, "unit"))
-                out[n] = (unit, r.number(spec["default"], keys + (n, "default")))
+                from_goal = spec.get("from_goal")
+                if from_goal is not None:
+                    r.text(from_goal, keys + (n, "from_goal"))
+                out[n] = (unit, r.number(spec["default"], keys + (n, "default")), from_goal)
             else:
-                out[n] = ("", r.number(spec, keys + (n,)))
+                out[n] = ("", r.number(spec, keys + (n,)), None)
         else:
             spec = {} if spec is None else spec
             r.mapping(spec, keys + (n,), ("unit", "description"))

@@ -197,6 +197,14 @@ def load_scenario(path):
         if key not in known:
             src.fail(("parameters", key), f"{key!r} is not a parameter of model {model.name}")
         params[key] = number(value, ("parameters", key))
+    for p in model.parameters:  # the goal is stated once: parameters that follow it take its value
+        if p.from_goal is None or p.from_goal not in goal:
+            continue
+        if p.name in params and params[p.name] != goal[p.from_goal]:
+            src.fail(("parameters", p.name),
+                     f"{params[p.name]:g} disagrees with goal.{p.from_goal} = {goal[p.from_goal]:g}; "
+                     f"model {model.name} takes {p.name} from goal.{p.from_goal}, so state it there only")
+        params[p.name] = goal[p.from_goal]
 
     ctl = mapping(optional("controller", {}), ("controller",))
     for key in ctl:

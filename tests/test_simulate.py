@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -98,3 +99,21 @@ def test_run_that_misses_the_goal_still_writes_everything_and_exits_1(tmp_path):
     assert summary["reached"] is False and summary["time_to_goal"] is None
     for f in ("trajectory.csv", "decisions.csv", "maze.png", "controls.png"):
         assert (out / f).is_file()
+
+
+def test_moving_only_the_goal_moves_the_car_there(tmp_path):
+    """The scenario's goal is the one place it is stated: the cost's goal_x/goal_y follow it."""
+    for sub, name in (("models", "tracked_car.yaml"), ("mazes", "paper.yaml")):
+        (tmp_path / sub).mkdir()
+        shutil.copy(ROOT / "examples" / sub / name, tmp_path / sub / name)
+    text = (SCENARIOS / "paper_tracked.yaml").read_text()
+    moved = text.replace("goal: {x: 7, y: 2,", "goal: {x: 5, y: 2.5,")
+    assert moved != text and "goal_x" not in moved
+    (tmp_path / "scenarios").mkdir()
+    scenario_file = tmp_path / "scenarios" / "moved_goal.yaml"
+    scenario_file.write_text(moved)
+    assert load_scenario(scenario_file).parameters == {"goal_x": 5.0, "goal_y": 2.5}
+    status = main(["run", str(scenario_file), "--out", str(tmp_path / "run"), "--quiet"])
+    end = _rows(tmp_path / "run" / "trajectory.csv")[-1]
+    assert status == 0
+    assert math.hypot(float(end["x"]) - 5, float(end["y"]) - 2.5) <= 0.25

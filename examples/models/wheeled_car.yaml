@@ -16,8 +16,8 @@ inputs:
   du: {unit: 1/(m s), description: steering rate}
 
 parameters:
-  goal_x: {default: 7, unit: m}
-  goal_y: {default: 2, unit: m}
+  goal_x: {default: 7, unit: m, from_goal: x}
+  goal_y: {default: 2, unit: m, from_goal: y}
   w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
   w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
 

@@ -5,7 +5,6 @@ model: ../models/wheeled_car.yaml
 maze: ../mazes/dead_end.yaml
 start: {x: 1.6, y: 1.0, theta: 0.0, u: 0.0, mode: hold_fwd}
 goal: {x: -0.6, y: 1.0, tolerance: 0.25}
-parameters: {goal_x: -0.6, goal_y: 1.0}
 controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4}
 limits: {time: 30}
 safety: 0.02

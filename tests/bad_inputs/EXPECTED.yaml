@@ -28,6 +28,7 @@ models:
   duplicate_mode.yaml: {line: 6, key: "modes[1]", says: "mode 'a' is declared twice"}
   e999_length.yaml: {line: 5, key: "body.length", says: "expected a finite number, got '1e999'"}
   empty.yaml: {line: null, key: null, says: "file is empty; expected a mapping"}
+  from_goal_unknown_state.yaml: {line: 3, key: "parameters.target.from_goal", says: "'z' is not a declared state (states: x)"}
   family_without_placeholder.yaml: {line: 6, key: "modes[0].family", says: "the name template 'drive' has no"}
   forced_number.yaml: {line: 5, key: "modes[0].invariants[0].forced", says: "expected a string, got a number"}
   fstring.yaml: {line: 3, key: "plant.x", says: "an f-string is not allowed in an"}
@@ -118,6 +119,7 @@ scenarios:
   start_not_a_number.yaml: {line: 3, key: "start.theta", says: "expected a finite number"}
   start_outside_bounds.yaml: {line: 3, key: "start.y", says: "start y = 5 lies outside the maze bounds"}
   time_limit_huge.yaml: {line: 5, key: "limits.time", says: "expected at most 1e+06 s, got 1e+300"}
+  goal_stated_twice.yaml: {line: 5, key: "parameters.goal_x", says: "4 disagrees with goal.x = 3; model car takes goal_x from goal.x"}
   unknown_goal_state.yaml: {line: 4, key: "goal.z", says: "'z' is not a state of model car"}
   unknown_parameter.yaml: {line: 5, key: "parameters.goal_z", says: "'goal_z' is not a parameter of model car"}
   unknown_start_mode.yaml: {line: 3, key: "start.mode", says: "unknown mode 'park'"}

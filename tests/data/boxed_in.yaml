@@ -4,6 +4,5 @@ model: ../../examples/models/tracked_car.yaml
 maze: boxed_in_maze.yaml
 start: {x: 0.0, y: 0.0, theta: 0.0, mode: stop}
 goal: {x: 5, y: 0, tolerance: 0.25}
-parameters: {goal_x: 5, goal_y: 0}
 hook: crash_hook.py:relax
 safety: 0.4          # more than the 0.15 m the box leaves: blocked from the start

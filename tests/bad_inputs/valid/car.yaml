@@ -3,8 +3,8 @@ name: car
 states: {x: {unit: m}, y: {unit: m}, theta: {unit: rad}}
 inputs: {v: {unit: m/s}, u: {unit: 1/m}}
 parameters:
-  goal_x: {default: 3, unit: m}
-  goal_y: {default: 2, unit: m}
+  goal_x: {default: 3, unit: m, from_goal: x}
+  goal_y: {default: 2, unit: m, from_goal: y}
 plant: {x: v*cos(theta), y: v*sin(theta), theta: v*u}
 body: {pose: [x, y, theta], length: 0.7, width: 0.4, rear_offset: 0.2}
 clock: {t_min: 0.1, t_max: 0.4}
