@@ -596,7 +596,7 @@ def _bench_explore(s, out):
     sweep = dataclasses.replace(sweep, scenarios=tuple(kept), grid=grid)
     shutil.rmtree(out, ignore_errors=True)  # a benchmark measures afresh: no resumed rows
     started = time.perf_counter()
-    rows = run_sweep(sweep, out, workers=2, progress=False)
+    rows = run_sweep(sweep, out, workers=2, progress=False).rows
     cells = sorted({yaml.safe_load(Path(p).read_text())["maze"]["cell_size"] for p in kept if p in shared})
     return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2, "cell_sizes": cells,
             "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png")}

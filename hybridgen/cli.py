@@ -83,7 +83,11 @@ def _parser():
                 "Run every combination of a sweep file's scenarios and parameter grid, in local worker\n"
                 "processes or on a Dask distributed cluster, and gather results.csv, summary.md and\n"
                 "summary.png in --out. Finished runs are appended at once: run the same command again\n"
-                "after an interruption and it resumes without redoing them.")
+                "after an interruption and it resumes without redoing them.\n\n"
+                "Exit status: 0 when every run finished (reaching the goal or not: that is in the\n"
+                "table); 1 when some run failed to start (e.g. its model does not build) or crashed,\n"
+                "each named on stderr and in --out/failures.csv, and retried by the next call;\n"
+                "2 for a bad sweep or scenario file; 130 after Ctrl-C.")
     w.add_argument("sweep", help="sweep file (YAML)")
     w.add_argument("--out", required=True, help="output folder")
     w.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
@@ -313,10 +317,14 @@ def _sweep(args):
     sweep = load_sweep(args.sweep)
     if args.workers < 1:
         raise HybridgenError("--workers must be at least 1")
-    rows = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
-                     progress=not args.quiet)
-    print(summary_table(rows), end="")
+    result = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.quiet)
+    print(summary_table(result.rows), end="")
     print(f"results: {Path(args.out) / 'results.csv'}  figure: {Path(args.out) / 'summary.png'}")
+    if result.failures:
+        print(f"hybridgen: {len(result.failures)} run(s) failed to start or crashed: "
+              f"{Path(args.out) / 'failures.csv'}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -1,7 +1,7 @@
 """Sweeps: a grid of scenarios × parameter values, run in parallel, gathered into one table.
 
 A sweep file names scenario files and a grid of overrides (scenario key paths such as
-``controller.horizon``, ``noise.seed``, ``safety``, ``parameters.goal_x``). Every combination is
+``controller.horizon``, ``noise.seed``, ``safety``, ``goal.x``, ``parameters.w_path``). Every combination is
 one run; each finished run is appended to ``results.csv`` at once, so a killed sweep resumes
 where it stopped without redoing finished runs. Runs go to local worker processes, or to a Dask
 distributed cluster when a scheduler address (or a ``Client``) is given.
@@ -24,14 +24,15 @@ import numpy as np
 from .errors import ScenarioError
 from .source import read_source
 
-__all__ = ["Sweep", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
+__all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
 COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
            "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "blocked_stops",
            "relaxed_decisions", "wall_s"]
+FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 _FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
            "controller.t_run": "t_run", "limits.time": "time_limit", "safety": "safety"}
-_DICTS = {"noise": "noise", "parameters": "parameters"}
+_DICTS = {"noise": "noise", "parameters": "parameters", "goal": "goal"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,6 +51,14 @@ class Sweep:
         variants = list(self.variants.items()) or [("", {})]
         return [(s, name, {**v, **dict(zip(keys, c))})
                 for s in self.scenarios for name, v in variants for c in combos]
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepResult:
+    """A sweep's rows (every finished run, resumed ones included; COLUMNS as str) and the runs of
+    this call that failed to start or crashed (FAILURE_COLUMNS; also in ``failures.csv``)."""
+    rows: list
+    failures: list
 
 
 def load_sweep(path):
@@ -106,7 +115,11 @@ def load_sweep(path):
 
 
 def apply_overrides(scenario, overrides):
-    """Give a copy of ``scenario`` with key-path overrides applied."""
+    """Give a copy of ``scenario`` with key-path overrides applied.
+
+    ``goal.NAME`` moves the goal and the parameters that follow it (``from_goal``); overriding such
+    a parameter itself is a :class:`ScenarioError`, as in a scenario file.
+    """
     changes, dicts = {}, {}
     for key, value in overrides.items():
         if key in _FIELDS:
@@ -114,8 +127,21 @@ def apply_overrides(scenario, overrides):
         else:
             group, name = key.split(".", 1)
             dicts.setdefault(_DICTS[group], {})[name] = value
+    follows = {p.name: p.from_goal for p in scenario.model.parameters if p.from_goal in scenario.goal}
+    for name in dicts.get("parameters", {}):
+        if name in follows:
+            raise ScenarioError(f"override parameters.{name}: model {scenario.model.name} takes it from "
+                                f"goal.{follows[name]}; override goal.{follows[name]} instead",
+                                file=scenario.path)
+    for name in dicts.get("goal", {}):
+        if name not in scenario.goal:
+            raise ScenarioError(f"override goal.{name}: the scenario's goal has no {name!r} "
+                                f"(it has: {', '.join(scenario.goal)})", file=scenario.path)
     for field_name, extra in dicts.items():
         changes[field_name] = {**getattr(scenario, field_name), **extra}
+    if "goal" in changes:
+        changes["parameters"] = {**changes.get("parameters", scenario.parameters),
+                                 **{p: changes["goal"][s] for p, s in follows.items()}}
     return dataclasses.replace(scenario, **changes)
 
 
@@ -154,6 +180,25 @@ def _run_one(task):
     }
 
 
+def _run_or_failure(task):
+    """Run one task; give ("row", row), or ("failure", row) when it failed to start or crashed."""
+    from .errors import HybridgenError
+
+    try:
+        return "row", _run_one(task)
+    except HybridgenError as exc:  # a bad override, a model that does not build
+        return "failure", _failure(task, "failed to start", exc)
+    except Exception as exc:  # noqa: BLE001 - one run's bug must not end the other runs
+        return "failure", _failure(task, "crashed", exc)
+
+
+def _failure(task, kind, exc):
+    scenario_path, overrides, _, variant = task
+    return {"run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem,
+            "variant": variant, "parameters": json.dumps(overrides, sort_keys=True), "failure": kind,
+            "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
+
+
 def _done(results):
     if not results.is_file():
         return set()
@@ -162,12 +207,20 @@ def _done(results):
 
 
 def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
-    """Run every run of ``sweep`` not yet in ``out_dir/results.csv``; give all rows.
+    """Run every run of ``sweep`` not yet in ``out_dir/results.csv``.
+
+    A run that fails to start (a :class:`~hybridgen.errors.HybridgenError`) or crashes (any other
+    exception, or its worker process dying) is not written to ``results.csv``, so the next call
+    retries it; this call's failures go to ``out_dir/failures.csv``, one line each to stderr.
 
     Parameters
     ----------
     scheduler : str or dask.distributed.Client, optional
         A Dask scheduler address (``tcp://host:8786``) or a Client; else local processes.
+
+    Returns
+    -------
+    SweepResult
     """
     from .scenario import load_scenario
 
@@ -184,6 +237,7 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
             run_dir = str(out / "runs" / rid) if sweep.save_runs else None
             tasks.append((scenario_path, overrides, run_dir, variant))
     total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
+    failures = []
     new_file = not results.is_file()
     with open(results, "a", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
@@ -191,40 +245,59 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
             writer.writeheader()
             fh.flush()
 
-        def record(row):
+        def record(outcome):
             nonlocal finished
-            writer.writerow(row)
-            fh.flush()
-            os.fsync(fh.fileno())
+            kind, row = outcome
+            if kind == "row":
+                writer.writerow(row)
+                fh.flush()
+                os.fsync(fh.fileno())
+            else:
+                failures.append(row)
+                lead = "\n" if sys.stderr.isatty() else ""  # below the progress bar
+                print(f"{lead}hybridgen: run {row['run_id']} "
+                      f"({row['scenario']} {row['parameters']}) {row['failure']}: {row['error']}",
+                      file=sys.stderr, flush=True)
             finished += 1
             if progress and (sys.stderr.isatty() or finished == total or finished % max(1, total // 10) == 0):
                 bar = "#" * int(30 * finished / max(total, 1))
                 end = "" if sys.stderr.isatty() else "\n"
                 print(f"\r  [{bar:<30}] {finished}/{total} runs", end=end, file=sys.stderr, flush=True)
 
+        def gather(pairs):  # (task, future) pairs in completion order; a dead worker is a crash
+            for task, future in pairs:
+                try:
+                    record(future.result())
+                except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool, a lost Dask worker
+                    record(("failure", _failure(task, "crashed", exc)))
+
         if tasks and scheduler is not None:
             from dask.distributed import Client, as_completed as dask_completed
 
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
             try:
-                for future in dask_completed(client.map(_run_one, tasks, pure=False)):
-                    record(future.result())
+                futures = dict(zip(client.map(_run_or_failure, tasks, pure=False), tasks))
+                gather((futures[f], f) for f in dask_completed(list(futures)))
             finally:
                 if not isinstance(scheduler, Client):
                     client.close()
         elif tasks and workers > 1:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                for future in as_completed([pool.submit(_run_one, t) for t in tasks]):
-                    record(future.result())
+                futures = {pool.submit(_run_or_failure, t): t for t in tasks}
+                gather((futures[f], f) for f in as_completed(futures))
         else:
             for task in tasks:
-                record(_run_one(task))
+                record(_run_or_failure(task))
     if progress and tasks and sys.stderr.isatty():
         print(file=sys.stderr)
+    with open(out / "failures.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=FAILURE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(failures)
     with open(results, newline="") as fh:
         rows = list(csv.DictReader(fh))
     write_summary(rows, out)
-    return rows
+    return SweepResult(rows, failures)
 
 
 def _described(row):

@@ -24,7 +24,7 @@ DATA = ROOT / "tests" / "data"
 
 def test_fifty_noisy_runs_per_car_and_maze_never_collide(tmp_path, hybridgen_cache):
     sweep = load_sweep(ROOT / "examples" / "sweeps" / "noisy.yaml")
-    rows = run_sweep(sweep, tmp_path, workers=2, progress=False)
+    rows = run_sweep(sweep, tmp_path, workers=2, progress=False).rows
     assert len(rows) == len(sweep.runs) == 8 * 50
     by_scenario = {}
     for row in rows:
@@ -47,11 +47,11 @@ def test_resumed_sweep_does_not_redo_finished_runs(tmp_path, hybridgen_cache):
     path.write_text(text)
     sweep = load_sweep(path)
     out = tmp_path / "out"
-    first = run_sweep(sweep, out, workers=1, progress=False)
+    first = run_sweep(sweep, out, workers=1, progress=False).rows
     results = out / "results.csv"
     lines = results.read_text().splitlines()
     results.write_text("\n".join(lines[:10]) + "\n")  # as if killed after nine runs
-    again = run_sweep(sweep, out, workers=1, progress=False)
+    again = run_sweep(sweep, out, workers=1, progress=False).rows
     assert len(again) == len(first) == 24
     ids = [r["run_id"] for r in again]
     assert len(set(ids)) == len(ids)
@@ -68,7 +68,7 @@ def test_sweep_on_a_dask_local_cluster(tmp_path, hybridgen_cache):
     path.write_text(text)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        rows = run_sweep(load_sweep(path), tmp_path / "out", scheduler=client, progress=False)
+        rows = run_sweep(load_sweep(path), tmp_path / "out", scheduler=client, progress=False).rows
     assert len(rows) == 16 and all(r["collision"] == "False" for r in rows)
     assert (tmp_path / "out" / "summary.png").stat().st_size > 0
 

@@ -1,0 +1,71 @@
+"""Sweep outcomes a user relies on: the exit status, failures named and retried, goal overrides."""
+
+import csv
+
+import pytest
+
+from hybridgen import sweep as sweep_module
+from hybridgen.cli import main
+from hybridgen.errors import ScenarioError
+from hybridgen.scenario import load_scenario
+from hybridgen.sweep import apply_overrides
+
+from conftest import ROOT
+
+SCENARIOS = ROOT / "examples" / "scenarios"
+
+
+def _sweep_file(tmp_path, grid):
+    path = tmp_path / "sweep.yaml"
+    path.write_text(f"scenarios: [{SCENARIOS / 'paper_tracked.yaml'}]\ngrid: {grid}\n")
+    return path
+
+
+def _csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_a_run_that_fails_to_start_makes_the_sweep_exit_1_and_is_retried(tmp_path, capsys, hybridgen_cache):
+    path = _sweep_file(tmp_path, "{parameters.goal_x: [5], limits.time: [1]}")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "failed to start" in err and "takes it from goal.x" in err and "Traceback" not in err
+    (failure,) = _csv(tmp_path / "out" / "failures.csv")
+    assert failure["failure"] == "failed to start" and "goal.x" in failure["error"]
+    assert _csv(tmp_path / "out" / "results.csv") == []  # not finished: the next call tries it again
+
+
+def test_a_crashed_run_is_named_and_the_others_still_run(tmp_path, capsys, monkeypatch, hybridgen_cache):
+    real = sweep_module._run_one
+
+    def crash_on_the_second_seed(task):
+        if task[1]["noise.seed"] == 1:
+            raise ZeroDivisionError("injected")
+        return real(task)
+
+    monkeypatch.setattr(sweep_module, "_run_one", crash_on_the_second_seed)
+    path = _sweep_file(tmp_path, "{noise.seed: [0, 1, 2], limits.time: [1]}")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 1
+    assert "crashed: ZeroDivisionError: injected" in capsys.readouterr().err
+    assert len(_csv(tmp_path / "out" / "results.csv")) == 2
+    monkeypatch.setattr(sweep_module, "_run_one", real)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 0
+    assert len(_csv(tmp_path / "out" / "results.csv")) == 3
+    assert _csv(tmp_path / "out" / "failures.csv") == []
+
+
+def test_runs_that_miss_the_goal_still_exit_0(tmp_path, hybridgen_cache):
+    path = _sweep_file(tmp_path, "{limits.time: [0.5]}")  # far too short to arrive
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 0
+    (row,) = _csv(tmp_path / "out" / "results.csv")
+    assert row["reached"] == "False"
+
+
+def test_a_goal_override_moves_the_parameters_that_follow_it():
+    scenario = load_scenario(SCENARIOS / "paper_tracked.yaml")
+    moved = apply_overrides(scenario, {"goal.x": 5, "goal.y": 2.5})
+    assert moved.goal == {"x": 5, "y": 2.5}
+    assert moved.parameters == {"goal_x": 5, "goal_y": 2.5}
+    with pytest.raises(ScenarioError, match="goal has no 'theta'"):
+        apply_overrides(scenario, {"goal.theta": 1})
