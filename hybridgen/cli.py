@@ -329,7 +329,11 @@ def _sweep(args):
 
 
 def _bench(args):
-    from .bench import run_benchmarks
+    from .bench import ROOT, run_benchmarks
+
+    if not (ROOT / "examples" / "models").is_dir():
+        raise HybridgenError("bench measures the example models and mazes of a source checkout; "
+                             "run it from a clone of the hybridgen repository (make bench)")
 
     t0 = time.perf_counter()
     results = run_benchmarks(quick=args.quick, progress=_say)
