@@ -477,12 +477,10 @@ def _bench_scaling(car, record, s):
 
 
 def _plot_scaling(scaling, path):
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    fig = Figure(figsize=(15, 4.5))
+    axes = fig.subplots(1, 3)
     colors = {"tracked_car": "tab:blue", "wheeled_car": "tab:orange"}
     for name, res in scaling.items():
         for t_min, style in zip(T_MINS, ("-o", "--s")):
@@ -512,7 +510,6 @@ def _plot_scaling(scaling, path):
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -5,11 +5,9 @@ import json
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon
 
 __all__ = ["plot_run", "read_trajectory"]
 
@@ -58,7 +56,8 @@ def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
         span_x = np.ptp(walls[:, [0, 2]]) if len(walls) else 1.0
         span_y = np.ptp(walls[:, [1, 3]]) if len(walls) else 1.0
         square = span_x <= 1.4 * span_y  # a square maze gets its legend outside, on the right
-        fig, ax = plt.subplots(figsize=(10, 8) if square else (9, 5))
+        fig = Figure(figsize=(10, 8) if square else (9, 5))
+        ax = fig.subplots()
         seen = _walls_seen(run_dir)
         unseen_label = "wall never seen"
         for k, (x1, y1, x2, y2) in enumerate(walls):
@@ -73,7 +72,7 @@ def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
         for k in range(0, len(t), step):
             c, s = math.cos(x[k, th]), math.sin(x[k, th])
             poly = [(x[k, px] + c * cx - s * cy, x[k, py] + s * cx + c * cy) for cx, cy in model.body.corners]
-            ax.add_patch(plt.Polygon(poly, closed=True, fill=False, ec="tab:orange", lw=0.8, alpha=0.8))
+            ax.add_patch(Polygon(poly, closed=True, fill=False, ec="tab:orange", lw=0.8, alpha=0.8))
         ax.plot(x[0, px], x[0, py], "o", color="tab:green", ms=8, label="start")
         if goal:
             gx, gy = goal.get(model.body.pose[0]), goal.get(model.body.pose[1])
@@ -86,10 +85,10 @@ def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
         ax.legend(loc="upper left", fontsize=8, **({"bbox_to_anchor": (1.01, 1)} if square else {}))
         fig.tight_layout()
         fig.savefig(out_dir / "maze.png", dpi=110)
-        plt.close(fig)
         written.append(out_dir / "maze.png")
 
-    fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
+    fig = Figure(figsize=(9, 5))
+    axes = fig.subplots(2, 1, sharex=True)
     mode_of = {m.name: m for m in model.modes}
     for sym in model.inputs:
         values = [float(mode_of[m].inputs[sym.name].subs(dict(zip(model.state_symbols, row))))
@@ -112,6 +111,5 @@ def plot_run(run_dir, model, maze=None, goal=None, out_dir=None):
     fig.suptitle(f"{model.name}: control input and {'heading' if model.body else 'state'} against time")
     fig.tight_layout()
     fig.savefig(out_dir / "controls.png", dpi=110)
-    plt.close(fig)
     written.append(out_dir / "controls.png")
     return written

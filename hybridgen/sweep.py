@@ -279,10 +279,7 @@ def _short_labels(groups):
 
 def write_summary(rows, out):
     """Write summary.md (the table) and summary.png (success, time to goal and latency per group)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(out)
     (out / "summary.md").write_text(summary_table(rows))
@@ -294,7 +291,8 @@ def write_summary(rows, out):
     times = [np.median(t) if (t := [float(r["time_to_goal"]) for r in g if r["reached"] == "True"]) else np.nan
              for _, g in groups]
     latency = [np.median([float(r["latency_median_ms"]) for r in g]) for _, g in groups]
-    fig, axes = plt.subplots(1, 3, figsize=(13, max(3.0, 0.22 * len(groups) + 1.5)), sharey=True)
+    fig = Figure(figsize=(13, max(3.0, 0.22 * len(groups) + 1.5)))
+    axes = fig.subplots(1, 3, sharey=True)
     y = np.arange(len(groups))
     axes[0].barh(y, success, color="tab:green")
     axes[0].set_xlim(0, 1)
@@ -312,4 +310,3 @@ def write_summary(rows, out):
     fig.suptitle(f"sweep: {len(rows)} runs")
     fig.tight_layout()
     fig.savefig(out / "summary.png", dpi=110)
-    plt.close(fig)
