@@ -46,11 +46,15 @@ class RunRecord:
     interrupted: str | None = None
 
     def summary(self):
-        """Give the summary.json content."""
-        lat = np.array([d.latency_ms for d in self.decisions]) if self.decisions else np.zeros(1)
+        """Give the summary.json content.
+
+        ``decision_latency_ms`` is state in to command out (median and p99 over the decisions);
+        a run that senses its walls also gives its parts, ``perception_ms`` (sensing, the
+        cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
+        """
         costs = [d.cost for d in self.decisions if d.trace is not None and d.cost > 0]
         ratios = [b / a for a, b in zip(costs, costs[1:])]
-        return {
+        out = {
             "scenario": str(self.scenario.path),
             "model": self.scenario.model.name,
             "reached": self.reached,
@@ -60,13 +64,28 @@ class RunRecord:
             "decisions": len(self.decisions),
             "blocked_stops": self.blocked_stops,
             "relaxed_decisions": self.relaxed,
-            "decision_latency_ms": {"median": float(np.median(lat)), "p99": float(np.percentile(lat, 99))},
+            "decision_latency_ms": _stats([d.latency_ms for d in self.decisions]),
             "j_ratio_max": max(ratios) if ratios else None,
             "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
             "simulated_time": self.samples[-1][0] if self.samples else 0.0,
             "interrupted": self.interrupted,
             "walls_seen": self.walls_seen,
         }
+        if _senses(self.scenario):
+            out["perception_ms"] = _stats([d.perception_ms for d in self.decisions])
+            out["search_ms"] = _stats([d.search_ms for d in self.decisions])
+        return out
+
+
+def _stats(values_ms):
+    """Median and p99 of per-decision times (ms); zeros for a run without decisions."""
+    values = np.array(values_ms, dtype=float) if len(values_ms) else np.zeros(1)
+    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
+
+
+def _senses(scenario):
+    """True when the run senses its walls and plans on the cost-to-go (an Explorer runs)."""
+    return scenario.sensing is not None or scenario.explore is not None
 
 
 class _Writer:
@@ -80,7 +99,7 @@ class _Writer:
         self.tw, self.dw = csv.writer(self.traj), csv.writer(self.dec)
         self.tw.writerow(["t", "mode"] + [s.name for s in model.states])
         self.dw.writerow(["time", "from_mode", "to_mode", "dwell", "J", "traces_explored",
-                          "traces_blocked", "latency_ms", "forced"])
+                          "traces_blocked", "latency_ms", "forced", "perception_ms", "search_ms"])
 
     def sample(self, t, mode, x):
         self.tw.writerow([f"{t:.6f}", mode] + [repr(float(v)) for v in x])
@@ -89,7 +108,7 @@ class _Writer:
         tr = d.trace
         self.dw.writerow([f"{d.time:.6f}", d.from_mode, d.to_mode or "", repr(d.dwell), repr(d.cost),
                           tr.explored if tr else 0, tr.blocked if tr else 0, f"{d.latency_ms:.4f}",
-                          int(d.forced)])
+                          int(d.forced), f"{d.perception_ms:.4f}", f"{d.search_ms:.4f}"])
         self.traj.flush()
         self.dec.flush()
 
@@ -103,7 +122,7 @@ class _Writer:
 
 def _explorer(scenario, walls):
     """Give the scenario's Explorer (sensing and waypoints), or None when it has neither."""
-    if scenario.sensing is None and scenario.explore is None:
+    if not _senses(scenario):
         return None
     from .explore import Explorer
 
@@ -146,7 +165,7 @@ def _without_idling(sup, mode, x, decision):
     move = sup.decide(decision.time, mode, x, forced=trace.modes[1])
     if move.trace is None:
         return decision
-    return replace(move, forced=False, latency_ms=decision.latency_ms + move.latency_ms)
+    return replace(move, forced=False)
 
 
 def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None):
@@ -209,6 +228,10 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     forced = None
     t = 0.0
     min_clear = math.inf
+    # The sensor looks at the end of every step of a dwell, so the state a decision starts from
+    # has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting to be
+    # planned with (``fresh``): that look belongs to the decision's latency, state in to command out.
+    sensed, sensed_ms, fresh = False, 0.0, False
 
     def emit(ts, modes, xs):
         nonlocal min_clear
@@ -242,11 +265,18 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         if _goal_distance(scenario, names, x) <= scenario.tolerance and scenario.goal_after == 0:
             record.reached, record.time_to_goal = True, 0.0
         while not record.reached and t < scenario.time_limit:
+            state_in = time.perf_counter()
+            rebuild = False
             while schedule and schedule[0][0] <= t + 1e-12:
                 params.update(schedule.pop(0)[1])
+                rebuild = True
+            if explorer is not None:
+                if not sensed:
+                    fresh = explorer.sense([x[names[n]] for n in model.body.pose])
+                rebuild |= fresh  # new walls: new environment, new cost-to-go
+            if rebuild:
                 sup = supervisor()
-            if explorer is not None and explorer.sense([x[names[n]] for n in model.body.pose]):
-                sup = supervisor()  # new walls: new environment, new cost-to-go
+            search_start = time.perf_counter()
             decision = sup.decide(t, mode, x, forced)
             if explorer is not None and decision.trace is not None and stalled(t, x):
                 # No progress along the cost-to-go for STALL_S: look twice as far ahead (with
@@ -272,6 +302,10 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                         reference=reference)
                     decision = relaxed_sup.decide(t, mode, x, forced)
                     record.relaxed += decision.trace is not None
+            command_out = time.perf_counter()
+            decision = replace(decision, latency_ms=sensed_ms + 1e3 * (command_out - state_in),
+                               perception_ms=sensed_ms + 1e3 * (search_start - state_in))
+            sensed, sensed_ms, fresh = False, 0.0, False
             record.decisions.append(decision)
             if writer:
                 writer.decision(decision)
@@ -318,8 +352,10 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                     step = min(SENSE_DT, dwell_end - now)
                     x = advance(to_mode, x, step, now)
                     now += step
-                    if explorer.sense([x[names[n]] for n in model.body.pose]):
-                        sup = supervisor()
+                    look = time.perf_counter()
+                    fresh = explorer.sense([x[names[n]] for n in model.body.pose])
+                    sensed, sensed_ms = True, 1e3 * (time.perf_counter() - look)
+                    if fresh:
                         break
                 dwell_end = now
             if record.reached:

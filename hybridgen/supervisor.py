@@ -12,7 +12,12 @@ __all__ = ["Supervisor", "Decision"]
 class Decision:
     """One control move: at ``time`` (s), after ``t_run`` more in ``from_mode``, switch to ``to_mode``
     for ``dwell`` seconds. ``trace`` is None when every trace was blocked; ``forced`` marks a
-    forced transition (the previous dwell ended on an invariant with a forced target)."""
+    forced transition (the previous dwell ended on an invariant with a forced target).
+
+    ``latency_ms`` is the time from state in to command out. :meth:`Supervisor.decide` gives the
+    time of its own search; a closed-loop run replaces it with everything the controller did for
+    the decision, of which ``perception_ms`` went to sensing, the cost-to-go update and the
+    rebuilt wall grid before the search started."""
     time: float
     from_mode: str
     to_mode: str | None
@@ -21,6 +26,12 @@ class Decision:
     trace: object
     latency_ms: float
     forced: bool = False
+    perception_ms: float = 0.0
+
+    @property
+    def search_ms(self):
+        """The part of the latency spent choosing the trace (ms): ``latency_ms - perception_ms``."""
+        return self.latency_ms - self.perception_ms
 
 
 class Supervisor:

@@ -27,8 +27,8 @@ from .source import read_source
 __all__ = ["Sweep", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
 COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
-           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "blocked_stops",
-           "relaxed_decisions", "wall_s"]
+           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "perception_median_ms",
+           "search_median_ms", "blocked_stops", "relaxed_decisions", "wall_s"]
 _FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
            "controller.t_run": "t_run", "limits.time": "time_limit", "safety": "safety"}
 _DICTS = {"noise": "noise", "parameters": "parameters"}
@@ -149,16 +149,23 @@ def _run_one(task):
         "time_to_goal": summary["time_to_goal"], "path_length": round(length, 6),
         "collision": summary["collision"], "min_clearance": summary["min_clearance"],
         "decisions": summary["decisions"], "latency_median_ms": summary["decision_latency_ms"]["median"],
-        "latency_p99_ms": summary["decision_latency_ms"]["p99"], "blocked_stops": summary["blocked_stops"],
+        "latency_p99_ms": summary["decision_latency_ms"]["p99"],
+        "perception_median_ms": summary.get("perception_ms", {}).get("median"),
+        "search_median_ms": summary.get("search_ms", {}).get("median"), "blocked_stops": summary["blocked_stops"],
         "relaxed_decisions": summary["relaxed_decisions"], "wall_s": round(time.perf_counter() - start, 4),
     }
 
 
 def _done(results):
+    """The run ids already in ``results`` (a results.csv of these COLUMNS, or no file)."""
     if not results.is_file():
         return set()
     with open(results, newline="") as fh:
-        return {row["run_id"] for row in csv.DictReader(fh)}
+        reader = csv.DictReader(fh)
+        if reader.fieldnames is not None and reader.fieldnames != COLUMNS:
+            raise ScenarioError(f"its columns are not the ones this hybridgen writes ({', '.join(COLUMNS)}): "
+                                "it cannot be resumed; give a new --out folder", file=str(results))
+        return {row["run_id"] for row in reader}
 
 
 def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):

@@ -59,6 +59,21 @@ def test_resumed_sweep_does_not_redo_finished_runs(tmp_path, hybridgen_cache):
     assert all(r["wall_s"] == kept[r["run_id"]] for r in again if r["run_id"] in kept)
 
 
+def test_a_results_file_of_other_columns_is_not_resumed(tmp_path, capsys):
+    """Appending rows to a results.csv of another layout would shift every value under the wrong header."""
+    text = (ROOT / "examples" / "sweeps" / "noisy.yaml").read_text().replace("{range: [0, 50]}", "{range: [0, 1]}")
+    path = tmp_path / "one.yaml"
+    path.write_text(text.replace("../scenarios/", str(ROOT / "examples" / "scenarios") + "/"))
+    out = tmp_path / "out"
+    out.mkdir()
+    old = "run_id,scenario,variant,parameters,reached,time_to_goal\n"
+    (out / "results.csv").write_text(old)
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "results.csv" in err[0] and "new --out folder" in err[0]
+    assert (out / "results.csv").read_text() == old and not (out / "runs").exists()
+
+
 def test_sweep_on_a_dask_local_cluster(tmp_path, hybridgen_cache):
     distributed = pytest.importorskip("dask.distributed")
     text = (ROOT / "examples" / "sweeps" / "noisy.yaml").read_text()

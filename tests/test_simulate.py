@@ -98,3 +98,55 @@ def test_run_that_misses_the_goal_still_writes_everything_and_exits_1(tmp_path):
     assert summary["reached"] is False and summary["time_to_goal"] is None
     for f in ("trajectory.csv", "decisions.csv", "maze.png", "controls.png"):
         assert (out / f).is_file()
+
+
+def test_latency_runs_from_state_in_to_command_out(monkeypatch, tmp_path, kernels):
+    """An exploring decision's latency holds the look at its state, the cost-to-go update and the
+    search, and nothing the loop does between decisions (here a slow progress callback)."""
+    import time
+
+    import hybridgen.simulate as simulate
+    from hybridgen.explore import Explorer
+
+    look_s, update_s, search_s, between_s = 0.004, 0.03, 0.002, 0.05
+    sense, field, decide = Explorer.sense, Explorer.field, simulate.Supervisor.decide
+
+    def slow_sense(self, pose):
+        time.sleep(look_s)
+        return sense(self, pose)
+
+    def slow_field(self):
+        if self._field is None:  # a new cost-to-go, not the cached one
+            time.sleep(update_s)
+        return field(self)
+
+    def slow_decide(self, *args, **kw):
+        time.sleep(search_s)
+        return decide(self, *args, **kw)
+
+    monkeypatch.setattr(Explorer, "sense", slow_sense)
+    monkeypatch.setattr(Explorer, "field", slow_field)
+    monkeypatch.setattr(simulate.Supervisor, "decide", slow_decide)
+    scenario = load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml")
+    record = simulate.run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path,
+                                   progress=lambda *a: time.sleep(between_s))
+    assert record.reached and len(record.decisions) > 5
+    ms = 1e3
+    for d in record.decisions:
+        assert d.perception_ms >= look_s * ms and d.search_ms >= search_s * ms
+        assert d.latency_ms < between_s * ms, "time between decisions counted"
+    updates = [d for d in record.decisions if d.perception_ms >= (look_s + update_s) * ms]
+    assert len(updates) >= 3, "the cost-to-go updates are not in the latency"
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["perception_ms"]["median"] >= look_s * ms
+    assert summary["decision_latency_ms"]["p99"] >= (look_s + update_s + search_s) * ms
+    rows = _rows(tmp_path / "decisions.csv")
+    for row in rows:
+        assert float(row["latency_ms"]) == pytest.approx(float(row["perception_ms"]) + float(row["search_ms"]),
+                                                         abs=2e-4)
+
+
+def test_a_run_with_a_map_reports_no_perception(runs):
+    _, folder = runs["paper_tracked"]
+    summary = json.loads((folder / "summary.json").read_text())
+    assert "perception_ms" not in summary and "search_ms" not in summary
