@@ -2,7 +2,7 @@
 
 The pipeline, one module a stage: ``model`` (load and validate) -> ``solve`` (SymPy) -> ``emit``
 (C from templates) -> ``build`` (cffi) -> ``kernels`` -> ``search``/``supervisor`` -> ``simulate``
--> ``plot``. The names below are imported on first use, so the command line starts fast.
+-> ``record`` -> ``plot``. The names below are imported on first use, so the command line starts fast.
 """
 
 import importlib
@@ -13,9 +13,10 @@ _PUBLIC = {
     "Model": "model", "Mode": "model", "load_model": "model",
     "Trace": "kernels", "Kernels": "kernels", "Environment": "kernels", "compile_model": "kernels",
     "Supervisor": "supervisor", "Decision": "supervisor",
-    "RunRecord": "simulate", "run_scenario": "simulate",
+    "RunRecord": "record", "run_scenario": "simulate",
     "load_scenario": "scenario", "load_maze": "scenario",
     "HybridgenError": "errors", "ModelError": "errors", "ScenarioError": "errors", "BuildError": "errors",
+    "RecordError": "errors",
 }
 __all__ = sorted(_PUBLIC) + ["__version__"]
 

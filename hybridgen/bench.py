@@ -330,7 +330,7 @@ def _decision_states(record, limit):
     for d in record.decisions[:limit]:
         if d.trace is None:
             break
-        x = [s[2] for s in record.samples if abs(s[0] - d.time) <= 1e-9 and s[1] == d.from_mode][-1]
+        x = [s.state for s in record.samples if abs(s.t - d.time) <= 1e-9 and s.mode == d.from_mode][-1]
         out.append(_DecisionState(d.time, d.from_mode, np.array(x, dtype=float), forced, d.dwell))
         forced = d.trace.forced_next
     return out

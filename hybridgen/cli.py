@@ -5,8 +5,8 @@ A thin layer over the Python API; user errors print one line and exit with statu
 
 import argparse
 import fnmatch
-import json
 import re
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -69,9 +69,11 @@ def _parser():
 
     r = command("run", "run the supervisor on a scenario and write the run record",
                 "Run the closed loop of a scenario: the supervisor searches the restricted\n"
-                "H-predictive traces at every control move. Writes trajectory.csv, decisions.csv,\n"
-                "summary.json, maze.png and controls.png into --out. Exit status 0 when the goal is\n"
-                "reached, 1 when it is not, 2 for a bad file.")
+                "H-predictive traces at every control move. Writes the run folder --out as it goes:\n"
+                "trajectory.csv (headers 'name [unit]'), decisions.csv, traces.jsonl, summary.json,\n"
+                "the scenario as it ran with its model and walls (scenario.yaml, model.yaml, maze.yaml),\n"
+                "maze.png and controls.png. Exit status 0 when the goal is reached, 1 when it is not,\n"
+                "2 for a bad file.")
     r.add_argument("scenario", help="scenario file (YAML)")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--reference", action="store_true", help="use the plain-Python reference search")
@@ -91,7 +93,8 @@ def _parser():
     w.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = command("plot", "draw the figures of a saved run again",
-                 "Read a run folder written by 'hybridgen run' and write maze.png and controls.png.")
+                 "Read a run folder written by 'hybridgen run' and write maze.png and controls.png into it.\n"
+                 "Works from any working directory and on a copy of the folder.")
     pl.add_argument("run", help="run folder")
 
     b = command("bench", "measure the kernels, the closed loop, scaling, builds and exploration",
@@ -105,7 +108,9 @@ def _parser():
 
 def main(argv=None):
     parser = _parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    args.command_line = "hybridgen " + shlex.join(argv)
     if not args.command:
         parser.print_help()
         return 2
@@ -255,10 +260,10 @@ def _run(args):
     kernels = compile_model(scenario.model, progress=None if args.quiet else _say)
     bar = None if args.quiet else _Progress(scenario.time_limit)
     record = run_scenario(scenario, kernels, out_dir=args.out, progress=bar, reference=args.reference,
-                          hook=hook)
+                          hook=hook, command=args.command_line)
     if bar:
         bar.close()
-    plot_run(args.out, scenario.model, scenario.maze, scenario.goal)
+    plot_run(args.out)
     summary = record.summary()
     _table(summary)
     if summary["interrupted"] == "KeyboardInterrupt":
@@ -333,15 +338,8 @@ def _bench(args):
 
 def _plot(args):
     from .plot import plot_run
-    from .scenario import load_scenario
 
-    run = Path(args.run)
-    try:
-        summary = json.loads((run / "summary.json").read_text())
-    except (OSError, ValueError):
-        raise HybridgenError("not a run folder (no readable summary.json)", file=str(run)) from None
-    scenario = load_scenario(summary["scenario"])
-    for path in plot_run(run, scenario.model, scenario.maze, scenario.goal):
+    for path in plot_run(args.run):
         print(path)
     return 0
 

@@ -1,6 +1,6 @@
 """User-facing error types: each names the file, the key path and (where known) the line."""
 
-__all__ = ["HybridgenError", "ModelError", "ScenarioError", "BuildError"]
+__all__ = ["HybridgenError", "ModelError", "ScenarioError", "BuildError", "RecordError"]
 
 
 class HybridgenError(Exception):
@@ -51,3 +51,7 @@ class ScenarioError(HybridgenError):
 
 class BuildError(HybridgenError):
     """Generating or compiling the C kernels failed."""
+
+
+class RecordError(HybridgenError):
+    """A run folder is incomplete, or a file in it is not what hybridgen writes."""

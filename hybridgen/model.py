@@ -165,6 +165,7 @@ class Model:
     safe_mode: str | None
     max_step: float
     lines: dict = field(repr=False, compare=False, default_factory=dict)
+    input_units: dict = field(compare=False, default_factory=dict)  # input name -> unit ("" if none)
 
     @property
     def state_symbols(self):
@@ -407,7 +408,7 @@ def load_model(path):
                  inputs=tuple(input_syms.values()), parameters=param_objs, plant=tuple(plant),
                  modes=tuple(modes), transitions=tuple(transitions), cost=cost, body=body,
                  t_min=t_min, t_max=t_max, safe_mode=safe_mode, max_step=max_step,
-                 lines=dict(src.lines))
+                 lines=dict(src.lines), input_units={n: u for n, (u, _) in inputs.items()})
 
 
 def _named_entries(r, raw, keys, what, with_default=False):

@@ -37,6 +37,7 @@ class Plant:
         self.speed_factor = 1.0 + (self.rng.normal(0.0, self.noise["speed"]) if self.noise.get("speed") else 0.0)
         self._params = params
         self._rhs = {}
+        self._controls = {}
 
     @property
     def delay(self):
@@ -51,6 +52,24 @@ class Plant:
             exprs = [sp.sympify(f).xreplace(subs) for f in model.plant]
             self._rhs[mode] = sp.lambdify([model.state_symbols], exprs, modules="math")
         return self._rhs[mode]
+
+    def controls(self, mode, xs):
+        """Give the input values ``mode`` applies at states ``xs`` (n x states): an n x inputs array.
+
+        Control values may be expressions of the state and the parameters (their values now).
+        """
+        if mode not in self._controls:
+            model = self.model
+            args = [model.state_symbols, model.parameter_symbols]
+            exprs = [sp.sympify(model.mode(mode).inputs[sym.name]) for sym in model.inputs]
+            self._controls[mode] = [float(e) if e.is_number else sp.lambdify(args, e, modules="numpy")
+                                    for e in exprs]
+        xs = np.atleast_2d(np.asarray(xs, dtype=float))
+        params = self.model.parameter_values(self._params)
+        out = np.empty((len(xs), len(self._controls[mode])))
+        for j, value in enumerate(self._controls[mode]):
+            out[:, j] = value if isinstance(value, float) else value(xs.T, params)
+        return out
 
     def advance(self, mode, x, times, environment):
         """Give the states at ``times`` (increasing, s after now) in ``mode`` from ``x``."""

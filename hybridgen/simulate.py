@@ -1,18 +1,14 @@
 """Closed-loop runs: the supervisor drives the plant, and the run record is written as it goes."""
 
-import csv
-import json
 import math
-import os
-import sys
 import time
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
 from .errors import ScenarioError
 from .plant import Plant
+from .record import RecordWriter, RunRecord, Sample, run_metadata, senses
 from .supervisor import Supervisor
 
 __all__ = ["RunRecord", "run_scenario", "SAMPLE_DT", "HookError"]
@@ -24,105 +20,16 @@ SEARCH_CLEARANCE_CAP = 0.5  # m
 SENSE_DT = 0.05  # s, how often the sensor looks during a dwell
 STALL_S, STALL_PROGRESS = 3.0, 0.2  # s, m: less progress than this along the cost-to-go is a stall
 STALL_NODES = 50_000  # budget of the widened search (its best trace so far is used)
+PATH_DT = 0.05  # s, spacing of the points recorded along a decision's predicted trace
 
 
 class HookError(ScenarioError):
     """The scenario's hook raised; the run record up to that point is still written."""
 
 
-@dataclass
-class RunRecord:
-    """What a run did: samples, decisions and the summary figures of merit."""
-    scenario: object
-    samples: list = field(default_factory=list)      # (t, mode, state array)
-    decisions: list = field(default_factory=list)    # Decision
-    reached: bool = False
-    time_to_goal: float | None = None
-    blocked_stops: int = 0
-    relaxed: int = 0                                 # decisions planned with a reduced margin
-    walls_seen: list | None = None                   # indices of the walls sensed, when sensing
-    min_clearance: float | None = None
-    collision: bool = False
-    interrupted: str | None = None
-
-    def summary(self):
-        """Give the summary.json content.
-
-        ``decision_latency_ms`` is state in to command out (median and p99 over the decisions);
-        a run that senses its walls also gives its parts, ``perception_ms`` (sensing, the
-        cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
-        """
-        costs = [d.cost for d in self.decisions if d.trace is not None and d.cost > 0]
-        ratios = [b / a for a, b in zip(costs, costs[1:])]
-        out = {
-            "scenario": str(self.scenario.path),
-            "model": self.scenario.model.name,
-            "reached": self.reached,
-            "time_to_goal": self.time_to_goal,
-            "collision": self.collision,
-            "min_clearance": self.min_clearance,
-            "decisions": len(self.decisions),
-            "blocked_stops": self.blocked_stops,
-            "relaxed_decisions": self.relaxed,
-            "decision_latency_ms": _stats([d.latency_ms for d in self.decisions]),
-            "j_ratio_max": max(ratios) if ratios else None,
-            "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
-            "simulated_time": self.samples[-1][0] if self.samples else 0.0,
-            "interrupted": self.interrupted,
-            "walls_seen": self.walls_seen,
-        }
-        if _senses(self.scenario):
-            out["perception_ms"] = _stats([d.perception_ms for d in self.decisions])
-            out["search_ms"] = _stats([d.search_ms for d in self.decisions])
-        return out
-
-
-def _stats(values_ms):
-    """Median and p99 of per-decision times (ms); zeros for a run without decisions."""
-    values = np.array(values_ms, dtype=float) if len(values_ms) else np.zeros(1)
-    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
-
-
-def _senses(scenario):
-    """True when the run senses its walls and plans on the cost-to-go (an Explorer runs)."""
-    return scenario.sensing is not None or scenario.explore is not None
-
-
-class _Writer:
-    """Writes trajectory.csv and decisions.csv incrementally, summary.json on close."""
-
-    def __init__(self, out_dir, model):
-        self.dir = Path(out_dir)
-        self.dir.mkdir(parents=True, exist_ok=True)
-        self.traj = open(self.dir / "trajectory.csv", "w", newline="")
-        self.dec = open(self.dir / "decisions.csv", "w", newline="")
-        self.tw, self.dw = csv.writer(self.traj), csv.writer(self.dec)
-        self.tw.writerow(["t", "mode"] + [s.name for s in model.states])
-        self.dw.writerow(["time", "from_mode", "to_mode", "dwell", "J", "traces_explored",
-                          "traces_blocked", "latency_ms", "forced", "perception_ms", "search_ms"])
-
-    def sample(self, t, mode, x):
-        self.tw.writerow([f"{t:.6f}", mode] + [repr(float(v)) for v in x])
-
-    def decision(self, d):
-        tr = d.trace
-        self.dw.writerow([f"{d.time:.6f}", d.from_mode, d.to_mode or "", repr(d.dwell), repr(d.cost),
-                          tr.explored if tr else 0, tr.blocked if tr else 0, f"{d.latency_ms:.4f}",
-                          int(d.forced), f"{d.perception_ms:.4f}", f"{d.search_ms:.4f}"])
-        self.traj.flush()
-        self.dec.flush()
-
-    def close(self, summary):
-        self.traj.close()
-        self.dec.close()
-        tmp = self.dir / ".summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2) + "\n")
-        os.replace(tmp, self.dir / "summary.json")
-
-
 def _explorer(scenario, walls):
     """Give the scenario's Explorer (sensing and waypoints), or None when it has neither."""
-    if not _senses(scenario):
+    if not senses(scenario):
         return None
     from .explore import Explorer
 
@@ -168,16 +75,41 @@ def _without_idling(sup, mode, x, decision):
     return replace(move, forced=False)
 
 
-def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None):
+def _trace_path(kernels, environment, mode, x, trace, t_run):
+    """Give the body's predicted (x, y) along ``trace`` from ``x`` in ``mode`` (n x 2, m), or None.
+
+    The plant runs ``t_run`` on in ``mode`` first; switches apply their transition's action.
+    """
+    model = kernels.model
+    if trace is None or model.body is None:
+        return None
+    index = {s.name: i for i, s in enumerate(model.states)}
+    points, prev = [x], mode
+    for q, dwell in ([(mode, t_run)] if t_run > 0 else []) + list(zip(trace.modes, trace.dwells)):
+        if q != prev:
+            moved = kernels.transition(prev, q, x, environment)
+            x = x if moved is None else moved
+        n = max(1, int(math.ceil(dwell / PATH_DT - 1e-9)))
+        xs = kernels.flow(q, np.repeat(x[None, :], n, axis=0), np.linspace(0.0, dwell, n + 1)[1:], environment)
+        points.extend(xs)
+        x, prev = xs[-1], q
+    return np.array(points)[:, [index[model.body.pose[0]], index[model.body.pose[1]]]]
+
+
+def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None, command=None):
     """Run the closed loop of ``scenario`` with compiled ``kernels``.
 
     Parameters
     ----------
+    out_dir : path, optional
+        Write the run folder here as the run goes (see :mod:`hybridgen.record`).
     progress : callable, optional
         Called after each decision with (simulated time, decisions, distance to goal).
     hook : callable, optional
         Called as ``hook(scenario, t, mode, x)`` when no trace exists; may return a dict with
         a new ``safety`` (m) to relax the constraint, or None to stay stopped.
+    command : str, optional
+        The command line summary.json records (default: this process's).
 
     Returns
     -------
@@ -185,8 +117,8 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     """
     model = kernels.model
     names = {s.name: i for i, s in enumerate(model.states)}
-    record = RunRecord(scenario)
-    writer = _Writer(out_dir, model) if out_dir is not None else None
+    record = RunRecord(scenario, meta=run_metadata(kernels, scenario, command))
+    writer = RecordWriter(out_dir, scenario) if out_dir is not None else None
     params = dict(scenario.parameters)
     safety = scenario.safety
     walls = scenario.maze.walls if scenario.maze is not None else None
@@ -232,16 +164,17 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     # has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting to be
     # planned with (``fresh``): that look belongs to the decision's latency, state in to command out.
     sensed, sensed_ms, fresh = False, 0.0, False
+    known_before = np.zeros(len(walls), dtype=bool) if explorer is not None else None
 
-    def emit(ts, modes, xs):
+    def emit(ts, mode_name, xs):
         nonlocal min_clear
-        for tt, mm, xx in zip(ts, modes, xs):
-            record.samples.append((tt, mm, xx))
+        for tt, xx, uu in zip(ts, xs, plant.controls(mode_name, xs)):
+            record.samples.append(Sample(float(tt), mode_name, xx, uu))
             if writer:
-                writer.sample(tt, mm, xx)
+                writer.sample(record.samples[-1])
         if model.has_collision and walls is not None:
-            m = kernels.margins(modes[0], xs, probe)
-            coll = [i for i, inv in enumerate(model.mode(modes[0]).invariants) if inv.is_collision]
+            m = kernels.margins(mode_name, xs, probe)
+            coll = [i for i, inv in enumerate(model.mode(mode_name).invariants) if inv.is_collision]
             if coll:
                 min_clear = min(min_clear, float(m[:, coll[0]].min()))
 
@@ -254,14 +187,14 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         hit = np.nonzero((dist <= scenario.tolerance) & (t_start + ts >= scenario.goal_after))[0]
         if len(hit):
             k = hit[0] + 1
-            emit(t_start + ts[:k], [mode_name] * k, xs[:k])
+            emit(t_start + ts[:k], mode_name, xs[:k])
             record.reached, record.time_to_goal = True, float(t_start + ts[hit[0]])
             return xs[hit[0]]
-        emit(t_start + ts, [mode_name] * len(ts), xs)
+        emit(t_start + ts, mode_name, xs)
         return xs[-1]
 
     try:
-        emit([0.0], [mode], [x])
+        emit([0.0], mode, np.array([x]))
         if _goal_distance(scenario, names, x) <= scenario.tolerance and scenario.goal_after == 0:
             record.reached, record.time_to_goal = True, 0.0
         while not record.reached and t < scenario.time_limit:
@@ -307,8 +240,14 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                                perception_ms=sensed_ms + 1e3 * (search_start - state_in))
             sensed, sensed_ms, fresh = False, 0.0, False
             record.decisions.append(decision)
+            record.trace_paths.append(_trace_path(kernels, sup.environment, mode, x, decision.trace, scenario.t_run))
+            new = []
+            if explorer is not None:
+                new = np.nonzero(explorer.seen & ~known_before)[0].tolist()
+                known_before = explorer.seen.copy()
+            record.new_walls.append(new)
             if writer:
-                writer.decision(decision)
+                writer.decision(decision, record.trace_paths[-1], new)
             if decision.trace is None:
                 record.blocked_stops += 1
                 try:
@@ -318,7 +257,7 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
                                     key="hook") from exc
                 if model.safe_mode and mode != model.safe_mode:
                     mode, forced = model.safe_mode, None
-                    emit([t], [mode], [x])
+                    emit([t], mode, np.array([x]))
                 if relaxed and "safety" in relaxed and float(relaxed["safety"]) < safety:
                     safety = max(0.0, float(relaxed["safety"]))
                     sup = supervisor()
@@ -369,15 +308,12 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
         record.interrupted = "KeyboardInterrupt"
     except Exception as exc:  # a crashing hook still leaves a valid record
         record.interrupted = f"{type(exc).__name__}: {exc}"
-        if writer:
-            record.min_clearance = None if min_clear == math.inf else min_clear
-            record.collision = min_clear < 0
-            writer.close(record.summary())
         raise
-    record.min_clearance = None if min_clear == math.inf else min_clear
-    record.collision = min_clear < 0
-    if explorer is not None:
-        record.walls_seen = [int(i) for i in np.nonzero(explorer.seen)[0]]
-    if writer:
-        writer.close(record.summary())
+    finally:
+        record.min_clearance = None if min_clear == math.inf else min_clear
+        record.collision = min_clear < 0
+        if explorer is not None:
+            record.walls_seen = [int(i) for i in np.nonzero(explorer.seen)[0]]
+        if writer:
+            writer.close(record.summary())
     return record

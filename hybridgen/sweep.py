@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -131,17 +132,18 @@ def _run_one(task):
     from .scenario import load_scenario
     from .simulate import run_scenario
 
-    scenario_path, overrides, out_dir, variant = task
+    scenario_path, overrides, out_dir, variant, command = task
     start = time.perf_counter()
     scenario = apply_overrides(load_scenario(scenario_path), overrides)
     kernels = compile_model(scenario.model)
-    record = run_scenario(scenario, kernels, out_dir=out_dir)
+    record = run_scenario(scenario, kernels, out_dir=out_dir, command=command)
     summary = record.summary()
     model = scenario.model
     length = 0.0
     if model.body is not None and len(record.samples) > 1:
         index = {s.name: i for i, s in enumerate(model.states)}
-        xy = np.array([[x[index[model.body.pose[0]]], x[index[model.body.pose[1]]]] for _, _, x in record.samples])
+        xy = np.array([[s.state[index[model.body.pose[0]]], s.state[index[model.body.pose[1]]]]
+                       for s in record.samples])
         length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
     return {
         "run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem, "variant": variant,
@@ -185,11 +187,12 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
     results = out / "results.csv"
     done = _done(results)
     tasks = []
+    command = shlex.join(sys.argv)  # what a saved run's summary.json names: the sweep, not a worker
     for scenario_path, variant, overrides in sweep.runs:
         rid = run_id(scenario_path, overrides)
         if rid not in done:
             run_dir = str(out / "runs" / rid) if sweep.save_runs else None
-            tasks.append((scenario_path, overrides, run_dir, variant))
+            tasks.append((scenario_path, overrides, run_dir, variant, command))
     total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
     new_file = not results.is_file()
     with open(results, "a", newline="") as fh:

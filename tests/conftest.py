@@ -83,6 +83,25 @@ def solutions(models):
     return get
 
 
+@pytest.fixture(scope="session")
+def example_run(tmp_path_factory, hybridgen_cache):
+    """A factory ``example_run(name)`` giving the folder that ``hybridgen run`` wrote for the example
+    scenario ``examples/scenarios/<name>.yaml``, run once (it reached its goal)."""
+    from hybridgen.cli import main
+
+    folders = {}
+
+    def get(name):
+        if name not in folders:
+            out = tmp_path_factory.mktemp(name) / "run"
+            assert main(["run", str(ROOT / "examples" / "scenarios" / f"{name}.yaml"), "--out", str(out),
+                         "--quiet"]) == 0
+            folders[name] = out
+        return folders[name]
+
+    return get
+
+
 # ---------------------------------------------------------------------------------------------
 # worst errors measured by the tests (hg_reference.record_worst), printed in the terminal summary
 

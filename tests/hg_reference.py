@@ -61,13 +61,21 @@ def wall_geometry(walls):
     return lines[0] if len(lines) == 1 else shapely.MultiLineString(lines)
 
 
+def column(model, name):
+    """trajectory.csv's header of state or input ``name``, as the README states it: ``name [unit]``
+    with the model file's unit, or the name alone where the model gives none."""
+    units = {s.name: s.unit for s in model.states}
+    unit = units[name] if name in units else model.input_units[name]
+    return f"{name} [{unit}]" if unit else name
+
+
 def trajectory_clearance(model, walls, trajectory):
     """The smallest Shapely distance (m) from the body at every row of ``trajectory`` (a
     trajectory.csv path, or its rows as dicts) to ``walls`` (n x 4); 0 where any pose touches one."""
     if not isinstance(trajectory, list):
         with open(trajectory, newline="") as fh:
             trajectory = list(csv.DictReader(fh))
-    poses = np.array([[float(r[n]) for n in model.body.pose] for r in trajectory])
+    poses = np.array([[float(r[column(model, n)]) for n in model.body.pose] for r in trajectory])
     lines = shapely.linestrings(np.asarray(walls, dtype=float).reshape(-1, 2, 2))
     _, distance = shapely.STRtree(lines).query_nearest(body_polygons(model.body, poses), return_distance=True)
     return float(distance.min())

@@ -102,7 +102,7 @@ def _backed_up(samples, reverse):
     backed = 0.0
     for a, b in zip(samples, samples[1:]):
         if reverse in a["mode"]:
-            backed += math.hypot(float(b["x"]) - float(a["x"]), float(b["y"]) - float(a["y"]))
+            backed += math.hypot(float(b["x [m]"]) - float(a["x [m]"]), float(b["y [m]"]) - float(a["y [m]"]))
         if reverse in b["mode"] and reverse not in a["mode"]:
             assert "stop" in a["mode"], f"{a['mode']} -> {b['mode']} without a stop"
     return backed
@@ -122,7 +122,7 @@ def test_backs_out_of_dead_ends_after_a_stop(sweep_out, name, reverse):
             samples = list(csv.DictReader(fh))
         assert _backed_up(samples, reverse) >= 2.0, f"{name} {row['parameters']}"
         if "blind_alley" in name:  # it went deep enough into the alley to need reversing
-            assert max(float(s["x"]) for s in samples if float(s["y"]) < 0.78) > 5.0
+            assert max(float(s["x [m]"]) for s in samples if float(s["y [m]"]) < 0.78) > 5.0
 
 
 def test_the_explorer_sees_only_walls_in_range_and_line_of_sight(models):

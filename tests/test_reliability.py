@@ -92,7 +92,7 @@ def _valid_record(folder):
     with open(folder / "trajectory.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert rows and all(len(r) == len(rows[0]) and None not in r.values() for r in rows)
-    times = [float(r["t"]) for r in rows]
+    times = [float(r["t [s]"]) for r in rows]
     assert times == sorted(times)
     return json.loads((folder / "summary.json").read_text()), rows
 
@@ -128,4 +128,4 @@ def test_ctrl_c_leaves_a_valid_record(tmp_path, hybridgen_cache):
     summary, rows = _valid_record(out)
     assert summary["interrupted"] == "KeyboardInterrupt" and summary["reached"] is False
     assert summary["decisions"] >= 19
-    assert float(rows[-1]["t"]) == pytest.approx(summary["simulated_time"])
+    assert float(rows[-1]["t [s]"]) == pytest.approx(summary["simulated_time"])

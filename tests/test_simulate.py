@@ -40,13 +40,13 @@ def test_car_reaches_goal_without_touching_a_wall(runs, name):
     assert status == 0 and summary["reached"] and summary["collision"] is False
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
     rows = _rows(folder / "trajectory.csv")
-    times = np.array([float(r["t"]) for r in rows])
+    times = np.array([float(r["t [s]"]) for r in rows])
     assert np.all(np.diff(times) <= 0.01 + 1e-9)
     clearance = trajectory_clearance(scenario.model, scenario.maze.walls, rows)
     assert clearance > 0.0
     assert summary["min_clearance"] == pytest.approx(min(clearance, 2.0), abs=1e-9)
     last = rows[-1]
-    dist = math.hypot(float(last["x"]) - scenario.goal["x"], float(last["y"]) - scenario.goal["y"])
+    dist = math.hypot(float(last["x [m]"]) - scenario.goal["x"], float(last["y [m]"]) - scenario.goal["y"])
     assert dist <= scenario.tolerance + 1e-9
     for f in ("maze.png", "controls.png", "decisions.csv"):
         assert (folder / f).stat().st_size > 0
@@ -66,7 +66,7 @@ def test_steering_wheel_is_forced_to_stop_at_both_limits(runs):
     status, folder = runs["steering_wheel"]
     assert status == 0
     rows = _rows(folder / "trajectory.csv")
-    phi = np.array([float(r["phi"]) for r in rows])
+    phi = np.array([float(r["phi [rad]"]) for r in rows])
     modes = [r["mode"] for r in rows]
     assert phi.max() <= math.pi / 4 + 1e-9 and phi.min() >= -math.pi / 4 - 1e-9
     entered_stop = [phi[i + 1] for i in range(len(rows) - 1) if modes[i] != "STOP" and modes[i + 1] == "STOP"]

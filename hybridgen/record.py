@@ -1,0 +1,392 @@
+"""Run records: what a closed-loop run did, the folder it writes, and reading that folder back.
+
+A run folder holds everything needed to read, draw and repeat the run, from any working
+directory and after the folder is copied elsewhere:
+
+``trajectory.csv``
+    One row per sample (at most ``SAMPLE_DT`` apart): ``t [s]``, ``mode``, every state and every
+    input the mode applies, each headed ``name [unit]`` with the unit from the model file (a
+    name alone where the model gives no unit).
+``decisions.csv``
+    One row per decision: time, modes, dwell, J, traces explored and blocked, ``latency_ms``
+    (state in to command out), forced, ``perception_ms`` and ``search_ms`` (its two parts).
+``traces.jsonl``
+    One JSON line per decision: the chosen trace (modes, dwells, counts), the body's predicted
+    ``path`` along it (x, y in m) and the walls first seen for this decision (indices into the maze).
+``summary.json``
+    The figures of merit, and hybridgen's version, the build key, the date (UTC), the seeds and
+    the command line of the run.
+``scenario.yaml``, ``model.yaml``, ``maze.yaml``
+    The scenario as it ran (sweep overrides applied, start and goal resolved), a copy of the
+    model file and the walls; ``hybridgen run RUN/scenario.yaml`` repeats the run.
+"""
+
+import csv
+import datetime
+import json
+import shlex
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import yaml
+
+from .errors import RecordError
+from .kernels import Trace
+from .supervisor import Decision
+
+__all__ = ["RunRecord", "Sample", "RecordWriter", "column", "trajectory_header"]
+
+DECISION_COLUMNS = ["time", "from_mode", "to_mode", "dwell", "J", "traces_explored", "traces_blocked",
+                    "latency_ms", "forced", "perception_ms", "search_ms"]
+PATH_DECIMALS = 4  # predicted paths are kept to 0.1 mm
+META_KEYS = ("scenario", "hybridgen_version", "build_key", "date", "seeds", "command")  # see run_metadata
+
+
+class Sample(NamedTuple):
+    """One trajectory sample: time (s), mode, state and the inputs the mode applies."""
+    t: float
+    mode: str
+    state: np.ndarray
+    controls: np.ndarray
+
+
+def column(name, unit):
+    """Give the header of a column: ``name [unit]``, or ``name`` without a unit."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def trajectory_header(model):
+    """Give trajectory.csv's header for ``model``: time, mode, the states, then the inputs."""
+    return ([column("t", "s"), "mode"] + [column(s.name, s.unit) for s in model.states]
+            + [column(sym.name, model.input_units.get(sym.name, "")) for sym in model.inputs])
+
+
+def run_metadata(kernels, scenario, command=None):
+    """Give what summary.json records of a run's provenance: version, build key, date, seeds, command.
+
+    ``command`` defaults to this process's command line (``sys.argv``).
+    """
+    from . import __version__
+
+    build = getattr(kernels, "build", None)
+    return {"scenario": str(Path(scenario.path).resolve()), "hybridgen_version": __version__, "build_key": build.key if build is not None else None,
+            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "seeds": {"noise.seed": int(scenario.noise.get("seed", 0))},
+            "command": command if command is not None else shlex.join(sys.argv)}
+
+
+@dataclass
+class RunRecord:
+    """What a run did: samples, decisions and the summary figures of merit.
+
+    ``trace_paths[i]`` is the body's predicted (x, y) along decision ``i``'s chosen trace (an
+    n x 2 array, None when it was blocked or the model has no body), ``new_walls[i]`` the walls
+    first seen for it. :meth:`load` reads a run folder back into a record.
+    """
+    scenario: object
+    samples: list = field(default_factory=list)      # Sample
+    decisions: list = field(default_factory=list)    # Decision
+    reached: bool = False
+    time_to_goal: float | None = None
+    blocked_stops: int = 0
+    relaxed: int = 0                                 # decisions planned with a reduced margin
+    walls_seen: list | None = None                   # indices of the walls sensed, when sensing
+    min_clearance: float | None = None
+    collision: bool = False
+    interrupted: str | None = None
+    trace_paths: list = field(default_factory=list)
+    new_walls: list = field(default_factory=list)
+    meta: dict = field(default_factory=dict)         # see run_metadata
+    folder: Path | None = None                       # where the record was read from
+
+    def summary(self):
+        """Give the summary.json content.
+
+        ``decision_latency_ms`` is state in to command out (median and p99 over the decisions);
+        a run that senses its walls also gives its parts, ``perception_ms`` (sensing, the
+        cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
+        """
+        costs = [d.cost for d in self.decisions if d.trace is not None and d.cost > 0]
+        ratios = [b / a for a, b in zip(costs, costs[1:])]
+        out = {
+            **{k: self.meta.get(k) for k in META_KEYS},
+            "model": self.scenario.model.name,
+            "reached": self.reached,
+            "time_to_goal": self.time_to_goal,
+            "collision": self.collision,
+            "min_clearance": self.min_clearance,
+            "decisions": len(self.decisions),
+            "blocked_stops": self.blocked_stops,
+            "relaxed_decisions": self.relaxed,
+            "decision_latency_ms": _stats([d.latency_ms for d in self.decisions]),
+            "j_ratio_max": max(ratios) if ratios else None,
+            "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
+            "simulated_time": self.samples[-1].t if self.samples else 0.0,
+            "interrupted": self.interrupted,
+            "walls_seen": self.walls_seen,
+        }
+        if senses(self.scenario):
+            out["perception_ms"] = _stats([d.perception_ms for d in self.decisions])
+            out["search_ms"] = _stats([d.search_ms for d in self.decisions])
+        return out
+
+    def to_dataframe(self, table="trajectory"):
+        """Give the trajectory (or the decisions) as a pandas DataFrame.
+
+        Parameters
+        ----------
+        table : {"trajectory", "decisions"}
+            ``trajectory``: columns ``t``, ``mode``, the states and the inputs, by their plain
+            names, with their units in ``df.attrs["units"]``; ``decisions``: the columns of
+            decisions.csv.
+
+        Raises
+        ------
+        ImportError
+            When pandas is not installed.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("RunRecord.to_dataframe needs pandas, which is not installed: "
+                              "pip install pandas") from None
+        model = self.scenario.model
+        if table == "decisions":
+            return pd.DataFrame([_decision_row(d) for d in self.decisions], columns=DECISION_COLUMNS)
+        if table != "trajectory":
+            raise ValueError(f"unknown table {table!r} (tables: trajectory, decisions)")
+        states, inputs = [s.name for s in model.states], [sym.name for sym in model.inputs]
+        n = len(self.samples)
+        data = {"t": np.array([s.t for s in self.samples]), "mode": [s.mode for s in self.samples]}
+        x = np.array([s.state for s in self.samples]).reshape(n, len(states))
+        u = np.array([s.controls for s in self.samples]).reshape(n, len(inputs))
+        data.update({name: x[:, i] for i, name in enumerate(states)})
+        data.update({name: u[:, i] for i, name in enumerate(inputs)})
+        df = pd.DataFrame(data)
+        df.attrs["units"] = {"t": "s", **{s.name: s.unit for s in model.states},
+                             **{name: model.input_units.get(name, "") for name in inputs}}
+        return df
+
+    @classmethod
+    def load(cls, run_dir):
+        """Read the run folder ``run_dir`` written by :func:`~hybridgen.run_scenario`.
+
+        Works from any working directory and on a copy of the folder: the scenario, model and
+        walls are read from the folder itself.
+
+        Raises
+        ------
+        RecordError
+            Naming the file that is missing or not what hybridgen writes.
+        """
+        from .scenario import load_scenario
+
+        folder = Path(run_dir)
+        summary = _read_json(folder / "summary.json", "not a run folder (no readable summary.json)")
+        if not (folder / "scenario.yaml").is_file():
+            raise RecordError("no scenario.yaml: the run folder was written by an older hybridgen; run it again",
+                              file=str(folder))
+        scenario = load_scenario(folder / "scenario.yaml")
+        model = scenario.model
+        samples = _read_trajectory(folder / "trajectory.csv", model)
+        traces = _read_traces(folder / "traces.jsonl")
+        decisions = _read_decisions(folder / "decisions.csv", traces)
+        try:
+            meta = {k: summary[k] for k in META_KEYS}
+            return cls(scenario, samples, decisions, reached=summary["reached"],
+                       time_to_goal=summary["time_to_goal"], blocked_stops=summary["blocked_stops"],
+                       relaxed=summary["relaxed_decisions"], walls_seen=summary["walls_seen"],
+                       min_clearance=summary["min_clearance"], collision=summary["collision"],
+                       interrupted=summary["interrupted"],
+                       trace_paths=[None if t["path"] is None else np.array(t["path"], dtype=float).reshape(-1, 2)
+                                    for t in traces],
+                       new_walls=[list(t["new_walls"]) for t in traces], meta=meta, folder=folder)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise RecordError(f"not what hybridgen writes ({type(exc).__name__}: {exc})",
+                              file=str(folder / "summary.json")) from None
+
+
+def senses(scenario):
+    """True when the run senses its walls and plans on the cost-to-go (an Explorer runs)."""
+    return scenario.sensing is not None or scenario.explore is not None
+
+
+def _stats(values_ms):
+    """Median and p99 of per-decision times (ms); zeros for a run without decisions."""
+    values = np.array(values_ms, dtype=float) if len(values_ms) else np.zeros(1)
+    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
+
+
+def _decision_row(d):
+    tr = d.trace
+    return [d.time, d.from_mode, d.to_mode or "", d.dwell, d.cost, tr.explored if tr else 0,
+            tr.blocked if tr else 0, d.latency_ms, int(d.forced), d.perception_ms, d.search_ms]
+
+
+# ---- writing -----------------------------------------------------------------------------------
+
+class RecordWriter:
+    """Writes a run folder: the inputs at once, samples and decisions as they come, summary.json last.
+
+    trajectory.csv, decisions.csv and traces.jsonl are flushed at every decision, so a run that is
+    interrupted leaves a readable record of what it did.
+    """
+
+    def __init__(self, out_dir, scenario):
+        from .build import write_generated
+
+        self.dir = Path(out_dir)
+        self.model = scenario.model
+        self._write = write_generated
+        self._write(_inputs(scenario), self.dir)
+        self.traj = open(self.dir / "trajectory.csv", "w", newline="")
+        self.dec = open(self.dir / "decisions.csv", "w", newline="")
+        self.traces = open(self.dir / "traces.jsonl", "w")
+        self.tw, self.dw = csv.writer(self.traj), csv.writer(self.dec)
+        self.tw.writerow(trajectory_header(self.model))
+        self.dw.writerow(DECISION_COLUMNS)
+
+    def sample(self, s):
+        self.tw.writerow([f"{s.t:.6f}", s.mode] + [repr(float(v)) for v in s.state]
+                         + [repr(float(v)) for v in s.controls])
+
+    def decision(self, d, path, new_walls):
+        row = _decision_row(d)
+        row[0], row[3], row[4] = f"{d.time:.6f}", repr(d.dwell), repr(d.cost)
+        row[7], row[9], row[10] = (f"{v:.4f}" for v in (d.latency_ms, d.perception_ms, d.search_ms))
+        self.dw.writerow(row)
+        tr = d.trace
+        trace = None if tr is None else {
+            "modes": list(tr.modes), "dwells": [float(v) for v in tr.dwells], "cost": float(tr.cost),
+            "forced_next": tr.forced_next, "explored": tr.explored, "blocked": tr.blocked,
+            "pruned": tr.pruned, "nodes": tr.nodes, "truncated": bool(tr.truncated)}
+        self.traces.write(json.dumps({
+            "time": d.time, "trace": trace,
+            "path": None if path is None else np.round(path, PATH_DECIMALS).tolist(),
+            "new_walls": [int(i) for i in new_walls]}, separators=(",", ":")) + "\n")
+        for fh in (self.traj, self.dec, self.traces):
+            fh.flush()
+
+    def close(self, summary):
+        for fh in (self.traj, self.dec, self.traces):
+            fh.close()
+        self._write({"summary.json": json.dumps(summary, indent=2) + "\n"}, self.dir)
+
+
+def _inputs(scenario):
+    """The scenario as it runs, the model file and the walls: the files that make a run folder whole."""
+    model_path = Path(scenario.model.path)
+    files = {"model.yaml": model_path.read_text()}
+    data = {"model": "model.yaml"}
+    if scenario.maze is not None:
+        maze = {"walls": scenario.maze.walls.tolist()}
+        if scenario.maze.bounds is not None:
+            maze["bounds"] = list(scenario.maze.bounds)
+        if scenario.maze.description:
+            maze["description"] = scenario.maze.description
+        files["maze.yaml"] = (f"# The walls of {Path(scenario.maze.path).resolve()} (m), as the run read them.\n"
+                              + yaml.safe_dump(maze, sort_keys=False, default_flow_style=None, width=200))
+        data["maze"] = "maze.yaml"
+    data["start"] = {**scenario.start, "mode": scenario.start_mode}
+    data["goal"] = {**scenario.goal, "tolerance": scenario.tolerance, "after": scenario.goal_after}
+    data["parameters"] = dict(scenario.parameters)
+    data["controller"] = {"horizon": scenario.horizon, "t_min": scenario.t_min, "t_max": scenario.t_max,
+                          "t_run": scenario.t_run}
+    data["limits"] = {"time": scenario.time_limit}
+    data["safety"] = scenario.safety
+    if scenario.noise:
+        data["noise"] = {k: int(v) if k == "seed" else v for k, v in scenario.noise.items()}
+    if scenario.schedule:
+        data["schedule"] = [{"t": t, "parameters": dict(values)} for t, values in scenario.schedule]
+    if scenario.sensing is not None:
+        data["sensing"] = {"range": scenario.sensing}
+    if scenario.explore is not None:
+        data["explore"] = dict(scenario.explore)
+    note = (f"# The scenario of this run, as it ran: {Path(scenario.path).resolve()} with overrides applied,\n"
+            "# start and goal resolved; model.yaml and maze.yaml are the model file and the walls it read.\n")
+    if scenario.hook:
+        note += f"# Its hook ({scenario.hook}) is Python code next to the original and is not copied.\n"
+    files["scenario.yaml"] = note + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=200)
+    return files
+
+
+# ---- reading -----------------------------------------------------------------------------------
+
+def _read_json(path, missing):
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError:
+        raise RecordError(missing, file=str(path)) from None
+    except ValueError as exc:
+        raise RecordError(f"not valid JSON ({exc})", file=str(path)) from None
+
+
+def _read_trajectory(path, model):
+    header = trajectory_header(model)
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.reader(fh))
+    except OSError:
+        raise RecordError("missing: a run folder has a trajectory.csv", file=str(path)) from None
+    if not rows or rows[0] != header:
+        raise RecordError(f"expected the columns {', '.join(header)} (the states and inputs of model.yaml)",
+                          file=str(path), line=1)
+    n_states = len(model.states)
+    samples = []
+    for line, row in enumerate(rows[1:], start=2):
+        try:
+            if len(row) != len(header):
+                raise ValueError(f"{len(row)} values for {len(header)} columns")
+            values = np.array([float(v) for v in [row[0]] + row[2:]])
+        except ValueError as exc:
+            raise RecordError(f"expected {len(header)} values, numbers but the mode ({exc})",
+                              file=str(path), line=line) from None
+        samples.append(Sample(float(values[0]), row[1], values[1:1 + n_states], values[1 + n_states:]))
+    return samples
+
+
+def _read_traces(path):
+    try:
+        lines = Path(path).read_text().splitlines()
+    except OSError:
+        raise RecordError("missing: a run folder has a traces.jsonl", file=str(path)) from None
+    out = []
+    for line, text in enumerate(lines, start=1):
+        try:
+            item = json.loads(text)
+            tr = item["trace"]
+            trace = None if tr is None else Trace(tuple(tr["modes"]), tuple(tr["dwells"]), tr["cost"],
+                                                   tr["forced_next"], tr["explored"], tr["blocked"],
+                                                   tr["pruned"], tr["nodes"], tr["truncated"])
+            out.append({"trace": trace, "path": item["path"], "new_walls": item["new_walls"]})
+        except (ValueError, KeyError, TypeError) as exc:
+            raise RecordError(f"expected one JSON object per decision ({type(exc).__name__}: {exc})",
+                              file=str(path), line=line) from None
+    return out
+
+
+def _read_decisions(path, traces):
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.DictReader(fh)
+            rows = list(reader)
+            header = reader.fieldnames
+    except OSError:
+        raise RecordError("missing: a run folder has a decisions.csv", file=str(path)) from None
+    if header != DECISION_COLUMNS:
+        raise RecordError(f"expected the columns {', '.join(DECISION_COLUMNS)}", file=str(path), line=1)
+    if len(rows) != len(traces):
+        raise RecordError(f"{len(rows)} decisions but traces.jsonl has {len(traces)} lines", file=str(path))
+    out = []
+    for line, (row, tr) in enumerate(zip(rows, traces), start=2):
+        try:
+            out.append(Decision(float(row["time"]), row["from_mode"], row["to_mode"] or None, float(row["dwell"]),
+                                float(row["J"]), tr["trace"], float(row["latency_ms"]), row["forced"] == "1",
+                                float(row["perception_ms"])))
+        except (ValueError, TypeError) as exc:
+            raise RecordError(f"expected numbers ({exc})", file=str(path), line=line) from None
+    return out
+
