@@ -40,6 +40,8 @@ figures: demo
 	cp runs/paper_tracked/controls.png docs/paper_tracked_controls.png
 	cp runs/paper_wheeled/maze.png docs/paper_wheeled_maze.png
 	cp runs/paper_wheeled/controls.png docs/paper_wheeled_controls.png
+	$(HG) animate runs/paper_wheeled
+	cp runs/paper_wheeled/run.gif docs/paper_wheeled.gif
 	$(HG) run examples/scenarios/steering_wheel.yaml --out runs/steering_wheel
 	cp runs/steering_wheel/controls.png docs/steering_wheel_controls.png
 	@if [ -d ../shared/mazes/micromouse ]; then \
@@ -48,6 +50,8 @@ figures: demo
 	else echo "../shared/mazes/micromouse is not next to this repository: docs/explore_aamc15_wheeled.png kept"; fi
 	$(HG) run examples/scenarios/explore_blind_alley_wheeled.yaml --out runs/blind_alley_wheeled
 	cp runs/blind_alley_wheeled/maze.png docs/explore_blind_alley_wheeled.png
+	$(HG) animate runs/blind_alley_wheeled
+	cp runs/blind_alley_wheeled/run.gif docs/explore_blind_alley_wheeled.gif
 	$(HG) sweep examples/sweeps/micromouse.yaml --out runs/micromouse --workers 2
 	cp runs/micromouse/summary.png docs/explore_sweep.png
 	$(HG) sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2

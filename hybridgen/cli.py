@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .animate import FPS, MAX_FRAMES, STEP_S
 from .errors import HybridgenError
 
 EXAMPLES = {
@@ -21,6 +22,8 @@ EXAMPLES = {
     "show": "hybridgen show examples/models/wheeled_car.yaml --mode steer_left",
     "run": "hybridgen run examples/scenarios/paper_tracked.yaml --out runs/paper_tracked",
     "plot": "hybridgen plot runs/paper_tracked",
+    "animate": "hybridgen animate runs/paper_wheeled        # -> runs/paper_wheeled/run.gif\n"
+               "  hybridgen animate runs/mm --step 0.5        # a frame every 0.5 s of simulated time",
     "sweep": "hybridgen sweep examples/sweeps/micromouse.yaml --out runs/micromouse --workers 2\n"
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
@@ -97,6 +100,16 @@ def _parser():
                  "Works from any working directory and on a copy of the folder.")
     pl.add_argument("run", help="run folder")
 
+    a = command("animate", "write an animated GIF of a saved run",
+                "Read a run folder written by 'hybridgen run' and write RUN/run.gif: the maze, the walls seen\n"
+                "so far (a run that senses its walls), the car and the trace it chose at its latest decision.\n"
+                f"Frames come every {STEP_S:g} s of simulated time at {FPS} frames per second (twice real time),\n"
+                f"the step longer for a run that would need more than {MAX_FRAMES} frames. Works from any\n"
+                "working directory and on a copy of the folder.")
+    a.add_argument("run", help="run folder")
+    a.add_argument("--step", type=float, help="simulated seconds between frames")
+    a.add_argument("--fps", type=int, default=FPS, help=f"frames per second of the GIF (default {FPS})")
+
     b = command("bench", "measure the kernels, the closed loop, scaling, builds and exploration",
                 "Measure hybridgen's compiled kernels and search side by side with lambdify + NumPy and\n"
                 "solve_ivp with events, the closed loop on the paper maze, the search's scaling,\n"
@@ -116,7 +129,7 @@ def main(argv=None):
         return 2
     try:
         return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot,
-                "sweep": _sweep, "bench": _bench}[args.command](args)
+                "animate": _animate, "sweep": _sweep, "bench": _bench}[args.command](args)
     except HybridgenError as exc:
         print(f"hybridgen: error: {exc}", file=sys.stderr)
         return 2
@@ -341,6 +354,17 @@ def _plot(args):
 
     for path in plot_run(args.run):
         print(path)
+    return 0
+
+
+def _animate(args):
+    from .animate import animate_run, frame_times
+    from .record import RunRecord
+
+    record = RunRecord.load(args.run)
+    path = animate_run(record, step=args.step, fps=args.fps)
+    frames = len(frame_times(record.samples[-1].t, args.step))
+    print(f"{path}  ({frames} frames at {args.fps} per second, {path.stat().st_size / 1024:.0f} KB)")
     return 0
 
 
