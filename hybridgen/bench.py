@@ -86,7 +86,8 @@ QUICK = Settings(states=8, repeats=3, slow_repeats=1, poses=100, runs=2, replay=
 EXPLORE_SWEEP = "examples/sweeps/explore.yaml"
 
 
-def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=False, progress=None):
+def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=False, progress=None,
+                   explore_only=False):
     """Run every benchmark and write the report, the results and the scaling plot.
 
     Parameters
@@ -99,6 +100,8 @@ def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=
         Fewer states, repeats and replayed decisions (about a minute; for smoke tests).
     progress : callable, optional
         Called with a short message as each part starts.
+    explore_only : bool
+        Measure section 5 (the exploration sweep) afresh and keep sections 1-4 from ``out_json``.
 
     Returns
     -------
@@ -107,8 +110,21 @@ def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=
     """
     say = progress or (lambda message: None)
     settings = QUICK if quick else FULL
+    command = "hybridgen bench" + (" --quick" if quick else "") + (" --explore-only" if explore_only else "")
+    if explore_only:
+        from .errors import HybridgenError
+
+        try:
+            results = json.loads(Path(out_json).read_text())
+        except (OSError, ValueError):
+            raise HybridgenError("no readable results of a whole benchmark to keep sections 1-4 from: "
+                                 "run 'hybridgen bench' first", file=str(out_json)) from None
+        say("exploration: the paper's cost against the exploration cost on unseen mazes (a sweep)")
+        results["explore"] = _bench_explore(settings, Path(out_json).parent / "explore", command)
+        _write(results, out_json, out_md)
+        return results
     started = time.perf_counter()
-    results = {"command": "hybridgen bench" + (" --quick" if quick else ""), "quick": quick,
+    results = {"command": command, "quick": quick,
                "settings": dataclasses.asdict(settings), "machine": _machine(),
                "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
     cars = {name: _Car(name) for name in SCENARIOS}
@@ -125,20 +141,25 @@ def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=
     results["build"] = _bench_build(settings)
     results["start_up"] = _start_up()
     say("exploration: the paper's cost against the exploration cost on unseen mazes (a sweep)")
-    results["explore"] = _bench_explore(settings, Path(out_json).parent / "explore")
+    results["explore"] = _bench_explore(settings, Path(out_json).parent / "explore", command)
     results["targets"] = _targets(results)
     results["profile"] = _profile(results)
     results["duration_s"] = time.perf_counter() - started
     results["machine"]["load_average_end"] = list(os.getloadavg())
-    out_json, out_md = Path(out_json), Path(out_md)
-    out_json.parent.mkdir(parents=True, exist_ok=True)
-    plot = out_json.parent / "scaling.png"
+    plot = Path(out_json).parent / "scaling.png"
     _plot_scaling(results["scaling"], plot)
     results["plot"] = str(plot)
+    _write(results, out_json, out_md)
+    return results
+
+
+def _write(results, out_json, out_md):
+    """Write the results and the report."""
+    out_json, out_md = Path(out_json), Path(out_md)
+    out_json.parent.mkdir(parents=True, exist_ok=True)
     out_json.write_text(json.dumps(results, indent=2) + "\n")
     out_md.parent.mkdir(parents=True, exist_ok=True)
     out_md.write_text(_markdown(results, out_md.parent))
-    return results
 
 
 # ---------------------------------------------------------------------------------------------
@@ -569,8 +590,9 @@ def _bench_build(s):
     return rows
 
 
-def _bench_explore(s, out):
-    """Run the exploration sweep afresh into ``out``; give its rows, what was left out and the figure."""
+def _bench_explore(s, out, command):
+    """Run the exploration sweep afresh into ``out``; give its rows, what was left out, the figure,
+    and the command, date and machine (section 5 may be measured apart from the rest)."""
     import shutil
 
     from .errors import ScenarioError
@@ -592,11 +614,15 @@ def _bench_explore(s, out):
         grid["limits.time"] = [s.explore_time_limit]
     sweep = dataclasses.replace(sweep, scenarios=tuple(kept), grid=grid)
     shutil.rmtree(out, ignore_errors=True)  # a benchmark measures afresh: no resumed rows
+    machine = _machine()
+    date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     started = time.perf_counter()
     rows = run_sweep(sweep, out, workers=2, progress=False)
+    machine["load_average_end"] = list(os.getloadavg())
     cells = sorted({yaml.safe_load(Path(p).read_text())["maze"]["cell_size"] for p in kept if p in shared})
     return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2, "cell_sizes": cells,
-            "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png")}
+            "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png"), "command": command,
+            "date": date, "machine": machine}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -674,6 +700,14 @@ def _table(header, rows):
     return "\n".join(lines) + "\n"
 
 
+def _machine_text(m):
+    """The machine, its load and the versions, as one sentence."""
+    return (f"{m['cpu']}, {m['cores']} cores, 1-minute load average {m['load_average'][0]:.2f} at the "
+            f"start and {m['load_average_end'][0]:.2f} at the end (above 1, other processes shared the machine "
+            f"and the timings are noisier); Python {m['python']}, {m['cc']}; NumPy {m['numpy']}, "
+            f"SciPy {m['scipy']}, SymPy {m['sympy']}, cffi {m['cffi']}; {m['platform']}.")
+
+
 def _markdown(r, md_dir):
     """The report; figure links are relative to ``md_dir``, the folder of BENCHMARKS.md."""
     plot = os.path.relpath(r["plot"], md_dir)
@@ -681,10 +715,11 @@ def _markdown(r, md_dir):
     md = [f"# Benchmarks\n\nGenerated by `{r['command']}` (`make bench`) on {r['date']} in "
           f"{r['duration_s']:.0f} s; raw numbers in `bench/results.json`. Times are `time.perf_counter` "
           "medians over repeats; p99 where stated. Speed is never asserted by the tests.\n",
-          f"**Machine:** {m['cpu']}, {m['cores']} cores, 1-minute load average {m['load_average'][0]:.2f} at the "
-          f"start and {m['load_average_end'][0]:.2f} at the end (above 1, other processes shared the machine "
-          f"and the timings are noisier); Python {m['python']}, {m['cc']}; NumPy {m['numpy']}, "
-          f"SciPy {m['scipy']}, SymPy {m['sympy']}, cffi {m['cffi']}; {m['platform']}.\n"]
+          f"**Machine:** {_machine_text(m)}\n"]
+    e = r["explore"]
+    if e.get("command", r["command"]) != r["command"]:
+        md.append(f"Section 5 was measured apart, by `{e['command']}` on {e['date']}; sections 1 to 4 are those "
+                  "of the run above.\n")
     if r["quick"]:
         md.append("**Quick run**: few states and repeats; the numbers are indicative only.\n")
 
@@ -867,18 +902,26 @@ def _explore_markdown(e, figure):
         groups.setdefault((maze, car, row["variant"]), []).append(row)
         by_cost.setdefault(row["variant"], []).append(row)
 
+    def median_ms(group, key):
+        values = [float(g[key]) for g in group if g.get(key) not in (None, "", "None")]
+        return f"{np.median(values):.2f}" if values else "-"
+
     def cells(group):
         reached = [g for g in group if g["reached"] == "True"]
         times = [float(g["time_to_goal"]) for g in reached]
         return {"reached": f"{len(reached)}/{len(group)}", "time": f"{np.median(times):.1f}" if times else "-",
-                "latency": f"{np.median([float(g['latency_median_ms']) for g in group]):.2f}",
+                "latency": median_ms(group, "latency_median_ms"),
+                "perception": median_ms(group, "perception_median_ms"),
+                "search": median_ms(group, "search_median_ms"),
                 "collisions": sum(g["collision"] == "True" for g in group),
                 "clearance": f"{min(float(g['min_clearance']) for g in group):.3f}"}
 
     for (maze, car, cost), group in sorted(groups.items()):
         rows.append((maze, car, cost, *cells(group).values()))
-    md = ["\n## 5. Exploration of unseen mazes: the paper's cost against the exploration cost\n",
-          f"`hybridgen sweep {e['sweep']}` run afresh by the benchmark ({len(e['rows'])} runs on "
+    md = ["\n## 5. Exploration of unseen mazes: the paper's cost against the exploration cost\n"]
+    if "command" in e:
+        md.append(f"Measured by `{e['command']}` on {e['date']}. **Machine:** {_machine_text(e['machine'])}\n")
+    md += [f"`hybridgen sweep {e['sweep']}` run afresh by the benchmark ({len(e['rows'])} runs on "
           f"{e['workers']} local workers, {e['wall_s']:.0f} s wall time; latencies are measured with both "
           "cores busy). Every run senses walls within 2.5 m in line of sight and keeps a memory of them; "
           "*paper* minimises the squared distance to the goal (the paper's cost), *explore* the squared "
@@ -891,15 +934,19 @@ def _explore_markdown(e, figure):
           + (f"Micromouse cells are {' or '.join(f'{c:g}' for c in e['cell_sizes'])} m. " if e["cell_sizes"] else "")
           + f"While a car has made no progress for {STALL_S:g} s, each decision searches again with twice "
           f"the horizon (up to {STALL_NODES:,} nodes): that is why the paper cost, which stalls, has the "
-          "higher latencies, and where the exploration runs' p99 comes from.\n"]
+          "higher latencies, and where the exploration runs' p99 comes from. *Latency* is the time from "
+          "state in to command out, the median of each run's median: the sensor's look at the state the "
+          "car decides from, the cost-to-go update and the rebuilt wall grid when walls came into view "
+          "(*perception*), then the trace searches (*search*).\n"]
     if e["left_out"]:
         md.append("Left out: " + "; ".join(e["left_out"]) + ".\n")
     md.append(_table(["maze", "car", "cost", "reached", "median time to goal (s)", "median latency (ms)",
-                      "collisions", "smallest clearance (m)"], rows))
+                      "perception (ms)", "search (ms)", "collisions", "smallest clearance (m)"], rows))
     md.append("\nAll mazes together:\n")
     md.append(_table(["cost", "runs", "success rate", "median time to goal (s)", "median latency (ms)",
-                      "collisions"], [
+                      "perception (ms)", "search (ms)", "collisions"], [
         (cost, len(group), f"{100 * np.mean([g['reached'] == 'True' for g in group]):.0f}%",
-         *(cells(group)[k] for k in ("time", "latency", "collisions"))) for cost, group in sorted(by_cost.items())]))
+         *(cells(group)[k] for k in ("time", "latency", "perception", "search", "collisions")))
+        for cost, group in sorted(by_cost.items())]))
     md.append(f"\n![exploration sweep]({figure})\n")
     return md

@@ -28,8 +28,9 @@ EXAMPLES = {
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
              "  the scenario and maze files must be at the same paths on every worker)",
-    "bench": "hybridgen bench          # -> BENCHMARKS.md, bench/results.json, bench/*.png (~30 min)\n"
-             "  hybridgen bench --quick  # fewer states and repeats (~1 min)",
+    "bench": "hybridgen bench                 # -> BENCHMARKS.md, bench/results.json, bench/*.png (~30 min)\n"
+             "  hybridgen bench --quick         # fewer states and repeats (~1 min)\n"
+             "  hybridgen bench --explore-only  # section 5 again (~28 min), sections 1-4 kept from bench/results.json",
 }
 
 
@@ -116,6 +117,8 @@ def _parser():
                 "'hybridgen compile' cold and warm, and the paper's cost against the exploration cost\n"
                 "on unseen mazes (examples/sweeps/explore.yaml); write BENCHMARKS.md and bench/results.json.")
     b.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
+    b.add_argument("--explore-only", action="store_true",
+                   help="measure section 5 (the exploration sweep) again; keep sections 1-4 from bench/results.json")
     return p
 
 
@@ -342,7 +345,7 @@ def _bench(args):
     from .bench import run_benchmarks
 
     t0 = time.perf_counter()
-    results = run_benchmarks(quick=args.quick, progress=_say)
+    results = run_benchmarks(quick=args.quick, progress=_say, explore_only=args.explore_only)
     misses = [t["target"] for t in results["targets"] if not t["pass"]]
     print(f"BENCHMARKS.md and bench/results.json written in {time.perf_counter() - t0:.0f} s; "
           f"targets met: {len(results['targets']) - len(misses)} of {len(results['targets'])}")

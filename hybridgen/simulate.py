@@ -11,7 +11,7 @@ from .plant import Plant
 from .record import RecordWriter, RunRecord, Sample, run_metadata, senses
 from .supervisor import Supervisor
 
-__all__ = ["RunRecord", "run_scenario", "SAMPLE_DT", "HookError"]
+__all__ = ["run_scenario", "SAMPLE_DT", "HookError"]
 
 SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of

@@ -2,7 +2,10 @@
 
 import json
 
+import pytest
+
 from hybridgen.bench import run_benchmarks
+from hybridgen.errors import HybridgenError
 
 
 def test_quick_benchmark_writes_the_report(tmp_path):
@@ -31,3 +34,21 @@ def test_quick_benchmark_writes_the_report(tmp_path):
     assert all(r["collision"] == "False" for r in explore["rows"])
     assert "![exploration sweep](bench/explore/summary.png)" in text
     assert (tmp_path / "bench" / "explore" / "summary.png").stat().st_size > 0
+
+    # Section 5 again on its own: sections 1-4 stay as they were, section 5 says how it was measured.
+    before = text.split("## 5. Exploration")[0]
+    again = run_benchmarks(out_md=md, out_json=js, quick=True, explore_only=True)
+    text = md.read_text()
+    assert text.split("## 5. Exploration")[0].replace(
+        "Section 5 was measured apart, by `hybridgen bench --quick --explore-only` on "
+        f"{again['explore']['date']}; sections 1 to 4 are those of the run above.\n\n", "") == before
+    assert "Measured by `hybridgen bench --quick --explore-only` on" in text and "**Machine:**" in text.split("## 5.")[1]
+    assert "| perception (ms) | search (ms) |" in text
+    saved = json.loads(js.read_text())
+    assert saved["kernels"] == results["kernels"] and saved["explore"]["command"].endswith("--explore-only")
+    assert all(float(r["perception_median_ms"]) > 0 for r in saved["explore"]["rows"])
+
+
+def test_explore_only_needs_a_whole_benchmark_first(tmp_path):
+    with pytest.raises(HybridgenError, match="run 'hybridgen bench' first"):
+        run_benchmarks(out_md=tmp_path / "B.md", out_json=tmp_path / "none.json", quick=True, explore_only=True)
