@@ -5,13 +5,14 @@ A thin layer over the Python API; user errors print one line and exit with statu
 
 import argparse
 import fnmatch
-import json
 import re
+import shlex
 import sys
 import time
 from pathlib import Path
 
 from . import __version__
+from .animate import FPS, MAX_FRAMES, STEP_S
 from .errors import HybridgenError
 
 EXAMPLES = {
@@ -21,12 +22,15 @@ EXAMPLES = {
     "show": "hybridgen show examples/models/wheeled_car.yaml --mode steer_left",
     "run": "hybridgen run examples/scenarios/paper_tracked.yaml --out runs/paper_tracked",
     "plot": "hybridgen plot runs/paper_tracked",
+    "animate": "hybridgen animate runs/paper_wheeled        # -> runs/paper_wheeled/run.gif\n"
+               "  hybridgen animate runs/mm --step 0.5        # a frame every 0.5 s of simulated time",
     "sweep": "hybridgen sweep examples/sweeps/micromouse.yaml --out runs/micromouse --workers 2\n"
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
              "  the scenario and maze files must be at the same paths on every worker)",
-    "bench": "hybridgen bench          # -> BENCHMARKS.md, bench/results.json, bench/*.png (~30 min)\n"
-             "  hybridgen bench --quick  # fewer states and repeats (~1 min)",
+    "bench": "hybridgen bench                 # -> BENCHMARKS.md, bench/results.json, bench/*.png (~30 min)\n"
+             "  hybridgen bench --quick         # fewer states and repeats (~1 min)\n"
+             "  hybridgen bench --explore-only  # section 5 again (~28 min), sections 1-4 kept from bench/results.json",
 }
 
 
@@ -69,9 +73,11 @@ def _parser():
 
     r = command("run", "run the supervisor on a scenario and write the run record",
                 "Run the closed loop of a scenario: the supervisor searches the restricted\n"
-                "H-predictive traces at every control move. Writes trajectory.csv, decisions.csv,\n"
-                "summary.json, maze.png and controls.png into --out. Exit status 0 when the goal is\n"
-                "reached, 1 when it is not, 2 for a bad file.")
+                "H-predictive traces at every control move. Writes the run folder --out as it goes:\n"
+                "trajectory.csv (headers 'name [unit]'), decisions.csv, traces.jsonl, summary.json,\n"
+                "the scenario as it ran with its model and walls (scenario.yaml, model.yaml, maze.yaml),\n"
+                "maze.png and controls.png. Exit status 0 when the goal is reached, 1 when it is not,\n"
+                "2 for a bad file.")
     r.add_argument("scenario", help="scenario file (YAML)")
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--reference", action="store_true", help="use the plain-Python reference search")
@@ -95,8 +101,19 @@ def _parser():
     w.add_argument("--quiet", action="store_true", help="no progress bar")
 
     pl = command("plot", "draw the figures of a saved run again",
-                 "Read a run folder written by 'hybridgen run' and write maze.png and controls.png.")
+                 "Read a run folder written by 'hybridgen run' and write maze.png and controls.png into it.\n"
+                 "Works from any working directory and on a copy of the folder.")
     pl.add_argument("run", help="run folder")
+
+    a = command("animate", "write an animated GIF of a saved run",
+                "Read a run folder written by 'hybridgen run' and write RUN/run.gif: the maze, the walls seen\n"
+                "so far (a run that senses its walls), the car and the trace it chose at its latest decision.\n"
+                f"Frames come every {STEP_S:g} s of simulated time at {FPS} frames per second (twice real time),\n"
+                f"the step longer for a run that would need more than {MAX_FRAMES} frames. Works from any\n"
+                "working directory and on a copy of the folder.")
+    a.add_argument("run", help="run folder")
+    a.add_argument("--step", type=float, help="simulated seconds between frames")
+    a.add_argument("--fps", type=int, default=FPS, help=f"frames per second of the GIF (default {FPS})")
 
     b = command("bench", "measure the kernels, the closed loop, scaling, builds and exploration",
                 "Measure hybridgen's compiled kernels and search side by side with lambdify + NumPy and\n"
@@ -104,18 +121,22 @@ def _parser():
                 "'hybridgen compile' cold and warm, and the paper's cost against the exploration cost\n"
                 "on unseen mazes (examples/sweeps/explore.yaml); write BENCHMARKS.md and bench/results.json.")
     b.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
+    b.add_argument("--explore-only", action="store_true",
+                   help="measure section 5 (the exploration sweep) again; keep sections 1-4 from bench/results.json")
     return p
 
 
 def main(argv=None):
     parser = _parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
+    args.command_line = "hybridgen " + shlex.join(argv)
     if not args.command:
         parser.print_help()
         return 2
     try:
         return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot,
-                "sweep": _sweep, "bench": _bench}[args.command](args)
+                "animate": _animate, "sweep": _sweep, "bench": _bench}[args.command](args)
     except HybridgenError as exc:
         print(f"hybridgen: error: {exc}", file=sys.stderr)
         return 2
@@ -259,10 +280,10 @@ def _run(args):
     kernels = compile_model(scenario.model, progress=None if args.quiet else _say)
     bar = None if args.quiet else _Progress(scenario.time_limit)
     record = run_scenario(scenario, kernels, out_dir=args.out, progress=bar, reference=args.reference,
-                          hook=hook)
+                          hook=hook, command=args.command_line)
     if bar:
         bar.close()
-    plot_run(args.out, scenario.model, scenario.maze, scenario.goal)
+    plot_run(args.out)
     summary = record.summary()
     _table(summary)
     if summary["interrupted"] == "KeyboardInterrupt":
@@ -336,7 +357,7 @@ def _bench(args):
                              "run it from a clone of the hybridgen repository (make bench)")
 
     t0 = time.perf_counter()
-    results = run_benchmarks(quick=args.quick, progress=_say)
+    results = run_benchmarks(quick=args.quick, progress=_say, explore_only=args.explore_only)
     misses = [t["target"] for t in results["targets"] if not t["pass"]]
     print(f"BENCHMARKS.md and bench/results.json written in {time.perf_counter() - t0:.0f} s; "
           f"targets met: {len(results['targets']) - len(misses)} of {len(results['targets'])}")
@@ -345,16 +366,20 @@ def _bench(args):
 
 def _plot(args):
     from .plot import plot_run
-    from .scenario import load_scenario
 
-    run = Path(args.run)
-    try:
-        summary = json.loads((run / "summary.json").read_text())
-    except (OSError, ValueError):
-        raise HybridgenError("not a run folder (no readable summary.json)", file=str(run)) from None
-    scenario = load_scenario(summary["scenario"])
-    for path in plot_run(run, scenario.model, scenario.maze, scenario.goal):
+    for path in plot_run(args.run):
         print(path)
+    return 0
+
+
+def _animate(args):
+    from .animate import animate_run, frame_times
+    from .record import RunRecord
+
+    record = RunRecord.load(args.run)
+    path = animate_run(record, step=args.step, fps=args.fps)
+    frames = len(frame_times(record.samples[-1].t, args.step))
+    print(f"{path}  ({frames} frames at {args.fps} per second, {path.stat().st_size / 1024:.0f} KB)")
     return 0
 
 

@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -27,8 +28,8 @@ from .source import read_source
 __all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
 COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
-           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "blocked_stops",
-           "relaxed_decisions", "wall_s"]
+           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "perception_median_ms",
+           "search_median_ms", "blocked_stops", "relaxed_decisions", "wall_s"]
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 _FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
            "controller.t_run": "t_run", "limits.time": "time_limit", "safety": "safety"}
@@ -157,17 +158,18 @@ def _run_one(task):
     from .scenario import load_scenario
     from .simulate import run_scenario
 
-    scenario_path, overrides, out_dir, variant = task
+    scenario_path, overrides, out_dir, variant, command = task
     start = time.perf_counter()
     scenario = apply_overrides(load_scenario(scenario_path), overrides)
     kernels = compile_model(scenario.model)
-    record = run_scenario(scenario, kernels, out_dir=out_dir)
+    record = run_scenario(scenario, kernels, out_dir=out_dir, command=command)
     summary = record.summary()
     model = scenario.model
     length = 0.0
     if model.body is not None and len(record.samples) > 1:
         index = {s.name: i for i, s in enumerate(model.states)}
-        xy = np.array([[x[index[model.body.pose[0]]], x[index[model.body.pose[1]]]] for _, _, x in record.samples])
+        xy = np.array([[s.state[index[model.body.pose[0]]], s.state[index[model.body.pose[1]]]]
+                       for s in record.samples])
         length = float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
     return {
         "run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem, "variant": variant,
@@ -175,7 +177,9 @@ def _run_one(task):
         "time_to_goal": summary["time_to_goal"], "path_length": round(length, 6),
         "collision": summary["collision"], "min_clearance": summary["min_clearance"],
         "decisions": summary["decisions"], "latency_median_ms": summary["decision_latency_ms"]["median"],
-        "latency_p99_ms": summary["decision_latency_ms"]["p99"], "blocked_stops": summary["blocked_stops"],
+        "latency_p99_ms": summary["decision_latency_ms"]["p99"],
+        "perception_median_ms": summary.get("perception_ms", {}).get("median"),
+        "search_median_ms": summary.get("search_ms", {}).get("median"), "blocked_stops": summary["blocked_stops"],
         "relaxed_decisions": summary["relaxed_decisions"], "wall_s": round(time.perf_counter() - start, 4),
     }
 
@@ -193,17 +197,22 @@ def _run_or_failure(task):
 
 
 def _failure(task, kind, exc):
-    scenario_path, overrides, _, variant = task
+    scenario_path, overrides, _, variant, _ = task
     return {"run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem,
             "variant": variant, "parameters": json.dumps(overrides, sort_keys=True), "failure": kind,
             "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
 
 
 def _done(results):
+    """The run ids already in ``results`` (a results.csv of these COLUMNS, or no file)."""
     if not results.is_file():
         return set()
     with open(results, newline="") as fh:
-        return {row["run_id"] for row in csv.DictReader(fh)}
+        reader = csv.DictReader(fh)
+        if reader.fieldnames is not None and reader.fieldnames != COLUMNS:
+            raise ScenarioError(f"its columns are not the ones this hybridgen writes ({', '.join(COLUMNS)}): "
+                                "it cannot be resumed; give a new --out folder", file=str(results))
+        return {row["run_id"] for row in reader}
 
 
 def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
@@ -231,11 +240,12 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
     results = out / "results.csv"
     done = _done(results)
     tasks = []
+    command = shlex.join(sys.argv)  # what a saved run's summary.json names: the sweep, not a worker
     for scenario_path, variant, overrides in sweep.runs:
         rid = run_id(scenario_path, overrides)
         if rid not in done:
             run_dir = str(out / "runs" / rid) if sweep.save_runs else None
-            tasks.append((scenario_path, overrides, run_dir, variant))
+            tasks.append((scenario_path, overrides, run_dir, variant, command))
     total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
     failures = []
     new_file = not results.is_file()
@@ -352,10 +362,7 @@ def _short_labels(groups):
 
 def write_summary(rows, out):
     """Write summary.md (the table) and summary.png (success, time to goal and latency per group)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(out)
     (out / "summary.md").write_text(summary_table(rows))
@@ -367,7 +374,8 @@ def write_summary(rows, out):
     times = [np.median(t) if (t := [float(r["time_to_goal"]) for r in g if r["reached"] == "True"]) else np.nan
              for _, g in groups]
     latency = [np.median([float(r["latency_median_ms"]) for r in g]) for _, g in groups]
-    fig, axes = plt.subplots(1, 3, figsize=(13, max(3.0, 0.22 * len(groups) + 1.5)), sharey=True)
+    fig = Figure(figsize=(13, max(3.0, 0.22 * len(groups) + 1.5)))
+    axes = fig.subplots(1, 3, sharey=True)
     y = np.arange(len(groups))
     axes[0].barh(y, success, color="tab:green")
     axes[0].set_xlim(0, 1)
@@ -385,4 +393,3 @@ def write_summary(rows, out):
     fig.suptitle(f"sweep: {len(rows)} runs")
     fig.tight_layout()
     fig.savefig(out / "summary.png", dpi=110)
-    plt.close(fig)

@@ -41,13 +41,13 @@ def test_car_reaches_goal_without_touching_a_wall(runs, name):
     assert status == 0 and summary["reached"] and summary["collision"] is False
     scenario = load_scenario(SCENARIOS / f"{name}.yaml")
     rows = _rows(folder / "trajectory.csv")
-    times = np.array([float(r["t"]) for r in rows])
+    times = np.array([float(r["t [s]"]) for r in rows])
     assert np.all(np.diff(times) <= 0.01 + 1e-9)
     clearance = trajectory_clearance(scenario.model, scenario.maze.walls, rows)
     assert clearance > 0.0
     assert summary["min_clearance"] == pytest.approx(min(clearance, 2.0), abs=1e-9)
     last = rows[-1]
-    dist = math.hypot(float(last["x"]) - scenario.goal["x"], float(last["y"]) - scenario.goal["y"])
+    dist = math.hypot(float(last["x [m]"]) - scenario.goal["x"], float(last["y [m]"]) - scenario.goal["y"])
     assert dist <= scenario.tolerance + 1e-9
     for f in ("maze.png", "controls.png", "decisions.csv"):
         assert (folder / f).stat().st_size > 0
@@ -67,7 +67,7 @@ def test_steering_wheel_is_forced_to_stop_at_both_limits(runs):
     status, folder = runs["steering_wheel"]
     assert status == 0
     rows = _rows(folder / "trajectory.csv")
-    phi = np.array([float(r["phi"]) for r in rows])
+    phi = np.array([float(r["phi [rad]"]) for r in rows])
     modes = [r["mode"] for r in rows]
     assert phi.max() <= math.pi / 4 + 1e-9 and phi.min() >= -math.pi / 4 - 1e-9
     entered_stop = [phi[i + 1] for i in range(len(rows) - 1) if modes[i] != "STOP" and modes[i + 1] == "STOP"]
@@ -116,4 +116,56 @@ def test_moving_only_the_goal_moves_the_car_there(tmp_path):
     status = main(["run", str(scenario_file), "--out", str(tmp_path / "run"), "--quiet"])
     end = _rows(tmp_path / "run" / "trajectory.csv")[-1]
     assert status == 0
-    assert math.hypot(float(end["x"]) - 5, float(end["y"]) - 2.5) <= 0.25
+    assert math.hypot(float(end["x [m]"]) - 5, float(end["y [m]"]) - 2.5) <= 0.25
+
+
+def test_latency_runs_from_state_in_to_command_out(monkeypatch, tmp_path, kernels):
+    """An exploring decision's latency holds the look at its state, the cost-to-go update and the
+    search, and nothing the loop does between decisions (here a slow progress callback)."""
+    import time
+
+    import hybridgen.simulate as simulate
+    from hybridgen.explore import Explorer
+
+    look_s, update_s, search_s, between_s = 0.004, 0.03, 0.002, 0.05
+    sense, field, decide = Explorer.sense, Explorer.field, simulate.Supervisor.decide
+
+    def slow_sense(self, pose):
+        time.sleep(look_s)
+        return sense(self, pose)
+
+    def slow_field(self):
+        if self._field is None:  # a new cost-to-go, not the cached one
+            time.sleep(update_s)
+        return field(self)
+
+    def slow_decide(self, *args, **kw):
+        time.sleep(search_s)
+        return decide(self, *args, **kw)
+
+    monkeypatch.setattr(Explorer, "sense", slow_sense)
+    monkeypatch.setattr(Explorer, "field", slow_field)
+    monkeypatch.setattr(simulate.Supervisor, "decide", slow_decide)
+    scenario = load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml")
+    record = simulate.run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path,
+                                   progress=lambda *a: time.sleep(between_s))
+    assert record.reached and len(record.decisions) > 5
+    ms = 1e3
+    for d in record.decisions:
+        assert d.perception_ms >= look_s * ms and d.search_ms >= search_s * ms
+        assert d.latency_ms < between_s * ms, "time between decisions counted"
+    updates = [d for d in record.decisions if d.perception_ms >= (look_s + update_s) * ms]
+    assert len(updates) >= 3, "the cost-to-go updates are not in the latency"
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["perception_ms"]["median"] >= look_s * ms
+    assert summary["decision_latency_ms"]["p99"] >= (look_s + update_s + search_s) * ms
+    rows = _rows(tmp_path / "decisions.csv")
+    for row in rows:
+        assert float(row["latency_ms"]) == pytest.approx(float(row["perception_ms"]) + float(row["search_ms"]),
+                                                         abs=2e-4)
+
+
+def test_a_run_with_a_map_reports_no_perception(runs):
+    _, folder = runs["paper_tracked"]
+    summary = json.loads((folder / "summary.json").read_text())
+    assert "perception_ms" not in summary and "search_ms" not in summary
