@@ -65,7 +65,7 @@ clean:
 
 .PHONY: bench
 bench: venv
-	$(HG) bench
+	$(PY) bench/benchmarks.py
 
 # The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c
 # under AddressSanitizer and UBSan, then cppcheck; tests/test_sanitize.py runs the same in `make test`.

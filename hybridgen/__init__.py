@@ -1,8 +1,10 @@
 """hybridgen: receding-horizon control of hybrid systems through symbolic code generation.
 
-The pipeline, one module a stage: ``model`` (load and validate) -> ``solve`` (SymPy) -> ``emit``
-(C from templates) -> ``build`` (cffi) -> ``kernels`` -> ``search``/``supervisor`` -> ``simulate``
--> ``record`` -> ``plot``. The names below are imported on first use, so the command line starts fast.
+The pipeline, one subpackage a stage, each importing only those before it: ``inputs`` (YAML with
+lines, expressions) -> ``model`` -> ``solve`` (SymPy) -> ``codegen`` (C from templates) ->
+``compiler`` (cffi, cache) -> ``kernels`` -> ``reference`` -> ``supervisor`` -> ``world`` (mazes,
+sensing) -> ``simulate`` (scenario, plant, run loop, record) -> ``report`` (figures) -> ``sweep`` ->
+``cli``. The names below are imported on first use, so the command line starts fast.
 """
 
 import importlib
@@ -10,11 +12,12 @@ import importlib
 __version__ = "0.1.0"
 
 _PUBLIC = {
-    "Model": "model", "Mode": "model", "load_model": "model",
-    "Trace": "kernels", "Kernels": "kernels", "Environment": "kernels", "compile_model": "kernels",
+    "Model": "model.system", "Mode": "model.system", "load_model": "model.system",
+    "Trace": "kernels.compiled", "Kernels": "kernels.compiled", "Environment": "kernels.compiled",
+    "compile_model": "kernels.compiled",
     "Supervisor": "supervisor", "Decision": "supervisor",
-    "RunRecord": "record", "run_scenario": "simulate",
-    "load_scenario": "scenario", "load_maze": "scenario",
+    "RunRecord": "simulate.record", "run_scenario": "simulate.run",
+    "load_scenario": "simulate.scenario", "load_maze": "world.maze",
     "HybridgenError": "errors", "ModelError": "errors", "ScenarioError": "errors", "BuildError": "errors",
     "RecordError": "errors",
 }

@@ -1,5 +1,5 @@
 """``python -m hybridgen``: the same command line as ``hybridgen``."""
 
-from .cli import main
+from hybridgen.cli import main
 
 raise SystemExit(main())

@@ -5,15 +5,16 @@ A thin layer over the Python API; user errors print one line and exit with statu
 
 import argparse
 import fnmatch
+import json
 import re
 import shlex
 import sys
 import time
 from pathlib import Path
 
-from . import __version__
-from .animate import FPS, MAX_FRAMES, STEP_S
-from .errors import HybridgenError
+from hybridgen import __version__
+from hybridgen.errors import HybridgenError
+from hybridgen.report.animate import FPS, MAX_FRAMES, STEP_S
 
 EXAMPLES = {
     "compile": "hybridgen compile examples/models/tracked_car.yaml\n"
@@ -28,9 +29,6 @@ EXAMPLES = {
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
              "  the scenario and maze files must be at the same paths on every worker)",
-    "bench": "hybridgen bench                 # -> BENCHMARKS.md, bench/results.json, bench/*.png (~30 min)\n"
-             "  hybridgen bench --quick         # fewer states and repeats (~1 min)\n"
-             "  hybridgen bench --explore-only  # section 5 again (~28 min), sections 1-4 kept from bench/results.json",
 }
 
 
@@ -57,6 +55,8 @@ def _parser():
                 "the cache ($HYBRIDGEN_CACHE or ~/.cache/hybridgen). An unchanged model is not rebuilt.")
     c.add_argument("model", help="model file (YAML)")
     c.add_argument("--out", default="generated", help="folder for the emitted C (default: generated)")
+    c.add_argument("--json", action="store_true",
+                   help="print one JSON object (name, key, cached, seconds, timings, sources, module)")
 
     k = command("check", "validate a model and report its modes, delta and properness",
                 "Validate a model file and report its states, modes, transitions (delta), forced\n"
@@ -115,14 +115,6 @@ def _parser():
     a.add_argument("--step", type=float, help="simulated seconds between frames")
     a.add_argument("--fps", type=int, default=FPS, help=f"frames per second of the GIF (default {FPS})")
 
-    b = command("bench", "measure the kernels, the closed loop, scaling, builds and exploration",
-                "Measure hybridgen's compiled kernels and search side by side with lambdify + NumPy and\n"
-                "solve_ivp with events, the closed loop on the paper maze, the search's scaling,\n"
-                "'hybridgen compile' cold and warm, and the paper's cost against the exploration cost\n"
-                "on unseen mazes (examples/sweeps/explore.yaml); write BENCHMARKS.md and bench/results.json.")
-    b.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
-    b.add_argument("--explore-only", action="store_true",
-                   help="measure section 5 (the exploration sweep) again; keep sections 1-4 from bench/results.json")
     return p
 
 
@@ -136,7 +128,7 @@ def main(argv=None):
         return 2
     try:
         return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot,
-                "animate": _animate, "sweep": _sweep, "bench": _bench}[args.command](args)
+                "animate": _animate, "sweep": _sweep}[args.command](args)
     except HybridgenError as exc:
         print(f"hybridgen: error: {exc}", file=sys.stderr)
         return 2
@@ -153,7 +145,7 @@ def _say(message):
 
 
 def _compile(args):
-    from .build import export_sources, find_cached
+    from hybridgen.compiler.build import export_sources, find_cached
 
     t0 = time.perf_counter()
     b = find_cached(args.model)  # unchanged: copy the cached sources, no SymPy, no compiler
@@ -161,12 +153,17 @@ def _compile(args):
         export_sources(b, args.out)
         modes = ""
     else:
-        from .kernels import compile_model
-        from .model import load_model
+        from hybridgen.kernels.compiled import compile_model
+        from hybridgen.model.system import load_model
 
         model = load_model(args.model)
         b = compile_model(model, generated_dir=args.out, progress=_say).build
         modes = f"{len(model.modes)} modes, "
+    if args.json:
+        print(json.dumps({"name": b.name, "key": b.key, "cached": b.cached,
+                          "seconds": time.perf_counter() - t0, "timings": b.timings,
+                          "sources": str(Path(args.out) / b.name), "module": str(b.directory)}))
+        return 0
     state = "cached (unchanged)" if b.cached else "built"
     print(f"{b.name}: {modes}{state} in {time.perf_counter() - t0:.2f} s "
           f"(solve {b.timings['solve']:.2f} s, emit {b.timings['emit']:.2f} s, C compile {b.timings['compile']:.2f} s)")
@@ -179,9 +176,9 @@ def _compile(args):
 
 
 def _check(args):
-    from .check import check_model
-    from .model import load_model
-    from .solve import solve_model
+    from hybridgen.model.properness import check_model
+    from hybridgen.model.system import load_model
+    from hybridgen.solve.cascade import solve_model
 
     model = load_model(args.model)
     solution = solve_model(model)
@@ -223,9 +220,9 @@ def _select_modes(model, pattern):
 
 
 def _show(args):
-    from .emit import emit_model, formula
-    from .model import load_model
-    from .solve import solve_model
+    from hybridgen.codegen.emit import emit_model, formula
+    from hybridgen.model.system import load_model
+    from hybridgen.solve.cascade import solve_model
 
     model = load_model(args.model)
     selected = _select_modes(model, args.mode)
@@ -245,7 +242,8 @@ def _show(args):
                 print(f"   {s.name}(t) = {formula(f, states)}")
         for (inv, m), rate in zip(ms.margins, ms.rates):
             shown = "body vs walls" if m is None else f"{formula(m)} >= 0"
-            print(f"-- invariant {shown}   |d/dt| <= {formula(rate)}" + (f"   forced -> {inv.forced}" if inv.forced else ""))
+            forced = f"   forced -> {inv.forced}" if inv.forced else ""
+            print(f"-- invariant {shown}   |d/dt| <= {formula(rate)}{forced}")
         print(f"-- running cost g = {formula(ms.running_cost)}; segment cost: {ms.cost_method}")
         if ms.cost_integral is not None:
             print(f"   J(t) = {formula(ms.cost_integral, states)}")
@@ -265,10 +263,10 @@ def _functions(code, mode_name):
 
 
 def _run(args):
-    from .kernels import compile_model
-    from .plot import plot_run
-    from .scenario import load_hook, load_scenario
-    from .simulate import run_scenario
+    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.report.plot import plot_run
+    from hybridgen.simulate.run import run_scenario
+    from hybridgen.simulate.scenario import load_hook, load_scenario
 
     scenario = load_scenario(args.scenario)
     hook = None
@@ -333,7 +331,7 @@ def _table(summary):
 
 
 def _sweep(args):
-    from .sweep import load_sweep, run_sweep, summary_table
+    from hybridgen.sweep import load_sweep, run_sweep, summary_table
 
     sweep = load_sweep(args.sweep)
     if args.workers < 1:
@@ -349,23 +347,8 @@ def _sweep(args):
     return 0
 
 
-def _bench(args):
-    from .bench import ROOT, run_benchmarks
-
-    if not (ROOT / "examples" / "models").is_dir():
-        raise HybridgenError("bench measures the example models and mazes of a source checkout; "
-                             "run it from a clone of the hybridgen repository (make bench)")
-
-    t0 = time.perf_counter()
-    results = run_benchmarks(quick=args.quick, progress=_say, explore_only=args.explore_only)
-    misses = [t["target"] for t in results["targets"] if not t["pass"]]
-    print(f"BENCHMARKS.md and bench/results.json written in {time.perf_counter() - t0:.0f} s; "
-          f"targets met: {len(results['targets']) - len(misses)} of {len(results['targets'])}")
-    return 0
-
-
 def _plot(args):
-    from .plot import plot_run
+    from hybridgen.report.plot import plot_run
 
     for path in plot_run(args.run):
         print(path)
@@ -373,8 +356,8 @@ def _plot(args):
 
 
 def _animate(args):
-    from .animate import animate_run, frame_times
-    from .record import RunRecord
+    from hybridgen.report.animate import animate_run, frame_times
+    from hybridgen.simulate.record import RunRecord
 
     record = RunRecord.load(args.run)
     path = animate_run(record, step=args.step, fps=args.fps)

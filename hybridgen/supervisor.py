@@ -1,11 +1,28 @@
-"""The supervisor of Definition 4.3: decide the next switch from the least-cost predictive trace."""
+"""The supervisor of Definition 4.3 and the controller policy around it.
+
+:class:`Supervisor` decides one switch from the least-cost restricted H-predictive trace.
+:class:`Controller` is what runs at every control move: it keeps the environment the supervisor
+plans in (the walls known, the parameters, the cost-to-go field, the safety margin), the forced
+transition the last dwell ended on, and the policy for when the plain decision is not enough --
+a wider look when the car makes no progress, no idling at the start of such a look, and a
+reduced margin when a disturbance pushed the plant inside its own.
+"""
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from .search import reference_search
+import numpy as np
 
-__all__ = ["Supervisor", "Decision"]
+from hybridgen.reference.search import reference_search
+
+__all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
+           "STALL_NODES"]
+
+# Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
+# up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
+SEARCH_CLEARANCE_CAP = 0.5  # m
+STALL_S, STALL_PROGRESS = 3.0, 0.2  # s, m: less progress than this along the cost-to-go is a stall
+STALL_NODES = 50_000  # budget of the widened search (its best trace so far is used)
 
 
 @dataclass(frozen=True)
@@ -81,3 +98,115 @@ class Supervisor:
             return Decision(now, mode, None, 0.0, float("nan"), None, latency, forced is not None)
         to_mode, dwell = trace.first
         return Decision(now, mode, to_mode, dwell, trace.cost, trace, latency, forced is not None)
+
+
+class Controller:
+    """The high-level controller: a :class:`Supervisor` decision at every control move, with its policy.
+
+    Parameters
+    ----------
+    kernels : Kernels
+        The compiled model.
+    horizon, t_min, t_max, t_run : float
+        H, the dwell bounds and the computing time (s), as for :class:`Supervisor`.
+    safety : float
+        Clearance kept from every wall (m).
+    reference : bool
+        Decide with the plain-Python reference search.
+    """
+
+    def __init__(self, kernels, *, horizon, t_min, t_max, t_run=0.0, safety=0.0, reference=False):
+        self.kernels = kernels
+        self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
+        self.safety = safety
+        self.reference = reference
+        self.walls, self.parameters, self.field = None, {}, None
+        self.forced = None      # the mode the last dwell's invariant forces next, or None
+        self.relaxed = 0        # decisions planned with a reduced margin
+        self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
+        self.supervisor = None
+
+    @property
+    def environment(self):
+        """The Environment the supervisor plans in."""
+        return self.supervisor.environment
+
+    def update(self, *, walls=None, parameters=None, field=None, safety=None):
+        """Plan from now on with new walls (n x 4, m), parameter values, cost-to-go field or margin (m)."""
+        if walls is not None:
+            self.walls = walls
+        if parameters is not None:
+            self.parameters = dict(parameters)
+        if field is not None:
+            self.field = field
+        if safety is not None:
+            self.safety = safety
+        self.supervisor = self._supervisor(self.safety)
+
+    def _supervisor(self, safety, **options):
+        env = self.kernels.environment(self.walls, self.parameters, safety=safety,
+                                       clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * self.safety), field=self.field)
+        settings = dict(horizon=self.horizon, t_min=self.t_min, t_max=self.t_max, t_run=self.t_run,
+                        reference=self.reference)
+        return Supervisor(self.kernels, env, **{**settings, **options})
+
+    def decide(self, now, mode, x, *, progress=None, clearance=None):
+        """Give the :class:`Decision` for the plant in ``mode`` at ``x`` at time ``now`` (s).
+
+        ``progress`` is the cost-to-go at the pose (m) of an exploring run: when it has not fallen
+        by STALL_PROGRESS over STALL_S, the decision looks twice as far ahead. ``clearance`` is a
+        callable giving the body's true clearance (m): when every trace is blocked inside the
+        safety margin, the decision is planned once with the margin the plant still has.
+        """
+        decision = self.supervisor.decide(now, mode, x, self.forced)
+        if progress is not None and decision.trace is not None and self._stalled(now, progress):
+            # No progress along the cost-to-go: look twice as far ahead (with coarser dwells, so
+            # the trace set stays small) to find the way out.
+            far = Supervisor(self.kernels, self.environment, horizon=2 * self.horizon, t_min=2 * self.t_min,
+                             t_max=self.t_max, t_run=self.t_run, max_nodes=STALL_NODES)
+            wide = self._without_idling(far, mode, x, far.decide(now, mode, x, self.forced))
+            if wide.trace is not None:
+                decision = wide
+        if decision.trace is None and self.safety > 0 and clearance is not None:
+            # A disturbance pushed the plant inside its safety margin: plan once with the margin
+            # it still has (never closer to a wall than it is now), but never with less than half
+            # the configured margin: the rest absorbs what the model misses.
+            left = clearance()
+            if 0.9 * left >= 0.5 * self.safety:
+                decision = self._supervisor(0.9 * min(self.safety, left)).decide(now, mode, x, self.forced)
+                self.relaxed += decision.trace is not None
+        return decision
+
+    def finished(self, decision, completed):
+        """Note that ``decision``'s dwell ended: ``completed`` when it ran to its end, so that the
+        trace's forced successor (if any) is the next decision's forced transition."""
+        self.forced = decision.trace.forced_next if completed and decision.trace is not None else None
+
+    def fall_back(self):
+        """Note that no trace exists: the plant goes to the safe mode with no forced transition."""
+        self.forced = None
+
+    def _stalled(self, now, value):
+        log = self._progress
+        log.append((now, value))
+        while log and log[0][0] < now - STALL_S:
+            log.pop(0)
+        return log[-1][0] - log[0][0] >= 0.9 * STALL_S and min(v for _, v in log) > log[0][1] - STALL_PROGRESS
+
+    @staticmethod
+    def _without_idling(sup, mode, x, decision):
+        """``decision`` of a stall search, its idle start dropped.
+
+        When the least-cost trace begins by waiting in a mode that does not move (a stopped car
+        turning its wheels waits as cheaply now as later), the receding horizon would put the move
+        off at every decision; search again with the trace's next mode as the first move.
+        """
+        trace = decision.trace
+        if trace is None or len(trace.modes) < 2 or trace.modes[0] != mode or decision.forced:
+            return decision
+        if not np.allclose(sup.kernels.flow(mode, x, trace.dwells[0], sup.environment), x, rtol=0.0, atol=1e-12):
+            return decision
+        move = sup.decide(decision.time, mode, x, forced=trace.modes[1])
+        if move.trace is None:
+            return decision
+        return replace(move, forced=False)

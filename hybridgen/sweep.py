@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
-from .source import read_source
+from hybridgen.errors import ScenarioError
+from hybridgen.inputs.source import read_source
 
 __all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
@@ -154,9 +154,9 @@ def run_id(scenario_path, overrides):
 
 def _run_one(task):
     """Run one (scenario, overrides) and give its results row (runs in a worker)."""
-    from .kernels import compile_model
-    from .scenario import load_scenario
-    from .simulate import run_scenario
+    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.simulate.run import run_scenario
+    from hybridgen.simulate.scenario import load_scenario
 
     scenario_path, overrides, out_dir, variant, command = task
     start = time.perf_counter()
@@ -186,7 +186,7 @@ def _run_one(task):
 
 def _run_or_failure(task):
     """Run one task; give ("row", row), or ("failure", row) when it failed to start or crashed."""
-    from .errors import HybridgenError
+    from hybridgen.errors import HybridgenError
 
     try:
         return "row", _run_one(task)
@@ -231,7 +231,7 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
     -------
     SweepResult
     """
-    from .scenario import load_scenario
+    from hybridgen.simulate.scenario import load_scenario
 
     for path in sweep.scenarios:  # a bad scenario or maze fails here, before anything is written
         load_scenario(path)
@@ -282,7 +282,8 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
                     record(("failure", _failure(task, "crashed", exc)))
 
         if tasks and scheduler is not None:
-            from dask.distributed import Client, as_completed as dask_completed
+            from dask.distributed import Client
+            from dask.distributed import as_completed as dask_completed
 
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
             try:

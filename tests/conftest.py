@@ -41,7 +41,7 @@ def hybridgen_cache(tmp_path_factory):
 @pytest.fixture(scope="session")
 def kernels(hybridgen_cache):
     """A factory ``kernels(name)`` giving the compiled Kernels of an example model, built once."""
-    from hybridgen.kernels import compile_model
+    from hybridgen.kernels.compiled import compile_model
 
     built = {}
 
@@ -56,7 +56,7 @@ def kernels(hybridgen_cache):
 @pytest.fixture(scope="session")
 def models():
     """A factory ``models(name)`` giving the loaded Model of an example, loaded once."""
-    from hybridgen.model import load_model
+    from hybridgen.model.system import load_model
 
     loaded = {}
 
@@ -71,7 +71,7 @@ def models():
 @pytest.fixture(scope="session")
 def solutions(models):
     """A factory ``solutions(name)`` giving solve_model(load_model(...)) of an example, once."""
-    from hybridgen.solve import solve_model
+    from hybridgen.solve.cascade import solve_model
 
     solved = {}
 

@@ -15,17 +15,17 @@ import sys
 import time
 import tracemalloc
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import pytest
 import yaml
-
 from conftest import ROOT
+
 from hybridgen.cli import main
 from hybridgen.errors import HybridgenError
-from hybridgen.expr import ExprSyntaxError, parse_expr, parse_inequality
-from hybridgen.model import load_model
-from hybridgen.scenario import load_maze, load_scenario
+from hybridgen.inputs.expr import ExprSyntaxError, parse_expr, parse_inequality
+from hybridgen.model.system import load_model
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.world.maze import load_maze
 
 BAD = ROOT / "tests" / "bad_inputs"
 EXPECTED = yaml.safe_load((BAD / "EXPECTED.yaml").read_text())
@@ -270,5 +270,5 @@ def test_commands_in_real_processes(generated, tmp_path):
          BAD / "scenarios" / "model_is_malformed.yaml", EXPECTED["scenarios"]["model_is_malformed.yaml"]),
         (["run", _maze_scenario(tmp_path, maze), "--out", out], maze, EXPECTED["mazes"][maze.name]),
     ]
-    for (argv, path, spec), result in zip(jobs, _in_parallel([argv for argv, _, _ in jobs])):
+    for (_, path, spec), result in zip(jobs, _in_parallel([argv for argv, _, _ in jobs])):
         _check_process(result, path, spec, out)

@@ -1,10 +1,10 @@
-"""Smoke test of ``hybridgen bench --quick``: it runs and writes its report. Speed is never asserted."""
+"""Smoke test of ``python bench/benchmarks.py --quick``: it runs and writes its report. Speed is never asserted."""
 
 import json
 
 import pytest
 
-from hybridgen.bench import run_benchmarks
+from bench.benchmarks import run_benchmarks
 from hybridgen.errors import HybridgenError
 
 
@@ -40,9 +40,10 @@ def test_quick_benchmark_writes_the_report(tmp_path):
     again = run_benchmarks(out_md=md, out_json=js, quick=True, explore_only=True)
     text = md.read_text()
     assert text.split("## 5. Exploration")[0].replace(
-        "Section 5 was measured apart, by `hybridgen bench --quick --explore-only` on "
+        "Section 5 was measured apart, by `python bench/benchmarks.py --quick --explore-only` on "
         f"{again['explore']['date']}; sections 1 to 4 are those of the run above.\n\n", "") == before
-    assert "Measured by `hybridgen bench --quick --explore-only` on" in text and "**Machine:**" in text.split("## 5.")[1]
+    assert "Measured by `python bench/benchmarks.py --quick --explore-only` on" in text
+    assert "**Machine:**" in text.split("## 5.")[1]
     assert "| perception (ms) | search (ms) |" in text
     saved = json.loads(js.read_text())
     assert saved["kernels"] == results["kernels"] and saved["explore"]["command"].endswith("--explore-only")
@@ -50,5 +51,5 @@ def test_quick_benchmark_writes_the_report(tmp_path):
 
 
 def test_explore_only_needs_a_whole_benchmark_first(tmp_path):
-    with pytest.raises(HybridgenError, match="run 'hybridgen bench' first"):
+    with pytest.raises(HybridgenError, match="run 'make bench' first"):
         run_benchmarks(out_md=tmp_path / "B.md", out_json=tmp_path / "none.json", quick=True, explore_only=True)

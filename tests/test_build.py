@@ -16,14 +16,15 @@ import time
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, model_path
-from hybridgen import build, emit
-from hybridgen.build import build_key, build_model
+
 from hybridgen.cli import main
+from hybridgen.codegen import emit
+from hybridgen.compiler import build
+from hybridgen.compiler.build import build_key, build_model
 from hybridgen.errors import BuildError
-from hybridgen.kernels import Kernels
-from hybridgen.model import load_model
+from hybridgen.kernels.compiled import Kernels
+from hybridgen.model.system import load_model
 
 MODEL = model_path("steering_wheel")  # one state, three modes: the quickest example to build
 
@@ -31,7 +32,7 @@ MODEL = model_path("steering_wheel")  # one state, three modes: the quickest exa
 BUILD_SCRIPT = textwrap.dedent("""
     import json, sys
     import numpy as np
-    from hybridgen.kernels import compile_model
+    from hybridgen.kernels.compiled import compile_model
     k = compile_model(sys.argv[1])
     print(json.dumps({"dir": str(k.build.directory), "cached": k.build.cached,
                       "phi": float(k.flow("TWR", np.array([0.1]), 2.0)[0])}))
@@ -153,7 +154,10 @@ def test_the_key_covers_model_templates_sources_flags_and_build_variables(tmp_pa
     with monkeypatch.context() as m:
         m.setattr(build, "_PACKAGE_DIR", package)
         assert build_key(MODEL) == base
-        with open(package / "solve.py", "a") as fh:
+        with open(package / "report" / "plot.py", "a") as fh:  # does not shape the C
+            fh.write("# changed\n")
+        assert build_key(MODEL) == base
+        with open(package / "solve" / "cascade.py", "a") as fh:
             fh.write("# changed\n")
         assert build_key(MODEL) != base
 

@@ -4,8 +4,8 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import ROOT
+
 
 def _hybridgen(*args):
     return subprocess.run([sys.executable, "-m", "hybridgen.cli", *map(str, args)], capture_output=True,

@@ -10,7 +10,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import MODEL_NAMES, ROOT, model_path
 
 GCC_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
@@ -20,9 +19,9 @@ ALLOWED_SYSTEM = {"math.h", "stddef.h"}
 @pytest.fixture(scope="module")
 def emitted():
     """A factory ``emitted(name)``: emit_model(solve_model(load_model(path))).files, once each."""
-    from hybridgen.emit import emit_model
-    from hybridgen.model import load_model
-    from hybridgen.solve import solve_model
+    from hybridgen.codegen.emit import emit_model
+    from hybridgen.model.system import load_model
+    from hybridgen.solve.cascade import solve_model
 
     cache = {}
 
@@ -61,9 +60,9 @@ def test_emitted_c_compiles_strictly(emitted, name, tmp_path):
 EMIT_SCRIPT = r"""
 import json, sys
 sys.path.insert(0, sys.argv[1])
-from hybridgen.emit import emit_model
-from hybridgen.model import load_model
-from hybridgen.solve import solve_model
+from hybridgen.codegen.emit import emit_model
+from hybridgen.model.system import load_model
+from hybridgen.solve.cascade import solve_model
 out = {}
 for name, path in json.loads(sys.argv[2]).items():
     out[name] = emit_model(solve_model(load_model(path))).files
@@ -88,9 +87,9 @@ cost: v**2
 
 def test_a_model_without_parameters_compiles_strictly(tmp_path):
     """No parameters: the parameter array is still an argument, and must not trip -Wunused."""
-    from hybridgen.emit import emit_model
-    from hybridgen.model import load_model
-    from hybridgen.solve import solve_model
+    from hybridgen.codegen.emit import emit_model
+    from hybridgen.model.system import load_model
+    from hybridgen.solve.cascade import solve_model
 
     (tmp_path / "coast.yaml").write_text(COAST)
     files = emit_model(solve_model(load_model(tmp_path / "coast.yaml"))).files

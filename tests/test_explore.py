@@ -11,15 +11,14 @@ from pathlib import Path
 
 import pytest
 import yaml
-
-from hybridgen.cli import main
-from hybridgen.explore import Explorer
-from hybridgen.scenario import load_scenario
-from hybridgen.simulate import run_scenario
-from hybridgen.sweep import COLUMNS, apply_overrides, load_sweep
-
 from conftest import MM_DIR, ROOT
 from hg_reference import trajectory_clearance
+
+from hybridgen.cli import main
+from hybridgen.simulate.run import run_scenario
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.sweep import COLUMNS, apply_overrides, load_sweep
+from hybridgen.world.explore import Explorer
 
 SWEEP = ROOT / "examples" / "sweeps" / "micromouse.yaml"
 SCENARIOS = ROOT / "examples" / "scenarios"
@@ -144,16 +143,16 @@ def test_the_explorer_sees_only_walls_in_range_and_line_of_sight(models):
 
 def test_the_search_gets_only_the_walls_seen_so_far(monkeypatch, tmp_path, kernels):
     """Every supervisor of an exploring run is handed the remembered walls, a growing subset."""
-    import hybridgen.simulate as simulate
+    import hybridgen.supervisor as supervisor
 
     handed = []
 
-    class Recording(simulate.Supervisor):
+    class Recording(supervisor.Supervisor):
         def __init__(self, kernels, environment, **kw):
             handed.append(environment.walls.copy())
             super().__init__(kernels, environment, **kw)
 
-    monkeypatch.setattr(simulate, "Supervisor", Recording)
+    monkeypatch.setattr(supervisor, "Supervisor", Recording)
     scenario = load_scenario(SCENARIOS / "explore_serpentine_tracked.yaml")
     record = run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path)
     truth = {tuple(w) for w in scenario.maze.walls.tolist()}

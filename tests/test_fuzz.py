@@ -4,23 +4,23 @@ Hypothesis mutates the example model, scenario and maze files (deletes keys, cha
 replaces values with random strings, numbers and lists, inserts expression text built from
 tokens, damages the YAML text itself) and the loaders must either accept the result or raise a
 :class:`~hybridgen.errors.HybridgenError` whose message is one line; the expression parser on
-random text raises nothing but :class:`~hybridgen.expr.ExprSyntaxError` (issue 5, item 2).
+random text raises nothing but :class:`~hybridgen.inputs.expr.ExprSyntaxError` (issue 5, item 2).
 """
 
 import copy
-from pathlib import Path
 
 import pytest
 import sympy as sp
 import yaml
+from conftest import ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import ROOT
 from hybridgen.errors import HybridgenError
-from hybridgen.expr import ExprSyntaxError, parse_expr, parse_inequality
-from hybridgen.model import load_model
-from hybridgen.scenario import load_maze, load_scenario
+from hybridgen.inputs.expr import ExprSyntaxError, parse_expr, parse_inequality
+from hybridgen.model.system import load_model
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.world.maze import load_maze
 
 EXAMPLES = ROOT / "examples"
 MODELS = sorted((EXAMPLES / "models").glob("*.yaml"))

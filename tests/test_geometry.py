@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-
 from hg_reference import body_polygons, record_worst, wall_geometry
 
 CAP = 2.0
@@ -96,7 +95,7 @@ def test_margin_is_min_over_walls_with_cap_and_safety(kernels):
     model = k.model
     rng = np.random.default_rng(4)
     worst = 0.0
-    for i in range(300):
+    for _ in range(300):
         pose = np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-4, 4)])
         walls = np.array([_wall_near(pose, rng) for _ in range(int(rng.integers(1, 8)))])
         cap = float(rng.choice([2.0, 0.5, 0.1]))
@@ -138,7 +137,7 @@ def test_penetration_depth(kernels):
             cands.append(np.array([-e[1], e[0]]) / np.hypot(*e))
         cands = np.array(cands + [-v for v in cands])
 
-        def moved(vecs, amount):
+        def moved(vecs, amount, wall=wall):
             shift = np.tile(vecs * amount, 2)
             return shapely.linestrings((wall[None, :] + shift).reshape(-1, 2, 2))
 
@@ -191,7 +190,7 @@ def test_grid_is_identical_to_brute_force(kernels):
 
 def test_grid_of_a_sparse_maze_kilometres_wide_stays_small_and_exact(kernels):
     """Walls 100 km apart and one long diagonal: the grid coarsens instead of taking gigabytes."""
-    from hybridgen.kernels import GRID_MAX_CELLS, GRID_MAX_ITEMS
+    from hybridgen.kernels.compiled import GRID_MAX_CELLS, GRID_MAX_ITEMS
 
     k = kernels("tracked_car")
     rng = np.random.default_rng(5)
@@ -212,7 +211,7 @@ FAR_POSE_SCRIPT = r"""
 import os, sys
 sys.path.insert(0, {root!r})
 import numpy as np
-from hybridgen.kernels import compile_model
+from hybridgen.kernels.compiled import compile_model
 k = compile_model({path!r})
 walls = np.array([[0.0, 0.0, 1.0, 1.0]] * 30)
 env = k.environment(walls, grid=True)

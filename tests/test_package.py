@@ -104,8 +104,3 @@ def test_installed_package_runs_outside_the_repository(installed):
     assert summary["reached"] and not summary["collision"]
     assert (work / "runs" / "paper" / "maze.png").is_file()
 
-
-def test_bench_from_an_installed_package_says_it_needs_a_checkout(installed):
-    bench = _hybridgen(installed, "bench", "--quick")
-    assert bench.returncode == 2 and "Traceback" not in bench.stderr
-    assert bench.stderr.count("\n") == 1 and "source checkout" in bench.stderr

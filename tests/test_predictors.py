@@ -1,6 +1,6 @@
 """The Python predictors (lambdify + NumPy, solve_ivp with events) agree with the compiled kernels.
 
-They are the baselines of ``hybridgen bench``: a speed comparison means something only when all
+They are the baselines of ``make bench``: a speed comparison means something only when all
 three compute the same flows, margins, costs and first violations, and choose the same traces.
 """
 
@@ -8,13 +8,12 @@ import math
 
 import numpy as np
 import pytest
-
-from hg_reference import record_worst
-from hybridgen.predictors import IvpPredictor, LambdifyPredictor, WallGeometry
-from hybridgen.scenario import load_maze
-from hybridgen.search import reference_search
-
 from conftest import ROOT
+from hg_reference import record_worst
+
+from hybridgen.reference.predictors import IvpPredictor, LambdifyPredictor, WallGeometry
+from hybridgen.reference.search import reference_search
+from hybridgen.world.maze import load_maze
 
 PAPER_WALLS = load_maze(ROOT / "examples" / "mazes" / "paper.yaml").walls
 SAFETY = 0.05
@@ -175,9 +174,9 @@ def test_sliding_along_a_wall_holds(setup, gap):
 
 def test_transitions_with_guard_and_reset(tmp_path, kernels):
     """A model whose transitions have a guard and a reset: the same enabled set and states."""
-    from hybridgen.kernels import compile_model
-    from hybridgen.model import load_model
-    from hybridgen.solve import solve_model
+    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.model.system import load_model
+    from hybridgen.solve.cascade import solve_model
 
     text = (ROOT / "examples" / "models" / "steering_wheel.yaml").read_text()
     text = text.replace('  - {from: "*", to: "*"}',

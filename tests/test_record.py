@@ -13,17 +13,16 @@ import sys
 import numpy as np
 import pytest
 import yaml
-
-import hybridgen
-from hybridgen.build import build_key
-from hybridgen.cli import main
-from hybridgen.record import RunRecord
-from hybridgen.scenario import load_scenario
-from hybridgen.simulate import run_scenario
-from hybridgen.sweep import load_sweep, run_sweep
-
 from conftest import ROOT
 from hg_reference import trajectory_clearance
+
+import hybridgen
+from hybridgen.cli import main
+from hybridgen.compiler.build import build_key
+from hybridgen.simulate.record import RunRecord
+from hybridgen.simulate.run import run_scenario
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.sweep import load_sweep, run_sweep
 
 EXAMPLES = ROOT / "examples"
 # The wheeled car's control values, as examples/models/wheeled_car.yaml gives them per mode family.
@@ -101,7 +100,8 @@ def test_summary_records_version_build_key_date_seeds_and_command(wheeled_run):
     summary = json.loads((run / "summary.json").read_text())
     assert summary["hybridgen_version"] == hybridgen.__version__
     # the key of the copied model file is the key of the build that ran (the file is the key)
-    assert summary["build_key"] == build_key(run / "model.yaml") == build_key(tmp / "src" / "models" / "wheeled_car.yaml")
+    source_model = tmp / "src" / "models" / "wheeled_car.yaml"
+    assert summary["build_key"] == build_key(run / "model.yaml") == build_key(source_model)
     date = datetime.datetime.fromisoformat(summary["date"])
     assert date.utcoffset() == datetime.timedelta(0)
     assert abs((datetime.datetime.now(datetime.timezone.utc) - date).total_seconds()) < 3600
@@ -126,7 +126,8 @@ def test_a_copied_run_folder_is_read_and_drawn_from_anywhere(wheeled_run, tmp_pa
         record = RunRecord.load(copy)
         rows = _rows(copy / "trajectory.csv")[1:]
         assert len(record.samples) == len(rows)
-        assert record.scenario.maze.walls.shape == load_scenario(moved / "scenarios" / "paper_wheeled.yaml").maze.walls.shape
+        original = load_scenario(moved / "scenarios" / "paper_wheeled.yaml")
+        assert record.scenario.maze.walls.shape == original.maze.walls.shape
     finally:
         shutil.move(moved, src_tmp / "src")
 
@@ -170,7 +171,8 @@ def test_load_gives_back_what_the_run_did(exploring):
         assert np.array_equal(a.state, b.state) and np.array_equal(a.controls, b.controls)
     assert len(loaded.decisions) == len(record.decisions)
     for a, b in zip(loaded.decisions, record.decisions):
-        assert (a.from_mode, a.to_mode, a.dwell, a.trace, a.forced) == (b.from_mode, b.to_mode, b.dwell, b.trace, b.forced)
+        fields = ("from_mode", "to_mode", "dwell", "trace", "forced")
+        assert [getattr(a, f) for f in fields] == [getattr(b, f) for f in fields]
         assert a.latency_ms == pytest.approx(b.latency_ms, abs=1e-4)
         assert a.perception_ms == pytest.approx(b.perception_ms, abs=1e-4)
     assert loaded.new_walls == record.new_walls and loaded.walls_seen == record.walls_seen

@@ -2,7 +2,6 @@
 
 import csv
 import json
-import math
 import signal
 import subprocess
 import sys
@@ -11,13 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from hybridgen.cli import main
-from hybridgen.scenario import load_scenario
-from hybridgen.sweep import load_sweep, run_sweep
-
 from conftest import ROOT
 from hg_reference import trajectory_clearance
+
+from hybridgen.cli import main
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.sweep import load_sweep, run_sweep
 
 DATA = ROOT / "tests" / "data"
 

@@ -16,7 +16,6 @@ import subprocess
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-
 from conftest import MODEL_NAMES, ROOT
 
 SUITE = ROOT / "tests" / "c" / "test_kernels.c"
@@ -56,8 +55,8 @@ def asan(tmp_path_factory):
 @pytest.fixture(scope="module")
 def emitted(solutions, tmp_path_factory):
     """The C of each example model, emitted now from the templates: {name: folder}."""
-    from hybridgen.build import write_generated
-    from hybridgen.emit import emit_model
+    from hybridgen.codegen.emit import emit_model
+    from hybridgen.compiler.build import write_generated
 
     root = tmp_path_factory.mktemp("sanitize_src")
     folders = {}

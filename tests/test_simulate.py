@@ -7,12 +7,11 @@ import shutil
 
 import numpy as np
 import pytest
-
-from hybridgen.cli import main
-from hybridgen.scenario import load_scenario
-
 from conftest import ROOT
 from hg_reference import trajectory_clearance
+
+from hybridgen.cli import main
+from hybridgen.simulate.scenario import load_scenario
 
 SCENARIOS = ROOT / "examples" / "scenarios"
 MAZE_RUNS = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
@@ -124,11 +123,13 @@ def test_latency_runs_from_state_in_to_command_out(monkeypatch, tmp_path, kernel
     search, and nothing the loop does between decisions (here a slow progress callback)."""
     import time
 
-    import hybridgen.simulate as simulate
-    from hybridgen.explore import Explorer
+    import hybridgen.simulate.run as simulate
+    from hybridgen.supervisor import Supervisor
+    from hybridgen.world.explore import Explorer
 
-    look_s, update_s, search_s, between_s = 0.004, 0.03, 0.002, 0.05
-    sense, field, decide = Explorer.sense, Explorer.field, simulate.Supervisor.decide
+    # between_s stands well above what a rebuild really costs on a loaded machine (~30 ms here)
+    look_s, update_s, search_s, between_s = 0.004, 0.03, 0.002, 0.25
+    sense, field, decide = Explorer.sense, Explorer.field, Supervisor.decide
 
     def slow_sense(self, pose):
         time.sleep(look_s)
@@ -145,7 +146,7 @@ def test_latency_runs_from_state_in_to_command_out(monkeypatch, tmp_path, kernel
 
     monkeypatch.setattr(Explorer, "sense", slow_sense)
     monkeypatch.setattr(Explorer, "field", slow_field)
-    monkeypatch.setattr(simulate.Supervisor, "decide", slow_decide)
+    monkeypatch.setattr(Supervisor, "decide", slow_decide)
     scenario = load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml")
     record = simulate.run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path,
                                    progress=lambda *a: time.sleep(between_s))

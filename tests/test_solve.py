@@ -10,10 +10,9 @@
 import numpy as np
 import pytest
 import sympy as sp
-from scipy.integrate import quad, solve_ivp
-
 from conftest import MODEL_NAMES
 from hg_reference import ATOL, RTOL, mode_rhs, mode_rhs_exprs, record_worst, reference_solution
+from scipy.integrate import quad, solve_ivp
 
 N_STATES_PER_MODE = 20
 T_MAX = {"two_tanks": 4.0}  # longest dwell tested (s); 1.5 s otherwise
@@ -61,7 +60,8 @@ def _low_level_event(model):
 
 def mode_cases(name):
     from conftest import model_path
-    from hybridgen.model import load_model
+
+    from hybridgen.model.system import load_model
 
     model = load_model(model_path(name))
     return [(name, m.name) for m in model.modes]
@@ -267,7 +267,8 @@ def test_segment_cost_matches_quad(kernels, name, mode_name):
     states = model.state_symbols
     params = model.parameter_symbols
     inputs = {sym: sp.sympify(mode.inputs[sym.name]) for sym in model.inputs}
-    g = sp.lambdify(states + params, sp.sympify(model.cost).xreplace(inputs), modules=[{"cost_to_go": lambda x, y: 0.0}, "math"])  # no field given: 0
+    no_field = {"cost_to_go": lambda x, y: 0.0}  # no field given: 0
+    g = sp.lambdify(states + params, sp.sympify(model.cost).xreplace(inputs), modules=[no_field, "math"])
     pvals = model.parameter_values()
     rng = np.random.default_rng(sum(map(ord, mode_name)) + 99)
     x0s = random_states(name, rng, 6)
@@ -279,7 +280,7 @@ def test_segment_cost_matches_quad(kernels, name, mode_name):
         if name == "two_tanks" and sol.status == 1:
             t = 0.9 * sol.t[-1]
         breaks = [b for b in sol.t[1:-1] if b < t][:400]
-        ref, abserr = quad(lambda s: g(*sol.sol(s), *pvals), 0.0, t, points=breaks or None,
+        ref, abserr = quad(lambda s, sol=sol: g(*sol.sol(s), *pvals), 0.0, t, points=breaks or None,
                            epsabs=0.0, epsrel=1e-13, limit=1000)
         got = k.segment_cost(mode_name, x0, t)
         rel = abs(got - ref) / max(abs(ref), 1e-300)

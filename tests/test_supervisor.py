@@ -2,11 +2,10 @@
 
 import numpy as np
 import pytest
-
-from hybridgen.scenario import load_maze
-from hybridgen.search import reference_search
-
 from conftest import ROOT
+
+from hybridgen.reference.search import reference_search
+from hybridgen.world.maze import load_maze
 
 MAZE = ROOT / "examples" / "mazes" / "paper.yaml"
 

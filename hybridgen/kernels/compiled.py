@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import HybridgenError
+from hybridgen.errors import HybridgenError
 
 __all__ = ["Kernels", "Environment", "KernelError", "Trace", "compile_model"]
 
@@ -280,8 +280,8 @@ class Kernels:
 
 def compile_model(model_or_path, generated_dir=None, progress=None):
     """Give the :class:`Kernels` of a model (a Model or a path), building them if needed."""
-    from .build import build_model
-    from .model import load_model
+    from hybridgen.compiler.build import build_model
+    from hybridgen.model.system import load_model
 
     model = model_or_path if hasattr(model_or_path, "modes") else load_model(model_or_path)
     result = build_model(model, generated_dir=generated_dir, progress=progress)

@@ -1,6 +1,6 @@
 """Maze files a user already has: micromouse text mazes, axis-aligned boxes and polygons.
 
-One entry point, :func:`load_maze_file`, reads any of them into a :class:`~hybridgen.scenario.Maze`
+One entry point, :func:`load_maze_file`, reads any of them into a :class:`~hybridgen.world.maze.Maze`
 (wall segments in metres) plus the start and goal points the file carries:
 
 ========================  ===============================================  ==================
@@ -15,7 +15,7 @@ kind                      file                                             start
 ========================  ===============================================  ==================
 
 A YAML file may combine ``walls``, ``rectangles`` and ``polygons`` (plus ``bounds`` and
-``description``); one with ``walls`` only is read by :func:`hybridgen.scenario.load_maze`.
+``description``); one with ``walls`` only is read by :func:`hybridgen.world.maze.load_maze`.
 Every problem raises :class:`~hybridgen.errors.ScenarioError` naming the file and the line
 (micromouse files: and the column, in the message).
 """
@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
-from .scenario import Maze, load_maze, wall_array
-from .source import MAX_FILE_BYTES, read_source
+from hybridgen.errors import ScenarioError
+from hybridgen.inputs.source import MAX_FILE_BYTES, read_source
+from hybridgen.world.maze import Maze, load_maze, wall_array
 
 __all__ = ["DEFAULT_CELL_SIZE", "KINDS", "MicromouseMaze", "load_maze_file", "load_micromouse",
            "load_shapes", "parse_micromouse", "read_micromouse"]

@@ -11,7 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
-from .record import RunRecord
+from hybridgen.simulate.record import RunRecord
 
 __all__ = ["plot_run", "as_record", "body_corners", "draw_walls", "maze_figure", "maze_spans"]
 
@@ -123,7 +123,8 @@ def plot_run(run, out_dir=None):
     forced = [d.time for d in record.decisions if d.forced and d.from_mode != d.to_mode]
     for k, ft in enumerate(forced):
         for ax in axes:
-            ax.axvline(ft, color="tab:red", ls=":", lw=1, label="forced transition" if k == 0 and ax is axes[1] else None)
+            label = "forced transition" if k == 0 and ax is axes[1] else None
+            ax.axvline(ft, color="tab:red", ls=":", lw=1, label=label)
     axes[1].set_ylabel("heading (rad)" if model.body is not None else "state")
     axes[1].set_xlabel("t (s)")
     axes[1].legend(fontsize=8, loc="upper right")

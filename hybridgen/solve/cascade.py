@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .model import TIME
+from hybridgen.model.system import TIME
 
 __all__ = ["ModeSolution", "Solution", "solve_model", "integrate_from_zero"]
 

@@ -33,9 +33,9 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from .errors import RecordError
-from .kernels import Trace
-from .supervisor import Decision
+from hybridgen.errors import RecordError
+from hybridgen.kernels.compiled import Trace
+from hybridgen.supervisor import Decision
 
 __all__ = ["RunRecord", "Sample", "RecordWriter", "column", "trajectory_header"]
 
@@ -69,10 +69,11 @@ def run_metadata(kernels, scenario, command=None):
 
     ``command`` defaults to this process's command line (``sys.argv``).
     """
-    from . import __version__
+    from hybridgen import __version__
 
     build = getattr(kernels, "build", None)
-    return {"scenario": str(Path(scenario.path).resolve()), "hybridgen_version": __version__, "build_key": build.key if build is not None else None,
+    return {"scenario": str(Path(scenario.path).resolve()), "hybridgen_version": __version__,
+            "build_key": build.key if build is not None else None,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "seeds": {"noise.seed": int(scenario.noise.get("seed", 0))},
             "command": command if command is not None else shlex.join(sys.argv)}
@@ -182,7 +183,7 @@ class RunRecord:
         RecordError
             Naming the file that is missing or not what hybridgen writes.
         """
-        from .scenario import load_scenario
+        from hybridgen.simulate.scenario import load_scenario
 
         folder = Path(run_dir)
         summary = _read_json(folder / "summary.json", "not a run folder (no readable summary.json)")
@@ -236,7 +237,7 @@ class RecordWriter:
     """
 
     def __init__(self, out_dir, scenario):
-        from .build import write_generated
+        from hybridgen.compiler.build import write_generated
 
         self.dir = Path(out_dir)
         self.model = scenario.model

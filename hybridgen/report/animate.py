@@ -1,6 +1,6 @@
 """An animated GIF of a run: the maze, the walls seen so far, the car and the trace it chose.
 
-Read from the run folder alone (see :mod:`hybridgen.record`), drawn on a
+Read from the run folder alone (see :mod:`hybridgen.simulate.record`), drawn on a
 :class:`matplotlib.figure.Figure` and written by matplotlib's Pillow writer. NumPy and matplotlib
 are imported on use: the command line reads this module's settings for its help.
 """
@@ -8,7 +8,7 @@ are imported on use: the command line reads this module's settings for its help.
 import os
 from pathlib import Path
 
-from .errors import RecordError
+from hybridgen.errors import RecordError
 
 __all__ = ["animate_run", "frame_times", "FPS", "STEP_S", "MAX_FRAMES"]
 
@@ -57,7 +57,7 @@ def animate_run(run, step=None, fps=FPS):
     from matplotlib.animation import PillowWriter
     from matplotlib.patches import Polygon
 
-    from .plot import as_record, body_corners, draw_walls, maze_figure, maze_spans
+    from hybridgen.report.plot import as_record, body_corners, draw_walls, maze_figure, maze_spans
 
     record = as_record(run)
     folder = Path(record.folder)

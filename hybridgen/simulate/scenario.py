@@ -1,4 +1,4 @@
-"""Scenario and maze files: where the car starts, where it must go, and the walls on the way."""
+"""Scenario files: the model, the maze, where the car starts, where it must go, and the controller."""
 
 import importlib.util
 import math
@@ -7,20 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
-from .model import MAX_SECONDS, load_model
-from .source import read_source
+from hybridgen.errors import ScenarioError
+from hybridgen.inputs.source import read_source
+from hybridgen.model.system import MAX_SECONDS, load_model
+from hybridgen.world.loaders import DEFAULT_CELL_SIZE, load_maze_file
+from hybridgen.world.maze import Maze, finite
 
-__all__ = ["Maze", "Scenario", "load_maze", "load_scenario", "wall_array"]
-
-
-@dataclass(frozen=True)
-class Maze:
-    """Wall segments (n x 4 array, m) and optional bounds (xmin, ymin, xmax, ymax)."""
-    path: str
-    walls: np.ndarray
-    bounds: tuple | None
-    description: str = ""
+__all__ = ["Scenario", "load_scenario", "load_hook"]
 
 
 @dataclass(frozen=True)
@@ -45,63 +38,7 @@ class Scenario:
     noise: dict = field(default_factory=dict)
     goal_after: float = 0.0
     sensing: float | None = None      # sensor range (m); None: the whole maze is known
-    explore: dict | None = None       # cost-to-go grid options (see hybridgen.explore), or None
-
-
-MAX_COORDINATE = 1e6  # m: differences and their squares stay far from overflowing a double
-
-
-def _finite(value):
-    try:
-        return math.isfinite(value)
-    except OverflowError:  # an int too large for a double
-        return False
-
-
-def wall_array(src, raw, keys):
-    """Validate a list of [x1, y1, x2, y2] rows into an n x 4 float array."""
-    if not isinstance(raw, list):
-        src.fail(keys, "expected a list of walls [x1, y1, x2, y2]")
-    rows = []
-    for i, row in enumerate(raw):
-        if (not isinstance(row, list) or len(row) != 4
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row)):
-            src.fail(keys + (i,), "expected a wall [x1, y1, x2, y2] of four numbers (m)")
-        if not all(_finite(v) and abs(v) <= MAX_COORDINATE for v in row):
-            src.fail(keys + (i,), f"wall coordinates must be finite, at most {MAX_COORDINATE:g} m in size")
-        if row[0] == row[2] and row[1] == row[3]:
-            src.fail(keys + (i,), "wall has zero length")
-        rows.append([float(v) for v in row])
-    return np.array(rows, dtype=float).reshape(-1, 4)
-
-
-def load_maze(path):
-    """Read a maze file: ``walls: [[x1, y1, x2, y2], ...]`` (m) and optional ``bounds``."""
-    src = read_source(path, ScenarioError)
-    data = src.data
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping with 'walls'")
-    for key in data:
-        if key not in ("walls", "bounds", "description"):
-            src.fail((key,), f"unknown key {key!r} (allowed: walls, bounds, description)")
-    if "walls" not in data:
-        src.fail((), "missing required key 'walls'")
-    walls = wall_array(src, data["walls"], ("walls",))
-    if len(walls) == 0:
-        src.fail(("walls",), "a maze needs at least one wall")
-    bounds = data.get("bounds")
-    if bounds is not None:
-        if (not isinstance(bounds, list) or len(bounds) != 4
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in bounds)
-                or not all(_finite(v) for v in bounds)):
-            src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] (m)")
-        if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
-            src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
-        bounds = tuple(float(v) for v in bounds)
-    description = data.get("description")
-    if description is not None and not isinstance(description, str):
-        src.fail(("description",), "expected a string")
-    return Maze(str(path), walls, bounds, description or "")
+    explore: dict | None = None       # cost-to-go grid options (see hybridgen.world.explore), or None
 
 
 _TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", "hook", "schedule",
@@ -141,7 +78,7 @@ def load_scenario(path):
     states = [s.name for s in model.states]
 
     def number(value, keys, positive=False, nonnegative=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not finite(value):
             src.fail(keys, "expected a finite number")
         if positive and not value > 0:
             src.fail(keys, "expected a positive number")
@@ -161,7 +98,7 @@ def load_scenario(path):
         start_raw.setdefault(model.body.pose[0], maze_start[0])
         start_raw.setdefault(model.body.pose[1], maze_start[1])
     start = {}
-    for key, value in start_raw.items():
+    for key in start_raw:
         if key != "mode" and key not in states:
             src.fail(("start", key), f"{key!r} is not a state of model {model.name} (states: {', '.join(states)})")
     for s in states:
@@ -294,8 +231,6 @@ def load_scenario(path):
 
 def _maze(src, raw, base):
     """Read ``maze:`` (a path, or ``{file:, cell_size:, kind:}``): give (Maze, start, goals)."""
-    from .mazes import DEFAULT_CELL_SIZE, load_maze_file  # mazes builds on this module
-
     if raw is None:
         return None, None, None
     cell, kind, keys = DEFAULT_CELL_SIZE, None, ("maze",)

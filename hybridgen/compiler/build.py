@@ -1,11 +1,12 @@
 """Build the emitted C into a Python extension with cffi (API mode), through a content-keyed cache.
 
-The cache key hashes the model file, every template, hybridgen's own sources, the compiler flags,
-the compiler's version and the build's environment variables (:data:`BUILD_ENV`), so a changed
-input is never served a stale module. Builds happen in a private temporary folder and are moved
-into place with one ``rename``; a lock file serialises builders of the same key, and a build killed
-halfway leaves only a temporary folder behind, removed by the next build of that key. Sources the
-C compiler rejects are kept in ``<name>-<key>.failed/`` for the file and line the error names.
+The cache key hashes the model file, every template, the sources of the stages that shape the C
+(:data:`SHAPING`), the compiler flags, the compiler's version and the build's environment variables
+(:data:`BUILD_ENV`), so a changed input is never served a stale module. Builds happen in a private
+temporary folder and are moved into place with one ``rename``; a lock file serialises builders of
+the same key, and a build killed halfway leaves only a temporary folder behind, removed by the next
+build of that key. Sources the C compiler rejects are kept in ``<name>-<key>.failed/`` for the file
+and line the error names.
 """
 
 import contextlib
@@ -23,14 +24,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__
-from .errors import BuildError
-
-# An installed package carries the templates inside it (the wheel maps the repository's top-level
-# templates/ there); a source checkout or editable install reads templates/ beside the package.
-TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
-if not TEMPLATE_DIR.is_dir():
-    TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates"
+from hybridgen import __version__
+from hybridgen.errors import BuildError
+from hybridgen.resources import PACKAGE_DIR, TEMPLATE_DIR
 
 __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_sources", "find_cached",
            "write_generated"]
@@ -39,7 +35,10 @@ STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 MODULE_FLAGS = ["-O2", "-std=c99"]
 # What else the cffi (distutils) build reads from the environment: part of the cache key.
 BUILD_ENV = ("CC", "CFLAGS", "CPPFLAGS", "LDFLAGS", "LDSHARED")
-_PACKAGE_DIR = Path(__file__).resolve().parent
+_PACKAGE_DIR = PACKAGE_DIR
+# The stages whose sources shape the C and the module: editing the simulator or a figure does not
+# invalidate a build.
+SHAPING = ("resources.py", "inputs", "model", "solve", "codegen", "compiler")
 
 
 @dataclass
@@ -91,10 +90,11 @@ def build_key(model_path, extra_flags=()):
     h = hashlib.sha256()
     h.update(f"hybridgen {__version__}\n".encode())
     h.update(Path(model_path).read_bytes())
-    for folder in (TEMPLATE_DIR, _PACKAGE_DIR):
-        for f in sorted(folder.iterdir()):
-            if f.is_file() and f.suffix in (".jinja", ".h", ".py"):
-                h.update(f.name.encode() + b"\0" + f.read_bytes())
+    sources = sorted(f for f in TEMPLATE_DIR.iterdir() if f.is_file())
+    for part in SHAPING:
+        sources += [_PACKAGE_DIR / part] if part.endswith(".py") else sorted((_PACKAGE_DIR / part).glob("*.py"))
+    for f in sources:
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
     h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS + list(extra_flags)).encode())
     h.update(_compiler_id().encode())
     for var in BUILD_ENV:
@@ -209,7 +209,7 @@ def build_model(model_or_path, generated_dir=None, progress=None):
     path = Path(model_or_path.path if hasattr(model_or_path, "path") else model_or_path)
     say = progress or (lambda message: None)
     timings = {"solve": 0.0, "emit": 0.0, "compile": 0.0}
-    from .model import load_model  # SymPy: only when the model must be read
+    from hybridgen.model.system import load_model  # SymPy: only when the model must be read
 
     model = model_or_path if hasattr(model_or_path, "modes") else load_model(path)
     key = build_key(path)
@@ -240,8 +240,8 @@ def build_model(model_or_path, generated_dir=None, progress=None):
 def _build_into(model, final, module_name, timings, say):
     import cffi  # imported here: only a real build needs these
 
-    from .emit import emit_model
-    from .solve import solve_model
+    from hybridgen.codegen.emit import emit_model
+    from hybridgen.solve.cascade import solve_model
 
     t0 = time.perf_counter()
     say(f"solving {len(model.modes)} modes of {model.name} with SymPy")

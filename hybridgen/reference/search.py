@@ -2,11 +2,11 @@
 
 It explores every trace, with no bound, through any *predictor* that offers ``flow``,
 ``time_to_violation``, ``segment_cost`` and ``transition`` with the signatures of
-:class:`~hybridgen.kernels.Kernels`. It exists to verify the compiled search, which must choose
+:class:`~hybridgen.kernels.compiled.Kernels`. It exists to verify the compiled search, which must choose
 the same trace; it is slow on purpose: it is the definition written out.
 """
 
-from .kernels import Trace
+from hybridgen.kernels.compiled import Trace
 
 __all__ = ["reference_search"]
 

@@ -5,7 +5,6 @@
 """
 
 import fnmatch
-import functools
 import itertools
 import keyword
 import re
@@ -13,9 +12,10 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .errors import ModelError
-from .expr import COST_FUNCTIONS, ExprSyntaxError, parse_expr, parse_inequality
-from .source import format_keys, read_source
+from hybridgen.errors import ModelError
+from hybridgen.inputs.expr import COST_FUNCTIONS, ExprSyntaxError, parse_expr, parse_inequality
+from hybridgen.inputs.source import format_keys, read_source
+from hybridgen.resources import template_macros
 
 __all__ = ["Model", "Mode", "Invariant", "Transition", "Body", "State", "Parameter", "load_model",
            "NO_COLLISION", "TIME"]
@@ -45,16 +45,9 @@ _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
 MAX_SECONDS = 1e6  # the longest dwell the kernels accept (T_LIMIT in the template)
 
 
-@functools.lru_cache(maxsize=1)
 def _c_names():
     """_C_NAMES and the macros the templates define under fixed names."""
-    from .build import TEMPLATE_DIR  # build imports this module lazily: import it only when needed
-
-    names = set(_C_NAMES)
-    for f in sorted(TEMPLATE_DIR.iterdir()):
-        if f.suffix in (".jinja", ".h"):
-            names.update(re.findall(r"#\s*define\s+([A-Za-z_]\w*)", f.read_text()))
-    return frozenset(names)
+    return _C_NAMES | template_macros()
 
 
 @dataclass(frozen=True)
@@ -534,7 +527,7 @@ def _family(r, item, keys):
             r.fail(keys + ("family",), "malformed name template")
         ins = {k: (v, keys + ("inputs", k)) for k, v in fixed.items()}
         invs = [(x, keys + ("invariants", j), subst) for j, x in enumerate(common)]
-        for (inp, _), (label, value, lk, own) in zip(axes, combo):
+        for (inp, _), (_label, value, lk, own) in zip(axes, combo):
             if inp in ins:
                 r.fail(lk, f"input {inp!r} is given both as a family value and under 'inputs'")
             ins[inp] = (value, lk)

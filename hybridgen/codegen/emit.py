@@ -17,11 +17,11 @@ import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from . import __version__
-from .build import TEMPLATE_DIR  # one definition, shared with the cache key
-from .model import TIME
+from hybridgen import __version__
+from hybridgen.model.system import TIME
+from hybridgen.resources import TEMPLATE_DIR
 
-__all__ = ["TEMPLATE_DIR", "emit_model", "GeneratedCode", "c_expression", "QUADRATURE_NODES"]
+__all__ = ["emit_model", "GeneratedCode", "c_expression", "QUADRATURE_NODES"]
 
 RUNTIME = "hg_runtime.h"
 QUADRATURE_NODES = 8

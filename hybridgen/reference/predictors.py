@@ -1,9 +1,9 @@
 """Predictors for the reference search that do not use the compiled kernels.
 
-Both offer the interface :func:`~hybridgen.search.reference_search` needs, with the semantics of
-:class:`~hybridgen.kernels.Kernels`: ``flow``, ``margins``, ``time_to_violation``,
+Both offer the interface :func:`~hybridgen.reference.search.reference_search` needs, with the semantics of
+:class:`~hybridgen.kernels.compiled.Kernels`: ``flow``, ``margins``, ``time_to_violation``,
 ``segment_cost`` and ``transition``. They are the alternatives a user has to hybridgen's compiled
-C, measured side by side with it by ``hybridgen bench`` and checked against it by the tests:
+C, measured side by side with it by ``make bench`` and checked against it by the tests:
 
 - :class:`LambdifyPredictor`: hybridgen's own symbolic solution (flows, margins, rate bounds and
   costs) evaluated through ``sympy.lambdify`` and NumPy, with the kernels' certified bisection
@@ -17,7 +17,7 @@ NumPy implementation of the kernels' body-vs-walls clearance.
 
 Each predictor is bound to the walls, parameters, safety, clearance cap and cost-to-go field
 (for running costs that read ``cost_to_go(x, y)``) given when it is built, like an
-:class:`~hybridgen.kernels.Environment`; a ``walls`` array passed to a method replaces the walls
+:class:`~hybridgen.kernels.compiled.Environment`; a ``walls`` array passed to a method replaces the walls
 for that call, and None keeps the predictor's own. States are 1-D arrays in the model's order.
 """
 
@@ -29,8 +29,8 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.printing.numpy import SciPyPrinter
 
-from .kernels import DEFAULT_CLEARANCE_CAP
-from .model import TIME
+from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP
+from hybridgen.model.system import TIME
 
 __all__ = ["WallGeometry", "LambdifyPredictor", "IvpPredictor"]
 
@@ -65,7 +65,7 @@ class WallGeometry:
     walls : array_like
         n x 4 walls ``x1, y1, x2, y2`` (m).
     clearance_cap, safety : float
-        As for :class:`~hybridgen.kernels.Environment`.
+        As for :class:`~hybridgen.kernels.compiled.Environment`.
     """
 
     def __init__(self, body, walls, clearance_cap=DEFAULT_CLEARANCE_CAP, safety=0.0):
@@ -248,7 +248,7 @@ def _lambdify(args, exprs, functions):
 def _cost_to_go(field):
     """The running costs' ``cost_to_go(x, y)``: the kernels' bilinear interpolation of ``field``.
 
-    ``field`` is ``(values, (x0, y0), step)`` as for :class:`~hybridgen.kernels.Environment`
+    ``field`` is ``(values, (x0, y0), step)`` as for :class:`~hybridgen.kernels.compiled.Environment`
     (values[i, j] at ``(x0 + i step, y0 + j step)``), clamped to the grid; None gives 0.
     """
     if field is None:
@@ -357,7 +357,7 @@ class _Predictor:
 class LambdifyPredictor(_Predictor):
     """hybridgen's symbolic solution through ``sympy.lambdify`` + NumPy, without the C.
 
-    Flows, scalar margins, rate bounds and costs are the :class:`~hybridgen.solve.ModeSolution`
+    Flows, scalar margins, rate bounds and costs are the :class:`~hybridgen.solve.cascade.ModeSolution`
     expressions, lambdified; the body-vs-walls margin is :class:`WallGeometry`;
     ``time_to_violation`` is the kernels' certified bisection (Lipschitz and swept-hull tests,
     bounds lambdified from the solution's rates and sweep acceleration), written in Python, so
@@ -375,10 +375,10 @@ class LambdifyPredictor(_Predictor):
     params : dict or sequence, optional
         Parameter values (defaults of the model where missing).
     safety, clearance_cap : float
-        As for :class:`~hybridgen.kernels.Environment` (m).
+        As for :class:`~hybridgen.kernels.compiled.Environment` (m).
     field : tuple, optional
         The cost-to-go grid ``(values, (x0, y0), step)`` of ``cost_to_go(x, y)``, as for
-        :class:`~hybridgen.kernels.Environment`.
+        :class:`~hybridgen.kernels.compiled.Environment`.
     """
 
     def __init__(self, model, solution, walls=None, params=None, safety=0.0,
@@ -524,9 +524,9 @@ class IvpPredictor(_Predictor):
     params : dict or sequence, optional
         Parameter values (defaults of the model where missing).
     safety, clearance_cap : float
-        As for :class:`~hybridgen.kernels.Environment` (m).
+        As for :class:`~hybridgen.kernels.compiled.Environment` (m).
     field : tuple, optional
-        The cost-to-go grid of ``cost_to_go(x, y)``, as for :class:`~hybridgen.kernels.Environment`.
+        The cost-to-go grid of ``cost_to_go(x, y)``, as for :class:`~hybridgen.kernels.compiled.Environment`.
     method : str
         The solve_ivp method.
     rtol, atol : float

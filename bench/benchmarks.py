@@ -1,4 +1,4 @@
-"""``hybridgen bench``: hybridgen's compiled kernels and search side by side with the alternatives.
+"""``make bench`` (``python bench/benchmarks.py``): the compiled kernels and search beside the alternatives.
 
 Measures, in one run on one machine, the four parts of issue 4 and writes ``BENCHMARKS.md``,
 ``bench/results.json`` and ``bench/scaling.png``:
@@ -7,8 +7,8 @@ Measures, in one run on one machine, the four parts of issue 4 and writes ``BENC
    and brute force), a ``time_to_violation`` -- compiled C (through :class:`~hybridgen.Kernels`,
    one state per call and batched), lambdify + NumPy and ``solve_ivp`` with events;
 2. the closed loop on the paper maze, tracked and wheeled car: (a) the compiled fast path, and the
-   reference search on (b) :class:`~hybridgen.predictors.LambdifyPredictor` and (c)
-   :class:`~hybridgen.predictors.IvpPredictor`, replayed on the decision states of (a);
+   reference search on (b) :class:`~hybridgen.reference.predictors.LambdifyPredictor` and (c)
+   :class:`~hybridgen.reference.predictors.IvpPredictor`, replayed on the decision states of (a);
 3. scaling of the compiled search with the horizon, ``t_min`` and the number of walls, with the
    branch and bound on and off;
 4. ``hybridgen compile`` cold (empty cache) and warm per example model;
@@ -25,7 +25,6 @@ import json
 import math
 import os
 import platform
-import re
 import subprocess
 import sys
 import tempfile
@@ -36,13 +35,14 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from .kernels import DEFAULT_CLEARANCE_CAP, GRID_MIN_WALLS, compile_model
-from .model import load_model
-from .predictors import IvpPredictor, LambdifyPredictor, WallGeometry
-from .scenario import load_scenario
-from .search import reference_search
-from .simulate import SEARCH_CLEARANCE_CAP, STALL_NODES, STALL_S, run_scenario
-from .solve import solve_model
+from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_MIN_WALLS, compile_model
+from hybridgen.model.system import load_model
+from hybridgen.reference.predictors import IvpPredictor, LambdifyPredictor, WallGeometry
+from hybridgen.reference.search import reference_search
+from hybridgen.simulate.run import run_scenario
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.solve.cascade import solve_model
+from hybridgen.supervisor import SEARCH_CLEARANCE_CAP, STALL_NODES, STALL_S
 
 __all__ = ["run_benchmarks", "Settings", "FULL", "QUICK"]
 
@@ -110,15 +110,15 @@ def run_benchmarks(out_md="BENCHMARKS.md", out_json="bench/results.json", quick=
     """
     say = progress or (lambda message: None)
     settings = QUICK if quick else FULL
-    command = "hybridgen bench" + (" --quick" if quick else "") + (" --explore-only" if explore_only else "")
+    command = "python bench/benchmarks.py" + (" --quick" if quick else "") + (" --explore-only" if explore_only else "")
     if explore_only:
-        from .errors import HybridgenError
+        from hybridgen.errors import HybridgenError
 
         try:
             results = json.loads(Path(out_json).read_text())
         except (OSError, ValueError):
             raise HybridgenError("no readable results of a whole benchmark to keep sections 1-4 from: "
-                                 "run 'hybridgen bench' first", file=str(out_json)) from None
+                                 "run 'make bench' first", file=str(out_json)) from None
         say("exploration: the paper's cost against the exploration cost on unseen mazes (a sweep)")
         results["explore"] = _bench_explore(settings, Path(out_json).parent / "explore", command)
         _write(results, out_json, out_md)
@@ -225,7 +225,7 @@ class _Car:
     """One paper-maze scenario with its compiled kernels, predictors and environment.
 
     The environment and the predictors use the walls, parameters, safety and clearance cap of
-    the closed loop's search (:func:`~hybridgen.simulate.run_scenario`).
+    the closed loop's search (:func:`~hybridgen.simulate.run.run_scenario`).
     """
 
     def __init__(self, name):
@@ -536,26 +536,22 @@ def _plot_scaling(scaling, path):
 # ---------------------------------------------------------------------------------------------
 # 4. build
 
-_COMPILE_LINE = re.compile(r"(built|cached \(unchanged\)) in ([\d.]+) s \(solve ([\d.]+) s, emit ([\d.]+) s, "
-                           r"C compile ([\d.]+) s\)")
-
-
 def _compile_once(model_path, cache, out):
     """Run ``hybridgen compile`` in a fresh process; give its wall time and the split it prints.
 
     A failed command gives its last line of stderr under ``error``.
     """
     env = dict(os.environ, HYBRIDGEN_CACHE=str(cache))
-    cmd = [sys.executable, "-m", "hybridgen.cli", "compile", str(model_path), "--out", str(out)]
+    cmd = [sys.executable, "-m", "hybridgen", "compile", str(model_path), "--out", str(out), "--json"]
     proc, wall = _timed(lambda: subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT))
     row = {"process_s": wall}
     if proc.returncode != 0:
         row["error"] = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
         return row
-    match = _COMPILE_LINE.search(proc.stdout)
-    if match:
-        row.update(cached=match.group(1) != "built", in_process_s=float(match.group(2)),
-                   solve_s=float(match.group(3)), emit_s=float(match.group(4)), c_compile_s=float(match.group(5)))
+    report = json.loads(proc.stdout)
+    t = report["timings"]
+    row.update(cached=report["cached"], in_process_s=report["seconds"], solve_s=t["solve"], emit_s=t["emit"],
+               c_compile_s=t["compile"])
     return row
 
 
@@ -595,8 +591,8 @@ def _bench_explore(s, out, command):
     and the command, date and machine (section 5 may be measured apart from the rest)."""
     import shutil
 
-    from .errors import ScenarioError
-    from .sweep import load_sweep, run_sweep
+    from hybridgen.errors import ScenarioError
+    from hybridgen.sweep import load_sweep, run_sweep
 
     sweep = load_sweep(ROOT / EXPLORE_SWEEP)
     kept, left_out = [], []
@@ -950,3 +946,38 @@ def _explore_markdown(e, figure):
         for cost, group in sorted(by_cost.items())]))
     md.append(f"\n![exploration sweep]({figure})\n")
     return md
+
+
+def main(argv=None):
+    """``python bench/benchmarks.py [--quick] [--explore-only]``: measure and write the report."""
+    import argparse
+
+    from hybridgen.errors import HybridgenError
+
+    p = argparse.ArgumentParser(
+        prog="python bench/benchmarks.py",
+        description="Measure hybridgen's compiled kernels and search side by side with lambdify + NumPy and\n"
+                    "solve_ivp with events, the closed loop on the paper maze, the search's scaling,\n"
+                    "'hybridgen compile' cold and warm, and the paper's cost against the exploration cost\n"
+                    "on unseen mazes (examples/sweeps/explore.yaml); write BENCHMARKS.md and\n"
+                    "bench/results.json (about 30 min; --quick about a minute).",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
+    p.add_argument("--explore-only", action="store_true",
+                   help="measure section 5 (the exploration sweep) again; keep sections 1-4 from bench/results.json")
+    args = p.parse_args(argv)
+    started = time.perf_counter()
+    try:
+        results = run_benchmarks(quick=args.quick, explore_only=args.explore_only,
+                                 progress=lambda message: print(f"  {message} ...", file=sys.stderr, flush=True))
+    except HybridgenError as exc:
+        print(f"bench: error: {exc}", file=sys.stderr)
+        return 2
+    misses = [t["target"] for t in results["targets"] if not t["pass"]]
+    print(f"BENCHMARKS.md and bench/results.json written in {time.perf_counter() - started:.0f} s; "
+          f"targets met: {len(results['targets']) - len(misses)} of {len(results['targets'])}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Building the emitted C into a Python extension with cffi, through a content-keyed cache."""

@@ -1,0 +1,1 @@
+"""The compiled kernels called from Python: flows, margins, event location, trace search."""

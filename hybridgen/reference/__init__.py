@@ -1,0 +1,1 @@
+"""Plain-Python definitions the compiled kernels are checked against (reference search, predictors)."""

@@ -1,0 +1,1 @@
+"""Figures of runs: the maze with the path, controls over time, the animation."""

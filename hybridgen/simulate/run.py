@@ -1,0 +1,303 @@
+"""Closed-loop runs: sense -> decide -> apply -> record, until the goal, the time limit or a block.
+
+The controller (:class:`~hybridgen.supervisor.Controller`) decides; this module plays the world
+around it: the plant, the sensor of an exploring run, the goal check and the run record.
+"""
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from hybridgen.errors import ScenarioError
+from hybridgen.simulate.plant import Plant
+from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, run_metadata, senses
+from hybridgen.supervisor import Controller
+
+__all__ = ["run_scenario", "SAMPLE_DT", "HookError"]
+
+SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
+SENSE_DT = 0.05  # s, how often the sensor looks during a dwell
+PATH_DT = 0.05  # s, spacing of the points recorded along a decision's predicted trace
+
+
+class HookError(ScenarioError):
+    """The scenario's hook raised; the run record up to that point is still written."""
+
+
+def _explorer(scenario, walls):
+    """Give the scenario's Explorer (sensing and waypoints), or None when it has neither."""
+    if not senses(scenario):
+        return None
+    from hybridgen.world.explore import Explorer
+
+    model, maze = scenario.model, scenario.maze
+    if maze.bounds is not None:
+        bounds = maze.bounds
+    else:
+        lo = np.minimum(walls[:, :2], walls[:, 2:]).min(axis=0) - 1.0
+        hi = np.maximum(walls[:, :2], walls[:, 2:]).max(axis=0) + 1.0
+        bounds = (lo[0], lo[1], hi[0], hi[1])
+    goal = (scenario.goal.get(model.body.pose[0], 0.0), scenario.goal.get(model.body.pose[1], 0.0))
+    opts = scenario.explore or {}
+    return Explorer(walls, bounds, goal, model.body, sense_range=scenario.sensing,
+                    resolution=opts.get("resolution", 0.1), clearance=opts.get("clearance", 0.1) + scenario.safety)
+
+
+def _goal_distance(scenario, names, x):
+    return math.sqrt(sum((x[names[k]] - v) ** 2 for k, v in scenario.goal.items()))
+
+
+def _trace_path(kernels, environment, mode, x, trace, t_run):
+    """Give the body's predicted (x, y) along ``trace`` from ``x`` in ``mode`` (n x 2, m), or None.
+
+    The plant runs ``t_run`` on in ``mode`` first; switches apply their transition's action.
+    """
+    model = kernels.model
+    if trace is None or model.body is None:
+        return None
+    index = {s.name: i for i, s in enumerate(model.states)}
+    points, prev = [x], mode
+    for q, dwell in ([(mode, t_run)] if t_run > 0 else []) + list(zip(trace.modes, trace.dwells)):
+        if q != prev:
+            moved = kernels.transition(prev, q, x, environment)
+            x = x if moved is None else moved
+        n = max(1, int(math.ceil(dwell / PATH_DT - 1e-9)))
+        xs = kernels.flow(q, np.repeat(x[None, :], n, axis=0), np.linspace(0.0, dwell, n + 1)[1:], environment)
+        points.extend(xs)
+        x, prev = xs[-1], q
+    return np.array(points)[:, [index[model.body.pose[0]], index[model.body.pose[1]]]]
+
+
+class _Run:
+    """The state of one closed-loop run: the plant's state and mode, the clock and the record."""
+
+    def __init__(self, scenario, kernels, record, writer, controller):
+        self.scenario, self.kernels, self.model = scenario, kernels, kernels.model
+        self.record, self.writer, self.controller = record, writer, controller
+        self.names = {s.name: i for i, s in enumerate(self.model.states)}
+        self.walls = scenario.maze.walls if scenario.maze is not None else None
+        self.params = dict(scenario.parameters)
+        self.plant = Plant(kernels, scenario.noise, self.params)
+        self.schedule = sorted(scenario.schedule)
+        self.explorer = _explorer(scenario, self.walls)
+        self.probe = kernels.environment(self.walls, self.params, safety=0.0)  # true clearance, no margin
+        self.x = np.array([scenario.start[s.name] for s in self.model.states], dtype=float)
+        self.mode, self.t = scenario.start_mode, 0.0
+        self.min_clear = math.inf
+        # The sensor looks at the end of every step of a dwell, so the state a decision starts
+        # from has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting
+        # to be planned with (``fresh``): that look belongs to the decision's latency.
+        self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
+        self.known_before = np.zeros(len(self.walls), dtype=bool) if self.explorer is not None else None
+        controller.update(walls=self._known(), parameters=self.params, field=self._field())
+
+    def _known(self):
+        """The walls the controller knows: all of them, or those seen so far."""
+        return self.explorer.known_walls if self.explorer is not None else self.walls
+
+    def _field(self):
+        return self.explorer.field() if self.explorer is not None and self.scenario.explore else None
+
+    def _pose(self, x):
+        return [x[self.names[n]] for n in self.model.body.pose]
+
+    def _clearance(self):
+        """Give the body's true clearance from the walls now (m, clamped by the probe's cap)."""
+        inv = self.model.mode(self.mode).invariants
+        k = next(i for i, v in enumerate(inv) if v.is_collision)
+        return float(self.kernels.margins(self.mode, self.x, self.probe)[k])
+
+    def goal_distance(self, x):
+        return math.sqrt(sum((x[self.names[k]] - v) ** 2 for k, v in self.scenario.goal.items()))
+
+    # -- sense ------------------------------------------------------------------------------------
+    def sense(self):
+        """Apply scheduled parameter changes and look around; rebuild what the controller plans with."""
+        rebuild = False
+        while self.schedule and self.schedule[0][0] <= self.t + 1e-12:
+            self.params.update(self.schedule.pop(0)[1])
+            rebuild = True
+        if self.explorer is not None:
+            if not self.sensed:
+                self.fresh = self.explorer.sense(self._pose(self.x))
+            rebuild |= self.fresh  # new walls: new environment, new cost-to-go
+        if rebuild:
+            self.controller.update(walls=self._known(), parameters=self.params, field=self._field())
+
+    # -- decide -----------------------------------------------------------------------------------
+    def decide(self, state_in):
+        """Give the controller's decision, its latency measured from ``state_in`` (perf_counter)."""
+        search_start = time.perf_counter()
+        progress = self.explorer.distance(*self._pose(self.x)[:2]) if self.explorer is not None else None
+        measures = self.model.has_collision and self.walls is not None
+        decision = self.controller.decide(self.t, self.mode, self.x, progress=progress,
+                                          clearance=self._clearance if measures else None)
+        command_out = time.perf_counter()
+        decision = replace(decision, latency_ms=self.sensed_ms + 1e3 * (command_out - state_in),
+                           perception_ms=self.sensed_ms + 1e3 * (search_start - state_in))
+        self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
+        return decision
+
+    # -- record -----------------------------------------------------------------------------------
+    def note(self, decision):
+        """Record a decision with its predicted path and the walls first seen for it."""
+        record = self.record
+        record.decisions.append(decision)
+        record.trace_paths.append(_trace_path(self.kernels, self.controller.environment, self.mode, self.x,
+                                              decision.trace, self.scenario.t_run))
+        new = []
+        if self.explorer is not None:
+            new = np.nonzero(self.explorer.seen & ~self.known_before)[0].tolist()
+            self.known_before = self.explorer.seen.copy()
+        record.new_walls.append(new)
+        if self.writer:
+            self.writer.decision(decision, record.trace_paths[-1], new)
+
+    def emit(self, ts, mode_name, xs):
+        """Record plant samples, and the smallest true clearance among them."""
+        for tt, xx, uu in zip(ts, xs, self.plant.controls(mode_name, xs)):
+            self.record.samples.append(Sample(float(tt), mode_name, xx, uu))
+            if self.writer:
+                self.writer.sample(self.record.samples[-1])
+        if self.model.has_collision and self.walls is not None:
+            m = self.kernels.margins(mode_name, xs, self.probe)
+            coll = [i for i, inv in enumerate(self.model.mode(mode_name).invariants) if inv.is_collision]
+            if coll:
+                self.min_clear = min(self.min_clear, float(m[:, coll[0]].min()))
+
+    # -- apply ------------------------------------------------------------------------------------
+    def advance(self, mode_name, x_start, duration, t_start):
+        """Simulate the plant for ``duration`` in a mode; give the end state, stopping at the goal."""
+        sc = self.scenario
+        n = max(1, int(math.ceil(duration / SAMPLE_DT - 1e-9)))
+        ts = np.linspace(0.0, duration, n + 1)[1:]
+        xs = self.plant.advance(mode_name, x_start, ts, self.controller.environment)
+        dist = np.array([self.goal_distance(row) for row in xs])
+        hit = np.nonzero((dist <= sc.tolerance) & (t_start + ts >= sc.goal_after))[0]
+        if len(hit):
+            k = hit[0] + 1
+            self.emit(t_start + ts[:k], mode_name, xs[:k])
+            self.record.reached, self.record.time_to_goal = True, float(t_start + ts[hit[0]])
+            return xs[hit[0]]
+        self.emit(t_start + ts, mode_name, xs)
+        return xs[-1]
+
+    def apply(self, decision):
+        """Run the plant through ``decision``: t_run in the old mode, the actuator's lag, the
+        transition's action, then the dwell (cut short when the sensor sees a new wall)."""
+        sc, x_switch = self.scenario, self.x
+        if sc.t_run > 0:
+            x_switch = self.advance(self.mode, self.x, sc.t_run, self.t)
+            if self.record.reached:
+                return
+        to_mode, start, run_for = decision.to_mode, self.t + sc.t_run, decision.dwell - sc.t_run
+        if to_mode != self.mode:
+            lag = min(self.plant.delay, run_for)
+            if lag > 0:  # the actuator answers late: the old mode runs on
+                x_switch = self.advance(self.mode, x_switch, lag, start)
+                start, run_for = start + lag, run_for - lag
+                if self.record.reached:
+                    return
+            moved = self.kernels.transition(self.mode, to_mode, x_switch, self.controller.environment)
+            x_switch = x_switch if moved is None else moved
+        dwell_end = start + run_for
+        if self.explorer is None:
+            x = self.advance(to_mode, x_switch, run_for, start) if run_for > 0 else x_switch
+        else:
+            # The sensor runs on during the dwell: a wall that comes into view ends it early, so
+            # the next decision plans with it (walls unseen at decision time were open space).
+            x, now = x_switch, start
+            while now < dwell_end - 1e-12 and not self.record.reached:
+                step = min(SENSE_DT, dwell_end - now)
+                x = self.advance(to_mode, x, step, now)
+                now += step
+                look = time.perf_counter()
+                self.fresh = self.explorer.sense(self._pose(x))
+                self.sensed, self.sensed_ms = True, 1e3 * (time.perf_counter() - look)
+                if self.fresh:
+                    break
+            dwell_end = now
+        if self.record.reached:
+            return
+        self.controller.finished(decision, completed=dwell_end >= start + run_for - 1e-12)
+        self.x, self.mode, self.t = x, to_mode, dwell_end
+
+    def blocked(self, hook):
+        """No trace exists: call the hook, stop in the safe mode; give True when the run goes on
+        (the hook relaxed the safety margin)."""
+        sc, model = self.scenario, self.model
+        self.record.blocked_stops += 1
+        try:
+            relaxed = hook(sc, self.t, self.mode, self.x) if hook else None
+        except Exception as exc:  # user code: report it as a user error
+            raise HookError(f"the hook raised {type(exc).__name__}: {exc}", file=sc.path, key="hook") from exc
+        if model.safe_mode and self.mode != model.safe_mode:
+            self.mode = model.safe_mode
+            self.controller.fall_back()
+            self.emit([self.t], self.mode, np.array([self.x]))
+        if relaxed and "safety" in relaxed and float(relaxed["safety"]) < self.controller.safety:
+            self.controller.update(safety=max(0.0, float(relaxed["safety"])))
+            return True
+        return False
+
+    def finish(self):
+        record = self.record
+        record.min_clearance = None if self.min_clear == math.inf else self.min_clear
+        record.collision = self.min_clear < 0
+        record.relaxed = self.controller.relaxed
+        if self.explorer is not None:
+            record.walls_seen = [int(i) for i in np.nonzero(self.explorer.seen)[0]]
+        if self.writer:
+            self.writer.close(record.summary())
+
+
+def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None, command=None):
+    """Run the closed loop of ``scenario`` with compiled ``kernels``.
+
+    Parameters
+    ----------
+    out_dir : path, optional
+        Write the run folder here as the run goes (see :mod:`hybridgen.simulate.record`).
+    progress : callable, optional
+        Called after each decision with (simulated time, decisions, distance to goal).
+    hook : callable, optional
+        Called as ``hook(scenario, t, mode, x)`` when no trace exists; may return a dict with
+        a new ``safety`` (m) to relax the constraint, or None to stay stopped.
+    command : str, optional
+        The command line summary.json records (default: this process's).
+
+    Returns
+    -------
+    RunRecord
+    """
+    record = RunRecord(scenario, meta=run_metadata(kernels, scenario, command))
+    writer = RecordWriter(out_dir, scenario) if out_dir is not None else None
+    controller = Controller(kernels, horizon=scenario.horizon, t_min=scenario.t_min, t_max=scenario.t_max,
+                            t_run=scenario.t_run, safety=scenario.safety, reference=reference)
+    run = _Run(scenario, kernels, record, writer, controller)
+    try:
+        run.emit([0.0], run.mode, np.array([run.x]))
+        if run.goal_distance(run.x) <= scenario.tolerance and scenario.goal_after == 0:
+            record.reached, record.time_to_goal = True, 0.0
+        while not record.reached and run.t < scenario.time_limit:
+            state_in = time.perf_counter()
+            run.sense()
+            decision = run.decide(state_in)
+            run.note(decision)
+            if decision.trace is None:
+                if run.blocked(hook):
+                    continue
+                break
+            run.apply(decision)
+            if progress and not record.reached:
+                progress(run.t, len(record.decisions), run.goal_distance(run.x))
+    except KeyboardInterrupt:
+        record.interrupted = "KeyboardInterrupt"
+    except Exception as exc:  # a crashing hook still leaves a valid record
+        record.interrupted = f"{type(exc).__name__}: {exc}"
+        raise
+    finally:
+        run.finish()
+    return record
