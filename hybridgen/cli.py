@@ -6,7 +6,6 @@ A thin layer over the Python API; user errors print one line and exit with statu
 import argparse
 import fnmatch
 import json
-import re
 import shlex
 import sys
 import time
@@ -227,7 +226,7 @@ def _show(args):
     model = load_model(args.model)
     selected = _select_modes(model, args.mode)
     solution = solve_model(model)
-    code = emit_model(solution).files[f"{model.name}.c"] if not args.no_c else ""
+    code = emit_model(solution).mode_code if not args.no_c else {}
     states = model.state_symbols
     for ms in solution.modes:
         if ms.mode.name not in selected:
@@ -249,17 +248,9 @@ def _show(args):
             print(f"   J(t) = {formula(ms.cost_integral, states)}")
         if code:
             print("-- emitted C:")
-            for fn in _functions(code, ms.mode.name):
-                print(fn)
+            print(code[ms.mode.name], end="")
         print()
     return 0
-
-
-def _functions(code, mode_name):
-    """Give the C functions (with their leading comment) emitted for one mode."""
-    pattern = re.compile(r"(/\*(?:(?!\*/).)*?\*/\n)?static [a-z]+ [a-z_]+_" + re.escape(mode_name)
-                         + r"\(.*?\n\}\n", re.S)
-    return [m.group(0) for m in pattern.finditer(code)]
 
 
 def _run(args):

@@ -55,3 +55,33 @@ def test_two_tanks_compile_says_it_falls_back_to_numeric(tmp_path, hybridgen_cac
     out = _hybridgen("compile", ROOT / "examples" / "models" / "two_tanks.yaml", "--out", tmp_path)
     assert out.returncode == 0 and "numeric (RK4)" in out.stdout
     assert (tmp_path / "two_tanks" / "two_tanks.c").is_file()
+
+
+def test_show_prints_only_the_chosen_modes_c(tmp_path, hybridgen_cache):
+    """A mode whose name ends another's ('left', 'fast_left') shows its own functions only."""
+    model = tmp_path / "names.yaml"
+    model.write_text("name: names\nstates: {x: {}}\ninputs: {v: {}}\nplant: {x: v}\n"
+                     "modes:\n  - {name: left, inputs: {v: 1}}\n  - {name: fast_left, inputs: {v: 2}}\n"
+                     "cost: x**2\n")
+    out = _hybridgen("show", model, "--mode", "left")
+    assert out.returncode == 0, out.stderr
+    assert "static void flow_left(" in out.stdout and "flow_fast_left" not in out.stdout
+    assert "Mode 0: left (names.yaml, line 6)" in out.stdout
+
+
+def test_the_c_cites_each_family_value_and_each_transition_line():
+    text = (ROOT / "generated" / "wheeled_car" / "wheeled_car.c").read_text()
+    assert "Mode 3: hold_fwd (wheeled_car.yaml, line 37: du = hold at line 43; v = fwd at line 47)" in text
+    assert "/* steer_left_rev (line 53) */" in text and "/* hold_stop (line 54) */" in text
+
+
+def test_a_guard_is_cited_as_written_with_its_line(tmp_path, hybridgen_cache):
+    model = tmp_path / "guarded.yaml"
+    model.write_text("name: guarded\nstates: {x: {}}\ninputs: {v: {}}\nplant: {x: v}\n"
+                     "modes:\n  - {name: a, inputs: {v: 1}}\n  - {name: b, inputs: {v: -1}}\n"
+                     "transitions:\n  - {from: a, to: b,\n     guard: \"x >=  2*(1 + 1/2)\"}\n"
+                     "cost: x**2\n")
+    out = _hybridgen("compile", model, "--out", tmp_path)
+    assert out.returncode == 0, out.stderr
+    text = (tmp_path / "guarded" / "guarded.c").read_text()
+    assert "/* a -> b (line 9) */" in text and "/* guard (line 10): x >= 2*(1 + 1/2) */" in text

@@ -208,9 +208,9 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 1, 2, -1 },  /* TWL */
-    { 1, 0, 2, -1 },  /* STOP */
-    { 2, 0, 1, -1 },  /* TWR */
+    { 0, 1, 2, -1 },  /* TWL (line 33) */
+    { 1, 0, 2, -1 },  /* STOP (line 33) */
+    { 2, 0, 1, -1 },  /* TWR (line 33) */
 };
 
 static void flow_any(int mode, const double *x0, double t, const steering_wheel_env *env, double *out)

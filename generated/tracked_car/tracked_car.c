@@ -411,7 +411,7 @@ static const double GL_WEIGHT[8] = {
 };
 
 /* ==========================================================================================
- * Mode 0: forward_left (tracked_car.yaml, line 39)
+ * Mode 0: forward_left (tracked_car.yaml, line 39: v = forward at line 41; u = left at line 42)
  * control function: u = 2, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -511,7 +511,7 @@ static double segment_cost_forward_left(const double *hg_x0, double t, const tra
 }
 
 /* ==========================================================================================
- * Mode 1: forward_straight (tracked_car.yaml, line 39)
+ * Mode 1: forward_straight (tracked_car.yaml, line 39: v = forward at line 41; u = straight at line 42)
  * control function: u = 0, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -608,7 +608,7 @@ static double segment_cost_forward_straight(const double *hg_x0, double t, const
 }
 
 /* ==========================================================================================
- * Mode 2: forward_right (tracked_car.yaml, line 39)
+ * Mode 2: forward_right (tracked_car.yaml, line 39: v = forward at line 41; u = right at line 42)
  * control function: u = -2, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -709,7 +709,7 @@ static double segment_cost_forward_right(const double *hg_x0, double t, const tr
 }
 
 /* ==========================================================================================
- * Mode 3: reverse_left (tracked_car.yaml, line 39)
+ * Mode 3: reverse_left (tracked_car.yaml, line 39: v = reverse at line 41; u = left at line 42)
  * control function: u = 2, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -810,7 +810,7 @@ static double segment_cost_reverse_left(const double *hg_x0, double t, const tra
 }
 
 /* ==========================================================================================
- * Mode 4: reverse_straight (tracked_car.yaml, line 39)
+ * Mode 4: reverse_straight (tracked_car.yaml, line 39: v = reverse at line 41; u = straight at line 42)
  * control function: u = 0, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -907,7 +907,7 @@ static double segment_cost_reverse_straight(const double *hg_x0, double t, const
 }
 
 /* ==========================================================================================
- * Mode 5: reverse_right (tracked_car.yaml, line 39)
+ * Mode 5: reverse_right (tracked_car.yaml, line 39: v = reverse at line 41; u = right at line 42)
  * control function: u = -2, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -1108,13 +1108,13 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 1, 2, 6, -1 },  /* forward_left */
-    { 1, 0, 2, 6, -1 },  /* forward_straight */
-    { 2, 0, 1, 6, -1 },  /* forward_right */
-    { 3, 4, 5, 6, -1 },  /* reverse_left */
-    { 4, 3, 5, 6, -1 },  /* reverse_straight */
-    { 5, 3, 4, 6, -1 },  /* reverse_right */
-    { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop */
+    { 0, 1, 2, 6, -1 },  /* forward_left (line 49) */
+    { 1, 0, 2, 6, -1 },  /* forward_straight (line 49) */
+    { 2, 0, 1, 6, -1 },  /* forward_right (line 49) */
+    { 3, 4, 5, 6, -1 },  /* reverse_left (line 50) */
+    { 4, 3, 5, 6, -1 },  /* reverse_straight (line 50) */
+    { 5, 3, 4, 6, -1 },  /* reverse_right (line 50) */
+    { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop (line 51) */
 };
 
 static void flow_any(int mode, const double *x0, double t, const tracked_car_env *env, double *out)

@@ -224,8 +224,8 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 1, -1 },  /* open */
-    { 1, 0, -1 },  /* shut */
+    { 0, 1, -1 },  /* open (line 40) */
+    { 1, 0, -1 },  /* shut (line 40) */
 };
 
 static void flow_any(int mode, const double *x0, double t, const two_tanks_env *env, double *out)

@@ -411,7 +411,7 @@ static const double GL_WEIGHT[8] = {
 };
 
 /* ==========================================================================================
- * Mode 0: steer_left_fwd (wheeled_car.yaml, line 37)
+ * Mode 0: steer_left_fwd (wheeled_car.yaml, line 37: du = steer_left at line 40; v = fwd at line 47)
  * control function: du = 5, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -537,7 +537,7 @@ static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const w
 }
 
 /* ==========================================================================================
- * Mode 1: steer_left_stop (wheeled_car.yaml, line 37)
+ * Mode 1: steer_left_stop (wheeled_car.yaml, line 37: du = steer_left at line 40; v = stop at line 47)
  * control function: du = 5, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -631,7 +631,7 @@ static double segment_cost_steer_left_stop(const double *hg_x0, double t, const 
 }
 
 /* ==========================================================================================
- * Mode 2: steer_left_rev (wheeled_car.yaml, line 37)
+ * Mode 2: steer_left_rev (wheeled_car.yaml, line 37: du = steer_left at line 40; v = rev at line 47)
  * control function: du = 5, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -757,7 +757,7 @@ static double segment_cost_steer_left_rev(const double *hg_x0, double t, const w
 }
 
 /* ==========================================================================================
- * Mode 3: hold_fwd (wheeled_car.yaml, line 37)
+ * Mode 3: hold_fwd (wheeled_car.yaml, line 37: du = hold at line 43; v = fwd at line 47)
  * control function: du = 0, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -865,7 +865,7 @@ static double segment_cost_hold_fwd(const double *hg_x0, double t, const wheeled
 }
 
 /* ==========================================================================================
- * Mode 4: hold_stop (wheeled_car.yaml, line 37)
+ * Mode 4: hold_stop (wheeled_car.yaml, line 37: du = hold at line 43; v = stop at line 47)
  * control function: du = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -954,7 +954,7 @@ static double segment_cost_hold_stop(const double *hg_x0, double t, const wheele
 }
 
 /* ==========================================================================================
- * Mode 5: hold_rev (wheeled_car.yaml, line 37)
+ * Mode 5: hold_rev (wheeled_car.yaml, line 37: du = hold at line 43; v = rev at line 47)
  * control function: du = 0, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -1063,7 +1063,7 @@ static double segment_cost_hold_rev(const double *hg_x0, double t, const wheeled
 }
 
 /* ==========================================================================================
- * Mode 6: steer_right_fwd (wheeled_car.yaml, line 37)
+ * Mode 6: steer_right_fwd (wheeled_car.yaml, line 37: du = steer_right at line 44; v = fwd at line 47)
  * control function: du = -5, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -1189,7 +1189,7 @@ static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const 
 }
 
 /* ==========================================================================================
- * Mode 7: steer_right_stop (wheeled_car.yaml, line 37)
+ * Mode 7: steer_right_stop (wheeled_car.yaml, line 37: du = steer_right at line 44; v = stop at line 47)
  * control function: du = -5, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -1283,7 +1283,7 @@ static double segment_cost_steer_right_stop(const double *hg_x0, double t, const
 }
 
 /* ==========================================================================================
- * Mode 8: steer_right_rev (wheeled_car.yaml, line 37)
+ * Mode 8: steer_right_rev (wheeled_car.yaml, line 37: du = steer_right at line 44; v = rev at line 47)
  * control function: du = -5, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -1427,15 +1427,15 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd */
-    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop */
-    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev */
-    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd */
-    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop */
-    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev */
-    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd */
-    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop */
-    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev */
+    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 52) */
+    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 54) */
+    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 53) */
+    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 52) */
+    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 54) */
+    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 53) */
+    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 52) */
+    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 54) */
+    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 53) */
 };
 
 static void flow_any(int mode, const double *x0, double t, const wheeled_car_env *env, double *out)

@@ -157,10 +157,12 @@ def _margin_body(rows, scalar_exprs, scalar_targets, read_x, params):
 
 @dataclass
 class GeneratedCode:
-    """The emitted files of one model: name -> text."""
+    """The emitted files of one model (name -> text), the cffi declarations, and each mode's
+    functions as they stand in ``<name>.c`` (mode name -> text)."""
     name: str
     files: dict
     cdef: str
+    mode_code: dict
 
 
 def _safe_filename(path):
@@ -220,6 +222,7 @@ def emit_model(solution):
         mode = ms.mode
         info = {
             "name": mode.name, "index": mode.index, "line": mode.line,
+            "values": "; ".join(f"{inp} = {label} at line {line}" for inp, label, line in mode.value_lines),
             "inputs": ", ".join(f"{k} = {formula(v)}" for k, v in sorted(mode.inputs.items())),
             "closed": ms.flow is not None, "method": ms.method, "cost_method": ms.cost_method,
             "rhs": [f"{s.name}' = {formula(f)}" for s, f in zip(states, ms.rhs)],
@@ -258,19 +261,22 @@ def emit_model(solution):
                                                   {TIME: "t", **read_x0, **read_p})
         modes.append(info)
 
-    successors = []
+    successors, successor_lines = [], []
     for mode in model.modes:
-        succ = [model.mode_index(tr.target) for tr in model.successors(mode)]
-        successors.append(succ)
+        succ = model.successors(mode)
+        successors.append([model.mode_index(tr.target) for tr in succ])
+        lines = sorted({tr.line for tr in succ if tr.line is not None})
+        successor_lines.append(f"line{'s' if len(lines) > 1 else ''} {', '.join(map(str, lines))}" if lines else "")
     special = []
     for tr in model.transitions:
         if tr.guard is None and not tr.reset:
             continue
         entry = {"from": model.mode_index(tr.source), "to": model.mode_index(tr.target),
-                 "from_name": tr.source, "to_name": tr.target,
+                 "from_name": tr.source, "to_name": tr.target, "line": tr.line,
                  "guard": None, "reset": None}
-        if tr.guard is not None:
-            entry["guard_formula"] = f"{formula(tr.guard)} >= 0"
+        if tr.guard is not None:  # as written in the model (a comment-safe copy), with its line
+            entry["guard_text"] = tr.guard_text.replace("*/", "* /")
+            entry["guard_line"] = tr.guard_line
             entry["guard"] = function_body([tr.guard], ["hg_g"], {**read_x, **read_p})
         if tr.reset:
             index = {s.name: i for i, s in enumerate(model.states)}
@@ -299,13 +305,16 @@ def emit_model(solution):
         "source": _safe_filename(model.path), "n_states": n, "n_params": len(params),
         "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": MAX_SEGMENTS,
         "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],
-        "modes": modes, "successors": successors, "special": special, "geometry": geometry,
+        "modes": modes, "successors": successors, "successor_lines": successor_lines, "special": special,
+        "geometry": geometry,
         "max_step": repr(model.max_step), "runtime": RUNTIME,
         "quadrature": [(repr(float(x)), repr(float(w))) for x, w in zip(nodes, weights)],
         "wrap": wrap_comment,
         "uses_field": any(f.func.__name__ == "cost_to_go" for ms in solution.modes
                           for f in sp.sympify(ms.running_cost).atoms(sp.Function)),
     }
+    mode_template = env.get_template("mode.c.jinja")
+    context["mode_code"] = {m["name"]: mode_template.render(**context, m=m) for m in modes}
     api = env.get_template("api.h.jinja").render(**context)
     context["api"] = api
     files = {
@@ -313,4 +322,4 @@ def emit_model(solution):
         f"{model.name}.c": env.get_template("model.c.jinja").render(**context),
         RUNTIME: (TEMPLATE_DIR / RUNTIME).read_text(),
     }
-    return GeneratedCode(model.name, files, api)
+    return GeneratedCode(model.name, files, api, context["mode_code"])

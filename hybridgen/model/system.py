@@ -100,19 +100,20 @@ class Mode:
     inputs: dict
     invariants: tuple
     line: int | None
-
-    def margin_names(self):
-        return [inv.name for inv in self.invariants]
+    value_lines: tuple = ()  # a family's mode: (input, label, line) of each of its values
 
 
 @dataclass(frozen=True)
 class Transition:
-    """A transition of δ; its guard is the target's invariant plus an optional extra inequality."""
+    """A transition of δ; its guard is the target's invariant plus an optional extra inequality
+    (``guard``, and ``guard_text`` as written at ``guard_line``); ``line`` is the listing's line."""
     source: str
     target: str
     guard: object = None
     reset: dict = field(default_factory=dict)
     guard_text: str | None = None
+    line: int | None = None
+    guard_line: int | None = None
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,6 @@ class Model:
     t_max: float
     safe_mode: str | None
     max_step: float
-    lines: dict = field(repr=False, compare=False, default_factory=dict)
     input_units: dict = field(compare=False, default_factory=dict)  # input name -> unit ("" if none)
 
     @property
@@ -389,7 +389,9 @@ def load_model(path):
         invariants = [_invariant(r, raw, kk, in_state_param, subst, mode_names, body)
                       for raw, kk, subst in shared + invs]
         _forced_apart(r, mname, invariants, [kk for _, kk, _ in shared + invs])
-        modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys)))
+        value_lines = tuple((k, kk[-1], src.line(kk)) for k, (_, kk) in ins.items()
+                            if len(kk) > 2 and kk[-3] == "values")
+        modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys), value_lines))
 
     transitions = _transitions(r, _opt(top, "transitions", []), mode_names, in_state_param,
                                state_names)
@@ -398,7 +400,7 @@ def load_model(path):
     for m in modes:
         for inv in m.invariants:
             if inv.forced and inv.forced != m.name and (m.name, inv.forced) not in listed:
-                transitions.append(Transition(m.name, inv.forced))
+                transitions.append(Transition(m.name, inv.forced, line=inv.line))
                 listed.add((m.name, inv.forced))
 
     cost = r.expr(top["cost"], ("cost",), everything, functions=COST_FUNCTIONS)
@@ -410,7 +412,7 @@ def load_model(path):
                  inputs=tuple(input_syms.values()), parameters=param_objs, plant=tuple(plant),
                  modes=tuple(modes), transitions=tuple(transitions), cost=cost, body=body,
                  t_min=t_min, t_max=t_max, safe_mode=safe_mode, max_step=max_step,
-                 lines=dict(src.lines), input_units={n: u for n, (u, _) in inputs.items()})
+                 input_units={n: u for n, (u, _) in inputs.items()})
 
 
 def _named_entries(r, raw, keys, what, with_default=False):
@@ -616,5 +618,6 @@ def _transitions(r, raw, mode_names, names, state_names):
                 if s == t or (s, t) in seen:
                     continue  # self transitions are implicit; the first listing wins
                 seen.add((s, t))
-                out.append(Transition(s, t, guard, reset, guard_text))
+                out.append(Transition(s, t, guard, reset, guard_text, r.src.line(keys),
+                                      r.src.line(keys + ("guard",)) if guard is not None else None))
     return out
