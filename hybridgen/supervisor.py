@@ -9,6 +9,7 @@ reduced margin when a disturbance pushed the plant inside its own.
 """
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -68,15 +69,15 @@ class Supervisor:
         Use the plain-Python reference search instead of the compiled one.
     """
 
-    def __init__(self, kernels, environment, *, horizon, t_min, t_max, t_run=0.0, reference=False,
-                 max_nodes=2_000_000):
+    def __init__(self, kernels, environment, *, horizon: float, t_min: float, t_max: float, t_run: float = 0.0,
+                 reference: bool = False, max_nodes: int = 2_000_000):
         self.kernels = kernels
         self.environment = environment
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
         self.reference = reference
         self.max_nodes = max_nodes
 
-    def search(self, mode, x, forced=None):
+    def search(self, mode: str, x: np.ndarray, forced: str | None = None):
         """Give the least-cost restricted H-predictive trace from ``mode`` at ``x``, or None."""
         if self.reference:
             return reference_search(self.kernels.model, self.kernels, mode, x, self.environment,
@@ -85,7 +86,7 @@ class Supervisor:
         return self.kernels.search(mode, x, self.environment, horizon=self.horizon, t_min=self.t_min,
                                    t_max=self.t_max, forced=forced, max_nodes=self.max_nodes)
 
-    def decide(self, now, mode, x, forced=None):
+    def decide(self, now: float, mode: str, x: np.ndarray, forced: str | None = None) -> Decision:
         """Give the :class:`Decision` at time ``now`` for the plant in ``mode`` at state ``x``.
 
         The search starts from the state predicted ``t_run`` ahead in the current mode.
@@ -115,7 +116,8 @@ class Controller:
         Decide with the plain-Python reference search.
     """
 
-    def __init__(self, kernels, *, horizon, t_min, t_max, t_run=0.0, safety=0.0, reference=False):
+    def __init__(self, kernels, *, horizon: float, t_min: float, t_max: float, t_run: float = 0.0,
+                 safety: float = 0.0, reference: bool = False):
         self.kernels = kernels
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
         self.safety = safety
@@ -150,7 +152,8 @@ class Controller:
                         reference=self.reference)
         return Supervisor(self.kernels, env, **{**settings, **options})
 
-    def decide(self, now, mode, x, *, progress=None, clearance=None):
+    def decide(self, now: float, mode: str, x: np.ndarray, *, progress: float | None = None,
+               clearance: Callable[[], float] | None = None) -> Decision:
         """Give the :class:`Decision` for the plant in ``mode`` at ``x`` at time ``now`` (s).
 
         ``progress`` is the cost-to-go at the pose (m) of an exploring run: when it has not fallen
@@ -177,12 +180,12 @@ class Controller:
                 self.relaxed += decision.trace is not None
         return decision
 
-    def finished(self, decision, completed):
+    def finished(self, decision: Decision, completed: bool) -> None:
         """Note that ``decision``'s dwell ended: ``completed`` when it ran to its end, so that the
         trace's forced successor (if any) is the next decision's forced transition."""
         self.forced = decision.trace.forced_next if completed and decision.trace is not None else None
 
-    def fall_back(self):
+    def fall_back(self) -> None:
         """Note that no trace exists: the plant goes to the safe mode with no forced transition."""
         self.forced = None
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from hybridgen.errors import ScenarioError
 from hybridgen.inputs.source import read_source
+from hybridgen.simulate.scenario import Scenario
 
 __all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
@@ -62,7 +63,7 @@ class SweepResult:
     failures: list
 
 
-def load_sweep(path):
+def load_sweep(path: str | os.PathLike[str]) -> Sweep:
     """Read a sweep file: ``scenarios: [...]``, ``grid: {key.path: [values] or {range: [a, b]}}``."""
     src = read_source(path, ScenarioError)
     data = src.data
@@ -115,7 +116,7 @@ def load_sweep(path):
     return Sweep(str(path), tuple(scenarios), grid, bool(data.get("save_runs", False)), variants)
 
 
-def apply_overrides(scenario, overrides):
+def apply_overrides(scenario: Scenario, overrides: dict) -> Scenario:
     """Give a copy of ``scenario`` with key-path overrides applied.
 
     ``goal.NAME`` moves the goal and the parameters that follow it (``from_goal``); overriding such
@@ -215,7 +216,8 @@ def _done(results):
         return {row["run_id"] for row in reader}
 
 
-def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
+def run_sweep(sweep: Sweep, out_dir: str | os.PathLike[str], workers: int = 2, scheduler=None,
+              progress: bool = True) -> SweepResult:
     """Run every run of ``sweep`` not yet in ``out_dir/results.csv``.
 
     A run that fails to start (a :class:`~hybridgen.errors.HybridgenError`) or crashes (any other

@@ -1,11 +1,18 @@
 """The compiled kernels of a model, called from Python with NumPy arrays."""
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from os import PathLike
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hybridgen.errors import HybridgenError
+
+if TYPE_CHECKING:  # SymPy is imported only where a model must be read
+    from hybridgen.model.system import Model
 
 __all__ = ["Kernels", "Environment", "KernelError", "Trace", "compile_model"]
 
@@ -148,7 +155,7 @@ class Kernels:
         self._default_env = None
 
     # ---- arguments -------------------------------------------------------------------------
-    def mode_index(self, mode):
+    def mode_index(self, mode: str | int) -> int:
         """Give the index of a mode given by name or index."""
         if isinstance(mode, (int, np.integer)):
             if not 0 <= mode < len(self.model.modes):
@@ -159,8 +166,9 @@ class Kernels:
         except KeyError:
             raise KernelError(f"unknown mode {mode!r}") from None
 
-    def environment(self, walls=None, params=None, safety=0.0, clearance_cap=DEFAULT_CLEARANCE_CAP,
-                    grid=None, field=None):
+    def environment(self, walls: ArrayLike | None = None, params: dict | ArrayLike | None = None,
+                    safety: float = 0.0, clearance_cap: float = DEFAULT_CLEARANCE_CAP, grid: bool | None = None,
+                    field=None) -> "Environment":
         """Give an :class:`Environment` for these walls, parameters and cost-to-go field."""
         return Environment(self, walls, params, safety, clearance_cap, grid, field)
 
@@ -192,7 +200,8 @@ class Kernels:
         return self.ffi.cast(ctype, self.ffi.from_buffer(array))
 
     # ---- kernels -----------------------------------------------------------------------------
-    def flow(self, mode, x0, t, walls=None):
+    def flow(self, mode: str | int, x0: ArrayLike, t: ArrayLike, walls: ArrayLike | "Environment" | None = None
+             ) -> np.ndarray:
         """Give the state after dwelling ``t`` seconds in ``mode`` from ``x0``."""
         env = self._env(walls)
         x0, single = self._states(x0)
@@ -202,10 +211,10 @@ class Kernels:
                                            env.c, self._ptr(out)), "flow")
         return out[0] if single else out
 
-    def n_margins(self, mode):
+    def n_margins(self, mode: str | int) -> int:
         return self._fn["n_margins"](self.mode_index(mode))
 
-    def margins(self, mode, x, walls=None):
+    def margins(self, mode: str | int, x: ArrayLike, walls: ArrayLike | "Environment" | None = None) -> np.ndarray:
         """Give the signed margins of ``mode``'s invariants at ``x`` (>= 0 holds), m for walls."""
         env = self._env(walls)
         index = self.mode_index(mode)
@@ -215,7 +224,8 @@ class Kernels:
         out = out[:, : self.n_margins(index)]
         return out[0] if single else out
 
-    def time_to_violation(self, mode, x0, t_cap, walls=None):
+    def time_to_violation(self, mode: str | int, x0: ArrayLike, t_cap: ArrayLike,
+                          walls: ArrayLike | "Environment" | None = None):
         """Give ``(t_hit, which)``: the earliest violation in ``[0, t_cap]`` (s) and its margin index.
 
         ``which`` is -1 (and ``t_hit == t_cap``) when every invariant holds throughout.
@@ -232,7 +242,8 @@ class Kernels:
             return float(t_hit[0]), int(which[0])
         return t_hit, which.astype(int)
 
-    def segment_cost(self, mode, x0, t, walls=None):
+    def segment_cost(self, mode: str | int, x0: ArrayLike, t: ArrayLike,
+                     walls: ArrayLike | "Environment" | None = None):
         """Give ``J = ∫_0^t g dt`` along the flow of ``mode`` from ``x0``."""
         env = self._env(walls)
         x0, single = self._states(x0)
@@ -242,7 +253,8 @@ class Kernels:
                                                    env.c, self._ptr(out)), "segment_cost")
         return float(out[0]) if single else out
 
-    def transition(self, source, target, x, walls=None):
+    def transition(self, source: str | int, target: str | int, x: ArrayLike,
+                   walls: ArrayLike | "Environment" | None = None) -> np.ndarray | None:
         """Give the state after the action of ``source -> target``, or None when it is not enabled."""
         env = self._env(walls)
         x, _ = self._states(x)
@@ -251,8 +263,9 @@ class Kernels:
                                                     self._ptr(x[0]), env.c, self._ptr(out)), "transition")
         return out if status == 1 else None
 
-    def search(self, mode, x0, walls=None, *, horizon, t_min, t_max, forced=None, bound=True,
-               max_nodes=2_000_000):
+    def search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
+               horizon: float, t_min: float, t_max: float, forced: str | int | None = None, bound: bool = True,
+               max_nodes: int = 2_000_000) -> "Trace | None":
         """Give the least-cost restricted H-predictive :class:`Trace` from ``mode`` at ``x0``, or None.
 
         The search runs in C (depth first, branch and bound on the running cost when ``bound``).
@@ -278,7 +291,8 @@ class Kernels:
                      truncated=status == getattr(self.lib, f"{self.model.name.upper()}_TRUNCATED"))
 
 
-def compile_model(model_or_path, generated_dir=None, progress=None):
+def compile_model(model_or_path: "Model | str | PathLike[str]", generated_dir: str | PathLike[str] | None = None,
+                  progress: Callable[[str], None] | None = None) -> "Kernels":
     """Give the :class:`Kernels` of a model (a Model or a path), building them if needed."""
     from hybridgen.compiler.build import build_model
     from hybridgen.model.system import load_model

@@ -9,6 +9,7 @@ import itertools
 import keyword
 import re
 from dataclasses import dataclass, field
+from os import PathLike
 
 import sympy as sp
 
@@ -173,23 +174,23 @@ class Model:
     def parameter_symbols(self):
         return [p.symbol for p in self.parameters]
 
-    def mode(self, name):
+    def mode(self, name: str) -> Mode:
         """Give the mode called ``name``."""
         for m in self.modes:
             if m.name == name:
                 return m
         raise KeyError(name)
 
-    def mode_index(self, name):
+    def mode_index(self, name: str) -> int:
         return self.mode(name).index
 
-    def successors(self, mode):
+    def successors(self, mode: "str | Mode") -> list[Transition]:
         """Give the transitions leaving ``mode`` (name or Mode), the implicit self transition first."""
         name = mode if isinstance(mode, str) else mode.name
         own = [Transition(name, name)]
         return own + [tr for tr in self.transitions if tr.source == name and tr.target != name]
 
-    def parameter_values(self, overrides=None):
+    def parameter_values(self, overrides: dict | None = None) -> list[float]:
         """Give the parameter vector: defaults, replaced by ``overrides`` (a name -> value dict)."""
         overrides = overrides or {}
         return [float(overrides.get(p.name, p.default)) for p in self.parameters]
@@ -284,7 +285,7 @@ TOP_KEYS = ("name", "description", "states", "inputs", "parameters", "plant", "b
             "invariants", "modes", "transitions", "cost", "safe_mode", "numeric")
 
 
-def load_model(path):
+def load_model(path: str | PathLike[str]) -> Model:
     """Read and validate the model file at ``path``.
 
     Returns

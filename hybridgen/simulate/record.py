@@ -24,6 +24,7 @@ directory and after the folder is copied elsewhere:
 import csv
 import datetime
 import json
+import os
 import shlex
 import sys
 from dataclasses import dataclass, field
@@ -134,7 +135,7 @@ class RunRecord:
             out["search_ms"] = _stats([d.search_ms for d in self.decisions])
         return out
 
-    def to_dataframe(self, table="trajectory"):
+    def to_dataframe(self, table: str = "trajectory"):
         """Give the trajectory (or the decisions) as a pandas DataFrame.
 
         Parameters
@@ -172,7 +173,7 @@ class RunRecord:
         return df
 
     @classmethod
-    def load(cls, run_dir):
+    def load(cls, run_dir: "str | os.PathLike[str]") -> "RunRecord":
         """Read the run folder ``run_dir`` written by :func:`~hybridgen.run_scenario`.
 
         Works from any working directory and on a copy of the folder: the scenario, model and

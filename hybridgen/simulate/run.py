@@ -6,13 +6,17 @@ around it: the plant, the sensor of an exploring run, the goal check and the run
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import replace
+from os import PathLike
 
 import numpy as np
 
 from hybridgen.errors import ScenarioError
+from hybridgen.kernels.compiled import Kernels
 from hybridgen.simulate.plant import Plant
 from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, run_metadata, senses
+from hybridgen.simulate.scenario import Scenario
 from hybridgen.supervisor import Controller
 
 __all__ = ["run_scenario", "SAMPLE_DT", "HookError"]
@@ -253,7 +257,9 @@ class _Run:
             self.writer.close(record.summary())
 
 
-def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False, hook=None, command=None):
+def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[str] | None = None,
+                 progress: Callable[[float, int, float], None] | None = None, reference: bool = False,
+                 hook: Callable | None = None, command: str | None = None) -> RunRecord:
     """Run the closed loop of ``scenario`` with compiled ``kernels``.
 
     Parameters

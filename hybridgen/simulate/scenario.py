@@ -3,6 +3,7 @@
 import importlib.util
 import math
 from dataclasses import dataclass, field
+from os import PathLike
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +46,7 @@ _TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", 
         "description", "safety", "noise", "sensing", "explore")
 
 
-def load_scenario(path):
+def load_scenario(path: str | PathLike[str]) -> Scenario:
     """Read and validate a scenario file (paths inside are relative to it)."""
     src = read_source(path, ScenarioError)
     data = src.data

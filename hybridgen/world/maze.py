@@ -2,6 +2,7 @@
 
 import math
 from dataclasses import dataclass
+from os import PathLike
 
 import numpy as np
 
@@ -48,7 +49,7 @@ def wall_array(src, raw, keys):
     return np.array(rows, dtype=float).reshape(-1, 4)
 
 
-def load_maze(path):
+def load_maze(path: str | PathLike[str]) -> Maze:
     """Read a maze file: ``walls: [[x1, y1, x2, y2], ...]`` (m) and optional ``bounds``."""
     src = read_source(path, ScenarioError)
     data = src.data
