@@ -167,32 +167,6 @@ def _safe_filename(path):
     return re.sub(r"[^A-Za-z0-9_.-]", "?", Path(path).name)
 
 
-def _segment_crossings(body):
-    """The paper's "4 linear systems": where a wall P + a (Q - P) meets each side of the body.
-
-    Solved once with SymPy for the sides A + b (B - A) of the rectangle in the body frame; the
-    wall crosses that side when the determinant is nonzero and 0 <= a, b <= 1.
-    """
-    px, py, qx, qy, a, b = sp.symbols("px py qx qy a b", real=True)
-    corners = body.exact_corners
-    systems = []
-    for k in range(4):
-        (ax, ay), (bx, by) = corners[k], corners[(k + 1) % 4]
-        eqs = [px + a * (qx - px) - (ax + b * (bx - ax)), py + a * (qy - py) - (ay + b * (by - ay))]
-        mat, rhs = sp.linear_eq_to_matrix(eqs, [a, b])
-        det = sp.expand(mat.det())  # Cramer's rule
-        col_a, col_b = mat.copy(), mat.copy()
-        col_a[:, 0] = rhs
-        col_b[:, 1] = rhs
-        num_a, num_b = sp.expand(col_a.det()), sp.expand(col_b.det())
-        systems.append({
-            "side": f"({formula(ax)}, {formula(ay)}) -> ({formula(bx)}, {formula(by)})",
-            "det": c_expression(det), "num_a": c_expression(num_a),
-            "num_b": c_expression(num_b),
-        })
-    return systems
-
-
 def emit_model(solution):
     """Render the C sources of a solved model.
 
@@ -291,7 +265,6 @@ def emit_model(solution):
             "y_right": c_expression(corners[0][1]), "y_left": c_expression(corners[2][1]),
             "length": repr(body.length), "width": repr(body.width), "rear": repr(body.rear_offset),
             "radius": repr(float(sp.sqrt(max(cx ** 2 + cy ** 2 for cx, cy in corners)))),
-            "crossings": _segment_crossings(body),
         }
 
     context = {

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
+from .geometry import segments_meet
 from .scenario import Maze, load_maze, wall_array
 from .source import MAX_FILE_BYTES, read_source
 
@@ -403,24 +404,11 @@ def _self_intersection(pts):
         a, b = d[k], d[(k + 1) % n]
         if a[0] * b[1] - a[1] * b[0] == 0 and a @ b < 0:
             return f"the polygon doubles back on itself at point {(k + 1) % n}"
-
-    def orient(a, b, c):
-        return np.sign((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
-                       - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
-
-    def within(a, b, c):  # c inside the bounding box of segment a-b
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        return np.all((lo <= c) & (c <= hi), axis=-1)
-
     for k in range(n - 2):
         others = np.arange(k + 2, n if k > 0 else n - 1)  # skip edge k's neighbours
         if others.size == 0:
             continue
-        p, q, a, b = P[k], Q[k], P[others], Q[others]
-        d1, d2, d3, d4 = orient(a, b, p), orient(a, b, q), orient(p, q, a), orient(p, q, b)
-        hit = (((d1 * d2 < 0) & (d3 * d4 < 0))
-               | ((d1 == 0) & within(a, b, p)) | ((d2 == 0) & within(a, b, q))
-               | ((d3 == 0) & within(p, q, a)) | ((d4 == 0) & within(p, q, b)))
+        hit = segments_meet(*P[k], *Q[k], *P[others].T, *Q[others].T)
         if hit.any():
             m = int(others[np.argmax(hit)])
             return (f"the polygon crosses itself: edge {k} (point {k} to {k + 1}) meets edge {m} "

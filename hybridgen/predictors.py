@@ -29,6 +29,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.printing.numpy import SciPyPrinter
 
+from .geometry import orient, segments_meet
 from .kernels import DEFAULT_CLEARANCE_CAP
 from .model import TIME
 
@@ -115,10 +116,9 @@ class WallGeometry:
         hx, hy = hull[:, :1], hull[:, 1:]  # m x 1, broadcast against the walls
         jx, jy = np.roll(hx, -1, axis=0), np.roll(hy, -1, axis=0)
         px, py, qx, qy = self.walls.T
-        op, oq = _orient(hx, hy, jx, jy, px, py), _orient(hx, hy, jx, jy, qx, qy)
-        oa, ob = _orient(px, py, qx, qy, hx, hy), _orient(px, py, qx, qy, jx, jy)
-        meets = ((op * oq <= 0.0) & (oa * ob <= 0.0)).any(axis=0)
-        meets |= (op >= 0.0).all(axis=0) | (oq >= 0.0).all(axis=0)  # an end point inside
+        meets = segments_meet(hx, hy, jx, jy, px, py, qx, qy).any(axis=0)
+        meets |= (orient(hx, hy, jx, jy, px, py) >= 0.0).all(axis=0)  # an end point inside
+        meets |= (orient(hx, hy, jx, jy, qx, qy) >= 0.0).all(axis=0)
         d = np.minimum.reduce([_point_segment_distance(hx, hy, px, py, qx, qy),
                                _point_segment_distance(px, py, hx, hy, jx, jy),
                                _point_segment_distance(qx, qy, hx, hy, jx, jy)]).min(axis=0)
@@ -165,11 +165,6 @@ class WallGeometry:
         return np.minimum(np.minimum(to_box(px, py), to_box(qx, qy)), corners)
 
 
-def _orient(ax, ay, bx, by, cx, cy):
-    """Signed area test: > 0 where C lies left of the line A -> B."""
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
 def _point_segment_distance(cx, cy, px, py, qx, qy):
     """Distance from the points C to the segments PQ (arrays broadcast)."""
     ex, ey = qx - px, qy - py
@@ -184,7 +179,7 @@ def _convex_hull(points):
     def chain(points):
         out = []
         for p in points:
-            while len(out) >= 2 and _orient(*out[-2], *out[-1], *p) <= 0.0:
+            while len(out) >= 2 and orient(*out[-2], *out[-1], *p) <= 0.0:
                 out.pop()
             out.append(p)
         return out

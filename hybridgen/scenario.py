@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
+from .geometry import orient, segments_meet
 from .model import MAX_SECONDS, load_model
 from .source import read_source
 
@@ -327,28 +328,16 @@ def _check_geometry(src, sc):
 
 
 def _polygon_hits_walls(corners, walls):
-    """True when a wall crosses the polygon's edges or lies inside it (plain orientation tests)."""
-    def orient(a, b, c):
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-    def crosses(p, q, a, b):
-        d1, d2 = orient(a, b, p), orient(a, b, q)
-        d3, d4 = orient(p, q, a), orient(p, q, b)
-        if d1 == d2 == d3 == d4 == 0:  # collinear: they meet only where their extents overlap
-            return all(max(min(p[k], q[k]), min(a[k], b[k])) <= min(max(p[k], q[k]), max(a[k], b[k]))
-                       for k in (0, 1))
-        return (d1 * d2 <= 0) and (d3 * d4 <= 0)
-
+    """True when a wall meets the polygon's edges or lies inside it (touching counts)."""
     def inside(pt):
-        signs = [orient(corners[i], corners[(i + 1) % 4], pt) for i in range(4)]
+        signs = [orient(*corners[i], *corners[(i + 1) % 4], *pt) for i in range(4)]
         return all(v >= 0 for v in signs) or all(v <= 0 for v in signs)
 
     for x1, y1, x2, y2 in walls:
-        p, q = (x1, y1), (x2, y2)
-        if inside(p) or inside(q):
+        if inside((x1, y1)) or inside((x2, y2)):
             return True
         for i in range(4):
-            if crosses(p, q, corners[i], corners[(i + 1) % 4]):
+            if segments_meet(*corners[i], *corners[(i + 1) % 4], x1, y1, x2, y2):
                 return True
     return False
 

@@ -57,65 +57,46 @@ static const double Y_RIGHT = -0.2;
 static const double Y_LEFT = 0.2;
 static const double BODY_RADIUS = 0.5385164807134504;  /* farthest corner from the pose point (m) */
 
-/* Does the wall P + a (Q - P), 0 <= a <= 1, cross a side A + b (B - A), 0 <= b <= 1, of the body?
- * The paper's four linear systems, solved by Cramer's rule (det, a = num_a / det, b = num_b / det).
- * Parallel sides (det = 0) are left to the distance test, which then finds 0. */
+/* Signed area test: > 0 when C lies left of the line A -> B. */
+static double orient(double ax, double ay, double bx, double by, double cx, double cy)
+{
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+}
+
+/* Is C inside the bounding box of the segment AB? */
+static int within(double ax, double ay, double bx, double by, double cx, double cy)
+{
+    return fmin(ax, bx) <= cx && cx <= fmax(ax, bx) && fmin(ay, by) <= cy && cy <= fmax(ay, by);
+}
+
+/* Do the closed segments AB and PQ meet? This is the linear system A + b (B - A) = P + a (Q - P),
+ * solved by Cramer's rule: a = o(A,B,P) / (o(A,B,P) - o(A,B,Q)), b = o(P,Q,A) / (o(P,Q,A) - o(P,Q,B))
+ * with o the orientation, so 0 < a, b < 1 exactly when the ends of each segment lie strictly on
+ * both sides of the other's line. Where an orientation is 0 the segments meet only if that end
+ * lies inside the other segment's extent: collinear segments meet where they overlap, a wall in
+ * line with a side but beyond its end does not meet it, and a determinant of rounding noise never
+ * decides. Each orientation of a point is computed on its own, so a wall through a corner is
+ * seen by both sides that end there. */
+static int segments_meet(double ax, double ay, double bx, double by, double px, double py, double qx, double qy)
+{
+    const double op = orient(ax, ay, bx, by, px, py), oq = orient(ax, ay, bx, by, qx, qy);
+    const double oa = orient(px, py, qx, qy, ax, ay), ob = orient(px, py, qx, qy, bx, by);
+    if (((op > 0.0 && oq < 0.0) || (op < 0.0 && oq > 0.0)) && ((oa > 0.0 && ob < 0.0) || (oa < 0.0 && ob > 0.0))) {
+        return 1;
+    }
+    return (op == 0.0 && within(ax, ay, bx, by, px, py)) || (oq == 0.0 && within(ax, ay, bx, by, qx, qy))
+           || (oa == 0.0 && within(px, py, qx, qy, ax, ay)) || (ob == 0.0 && within(px, py, qx, qy, bx, by));
+}
+
+/* Does the wall PQ meet a side of the body? The paper's four linear systems, wall vs side k from
+ * corner k to corner k + 1 (counter-clockwise from the back right corner). */
 static int crosses_body(double px, double py, double qx, double qy)
 {
-    double det, num_a, num_b;
-    /* side 0: (-1/5, -1/5) -> (1/2, -1/5) */
-    det = -0.7*py + (0.7)*qy;
-    if (det != 0.0) {
-        num_a = -0.7*py - 0.14;
-        num_b = px*qy + (0.2)*px - py*qx - 0.2*py - 0.2*qx + (0.2)*qy;
-        if (det < 0.0) {
-            det = -det;
-            num_a = -num_a;
-            num_b = -num_b;
-        }
-        if (num_a >= 0.0 && num_a <= det && num_b >= 0.0 && num_b <= det) {
-            return 1;
-        }
-    }
-    /* side 1: (1/2, -1/5) -> (1/2, 1/5) */
-    det = (0.4)*px - 0.4*qx;
-    if (det != 0.0) {
-        num_a = (0.4)*px - 0.2;
-        num_b = px*qy + (0.2)*px - py*qx + (0.5)*py - 0.2*qx - 0.5*qy;
-        if (det < 0.0) {
-            det = -det;
-            num_a = -num_a;
-            num_b = -num_b;
-        }
-        if (num_a >= 0.0 && num_a <= det && num_b >= 0.0 && num_b <= det) {
-            return 1;
-        }
-    }
-    /* side 2: (1/2, 1/5) -> (-1/5, 1/5) */
-    det = (0.7)*py - 0.7*qy;
-    if (det != 0.0) {
-        num_a = (0.7)*py - 0.14;
-        num_b = px*qy - 0.2*px - py*qx + (0.5)*py + (0.2)*qx - 0.5*qy;
-        if (det < 0.0) {
-            det = -det;
-            num_a = -num_a;
-            num_b = -num_b;
-        }
-        if (num_a >= 0.0 && num_a <= det && num_b >= 0.0 && num_b <= det) {
-            return 1;
-        }
-    }
-    /* side 3: (-1/5, 1/5) -> (-1/5, -1/5) */
-    det = -0.4*px + (0.4)*qx;
-    if (det != 0.0) {
-        num_a = -0.4*px - 0.08;
-        num_b = px*qy - 0.2*px - py*qx - 0.2*py + (0.2)*qx + (0.2)*qy;
-        if (det < 0.0) {
-            det = -det;
-            num_a = -num_a;
-            num_b = -num_b;
-        }
-        if (num_a >= 0.0 && num_a <= det && num_b >= 0.0 && num_b <= det) {
+    const double cx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+    const double cy[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+    int k;
+    for (k = 0; k < 4; ++k) {
+        if (segments_meet(cx[k], cy[k], cx[(k + 1) % 4], cy[(k + 1) % 4], px, py, qx, qy)) {
             return 1;
         }
     }
@@ -267,12 +248,6 @@ static double body_margin(const double *hg_x, const wheeled_car_env *env)
     return best - env->safety;
 }
 
-/* Signed area test: > 0 when C lies left of the line A -> B. */
-static double orient(double ax, double ay, double bx, double by, double cx, double cy)
-{
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-}
-
 /* Euclidean distance between the wall PQ and the convex polygon (hx, hy)[0 .. n), listed
  * counter-clockwise; 0 when they meet. */
 static double wall_polygon_distance(const double *w, const double *hx, const double *hy, int n)
@@ -281,15 +256,11 @@ static double wall_polygon_distance(const double *w, const double *hx, const dou
     int i, inside_p = 1, inside_q = 1;
     for (i = 0; i < n; ++i) {
         const int j = (i + 1) % n;
-        const double op = orient(hx[i], hy[i], hx[j], hy[j], w[0], w[1]);
-        const double oq = orient(hx[i], hy[i], hx[j], hy[j], w[2], w[3]);
-        const double oa = orient(w[0], w[1], w[2], w[3], hx[i], hy[i]);
-        const double ob = orient(w[0], w[1], w[2], w[3], hx[j], hy[j]);
-        inside_p = inside_p && op >= 0.0;
-        inside_q = inside_q && oq >= 0.0;
-        if (op * oq <= 0.0 && oa * ob <= 0.0) {
+        if (segments_meet(hx[i], hy[i], hx[j], hy[j], w[0], w[1], w[2], w[3])) {
             return 0.0;  /* the wall crosses or touches edge i */
         }
+        inside_p = inside_p && orient(hx[i], hy[i], hx[j], hy[j], w[0], w[1]) >= 0.0;
+        inside_q = inside_q && orient(hx[i], hy[i], hx[j], hy[j], w[2], w[3]) >= 0.0;
         d = fmin(d, point_segment_distance(hx[i], hy[i], w[0], w[1], w[2], w[3]));
         d = fmin(d, point_segment_distance(w[0], w[1], hx[i], hy[i], hx[j], hy[j]));
         d = fmin(d, point_segment_distance(w[2], w[3], hx[i], hy[i], hx[j], hy[j]));

@@ -1,0 +1,48 @@
+"""Plane geometry of walls for the Python side: the orientation test and the closed segment test.
+
+One segment test serves the start-pose check, the maze polygon check, the sensing rays and the
+NumPy twin of the kernels' swept-hull test; it is the Python copy of the emitted C's
+``segments_meet`` (templates/model.c.jinja). Points are given as separate coordinate arrays,
+which broadcast against each other.
+"""
+
+import numpy as np
+
+__all__ = ["orient", "segments_meet"]
+
+
+def orient(ax, ay, bx, by, cx, cy):
+    """Give the signed area test of C against the line A -> B: > 0 where C lies left of it."""
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def segments_meet(ax, ay, bx, by, px, py, qx, qy):
+    """Give True where the closed segments AB and PQ meet (touching counts).
+
+    They cross where each has its ends strictly on both sides of the other's line; else they
+    meet only where an end point lies on the other's line (orientation 0) and inside its extent.
+    So collinear segments meet where they overlap, and a segment in line with another but beyond
+    its end does not meet it, also where rounding leaves some orientations 0 and not others.
+
+    Parameters
+    ----------
+    ax, ay, bx, by, px, py, qx, qy : float or ndarray
+        The end points (m); arrays broadcast.
+
+    Returns
+    -------
+    bool or ndarray of bool
+    """
+    op, oq = orient(ax, ay, bx, by, px, py), orient(ax, ay, bx, by, qx, qy)
+    oa, ob = orient(px, py, qx, qy, ax, ay), orient(px, py, qx, qy, bx, by)
+    op, oq, oa, ob = (np.asarray(o, dtype=float) for o in (op, oq, oa, ob))
+    crossing = (((op > 0) & (oq < 0)) | ((op < 0) & (oq > 0))) & (((oa > 0) & (ob < 0)) | ((oa < 0) & (ob > 0)))
+    return (crossing
+            | ((op == 0) & _within(ax, ay, bx, by, px, py)) | ((oq == 0) & _within(ax, ay, bx, by, qx, qy))
+            | ((oa == 0) & _within(px, py, qx, qy, ax, ay)) | ((ob == 0) & _within(px, py, qx, qy, bx, by)))
+
+
+def _within(ax, ay, bx, by, cx, cy):
+    """Give True where C lies in the bounding box of the segment AB."""
+    return ((np.minimum(ax, bx) <= cx) & (cx <= np.maximum(ax, bx))
+            & (np.minimum(ay, by) <= cy) & (cy <= np.maximum(ay, by)))
