@@ -41,6 +41,7 @@ TTV_MAX_EVALS = 3000  # state evaluations before giving up (conservatively)
 TTV_STACK = 80       # open intervals
 QUAD_PANEL = 0.5     # s, longest Gauss-Legendre panel
 QUAD_NODES = 8
+TOUCH_EPS = 4 * 2.220446049250313e-16  # a clearance within this times the coordinates' size touches
 
 NUMERIC_RTOL, NUMERIC_ATOL = 1e-10, 1e-12  # solve_ivp for the modes without a closed-form flow
 IVP_MAX_STEP = 0.05  # s: an event shorter than a step can be missed, so steps are kept short
@@ -57,7 +58,9 @@ class WallGeometry:
     where the body is the box ``[back, front] x [right, left]``. A wall that meets the closed box
     (slab clipping of the segment) scores minus its smallest overlap along the separating-axis
     candidates x, y and the wall's normal; any other wall scores its Euclidean distance to the
-    box. The margin is the smallest score, clamped at ``clearance_cap``, minus ``safety`` (m).
+    box. A score within ``TOUCH_EPS`` times the body's radius plus the largest coordinate of pose
+    and wall is rounding and counts as touching (0), as in the kernels. The margin is the
+    smallest score, clamped at ``clearance_cap``, minus ``safety`` (m).
 
     Parameters
     ----------
@@ -74,6 +77,7 @@ class WallGeometry:
         self.back, self.front = corners[0, 0], corners[1, 0]
         self.right, self.left = corners[0, 1], corners[2, 1]
         self.corners = corners
+        self.radius = float(np.hypot(corners[:, 0], corners[:, 1]).max())
         self.walls = np.asarray(walls, dtype=float).reshape(-1, 4)
         self.clearance_cap = float(clearance_cap)
         self.safety = float(safety)
@@ -89,6 +93,8 @@ class WallGeometry:
         qx, qy = c * bx + s * by, -s * bx + c * by
         meets = self._meets(px, py, qx, qy)
         score = np.where(meets, -self._depth(px, py, qx, qy), self._distance(px, py, qx, qy))
+        touch = TOUCH_EPS * (self.radius + np.maximum(np.abs(self.walls).max(axis=1), max(abs(x), abs(y))))
+        score = np.where(np.abs(score) <= touch, 0.0, score)  # rounding: touching, never -0
         return min(self.clearance_cap, float(score.min())) - self.safety
 
     def corners_at(self, x, y, theta):

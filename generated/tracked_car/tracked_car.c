@@ -56,6 +56,9 @@ static const double X_FRONT = 0.5;
 static const double Y_RIGHT = -0.2;
 static const double Y_LEFT = 0.2;
 static const double BODY_RADIUS = 0.5385164807134504;  /* farthest corner from the pose point (m) */
+/* 4 DBL_EPSILON: a clearance within TOUCH_EPS times the size of the coordinates it comes from
+ * is rounding, and counts as touching (0) */
+static const double TOUCH_EPS = 8.8817841970012523e-16;
 
 /* Signed area test: > 0 when C lies left of the line A -> B. */
 static double orient(double ax, double ay, double bx, double by, double cx, double cy)
@@ -163,14 +166,21 @@ static double wall_margin(double px, double py, double qx, double qy)
 }
 
 /* Clearance to one wall w = (x1, y1, x2, y2) of a body posed at (x, y) with heading (c, s), or
- * cap when the wall is farther than cap from every body point. */
+ * cap when the wall is farther than cap from every body point. Touching: a clearance within
+ * TOUCH_EPS (BODY_RADIUS + the largest |coordinate| of pose and wall) of 0 is rounding (of the
+ * coordinates themselves, of the move into the body frame, of the clearance) and is exactly 0,
+ * never -0. */
 static double world_wall_margin(const double *w, double x, double y, double c, double s, double cap)
 {
     const double ax = w[0] - x, ay = w[1] - y, bx = w[2] - x, by = w[3] - y;
+    const double size = fmax(fmax(fabs(x), fabs(y)),
+                             fmax(fmax(fabs(w[0]), fabs(w[1])), fmax(fabs(w[2]), fabs(w[3]))));
+    double m;
     if (point_segment_distance(x, y, w[0], w[1], w[2], w[3]) > BODY_RADIUS + cap) {
         return cap;  /* no body point comes within cap of this wall */
     }
-    return wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
+    m = wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
+    return (fabs(m) <= TOUCH_EPS * (BODY_RADIUS + size)) ? 0.0 : m;
 }
 
 /* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
