@@ -29,6 +29,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.printing.numpy import SciPyPrinter
 
+from hybridgen.geometry import orient, segments_meet
 from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP
 from hybridgen.model.system import TIME
 
@@ -40,6 +41,7 @@ TTV_MAX_EVALS = 3000  # state evaluations before giving up (conservatively)
 TTV_STACK = 80       # open intervals
 QUAD_PANEL = 0.5     # s, longest Gauss-Legendre panel
 QUAD_NODES = 8
+TOUCH_EPS = 4 * 2.220446049250313e-16  # a clearance within this times the coordinates' size touches
 
 NUMERIC_RTOL, NUMERIC_ATOL = 1e-10, 1e-12  # solve_ivp for the modes without a closed-form flow
 IVP_MAX_STEP = 0.05  # s: an event shorter than a step can be missed, so steps are kept short
@@ -56,7 +58,9 @@ class WallGeometry:
     where the body is the box ``[back, front] x [right, left]``. A wall that meets the closed box
     (slab clipping of the segment) scores minus its smallest overlap along the separating-axis
     candidates x, y and the wall's normal; any other wall scores its Euclidean distance to the
-    box. The margin is the smallest score, clamped at ``clearance_cap``, minus ``safety`` (m).
+    box. A score within ``TOUCH_EPS`` times the body's radius plus the largest coordinate of pose
+    and wall is rounding and counts as touching (0), as in the kernels. The margin is the
+    smallest score, clamped at ``clearance_cap``, minus ``safety`` (m).
 
     Parameters
     ----------
@@ -73,6 +77,7 @@ class WallGeometry:
         self.back, self.front = corners[0, 0], corners[1, 0]
         self.right, self.left = corners[0, 1], corners[2, 1]
         self.corners = corners
+        self.radius = float(np.hypot(corners[:, 0], corners[:, 1]).max())
         self.walls = np.asarray(walls, dtype=float).reshape(-1, 4)
         self.clearance_cap = float(clearance_cap)
         self.safety = float(safety)
@@ -88,6 +93,8 @@ class WallGeometry:
         qx, qy = c * bx + s * by, -s * bx + c * by
         meets = self._meets(px, py, qx, qy)
         score = np.where(meets, -self._depth(px, py, qx, qy), self._distance(px, py, qx, qy))
+        touch = TOUCH_EPS * (self.radius + np.maximum(np.abs(self.walls).max(axis=1), max(abs(x), abs(y))))
+        score = np.where(np.abs(score) <= touch, 0.0, score)  # rounding: touching, never -0
         return min(self.clearance_cap, float(score.min())) - self.safety
 
     def corners_at(self, x, y, theta):
@@ -115,10 +122,9 @@ class WallGeometry:
         hx, hy = hull[:, :1], hull[:, 1:]  # m x 1, broadcast against the walls
         jx, jy = np.roll(hx, -1, axis=0), np.roll(hy, -1, axis=0)
         px, py, qx, qy = self.walls.T
-        op, oq = _orient(hx, hy, jx, jy, px, py), _orient(hx, hy, jx, jy, qx, qy)
-        oa, ob = _orient(px, py, qx, qy, hx, hy), _orient(px, py, qx, qy, jx, jy)
-        meets = ((op * oq <= 0.0) & (oa * ob <= 0.0)).any(axis=0)
-        meets |= (op >= 0.0).all(axis=0) | (oq >= 0.0).all(axis=0)  # an end point inside
+        meets = segments_meet(hx, hy, jx, jy, px, py, qx, qy).any(axis=0)
+        meets |= (orient(hx, hy, jx, jy, px, py) >= 0.0).all(axis=0)  # an end point inside
+        meets |= (orient(hx, hy, jx, jy, qx, qy) >= 0.0).all(axis=0)
         d = np.minimum.reduce([_point_segment_distance(hx, hy, px, py, qx, qy),
                                _point_segment_distance(px, py, hx, hy, jx, jy),
                                _point_segment_distance(qx, qy, hx, hy, jx, jy)]).min(axis=0)
@@ -165,11 +171,6 @@ class WallGeometry:
         return np.minimum(np.minimum(to_box(px, py), to_box(qx, qy)), corners)
 
 
-def _orient(ax, ay, bx, by, cx, cy):
-    """Signed area test: > 0 where C lies left of the line A -> B."""
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
 def _point_segment_distance(cx, cy, px, py, qx, qy):
     """Distance from the points C to the segments PQ (arrays broadcast)."""
     ex, ey = qx - px, qy - py
@@ -184,7 +185,7 @@ def _convex_hull(points):
     def chain(points):
         out = []
         for p in points:
-            while len(out) >= 2 and _orient(*out[-2], *out[-1], *p) <= 0.0:
+            while len(out) >= 2 and orient(*out[-2], *out[-1], *p) <= 0.0:
                 out.pop()
             out.append(p)
         return out
