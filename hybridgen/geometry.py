@@ -1,4 +1,4 @@
-"""Plane geometry of walls for the Python side: the orientation test and the closed segment test.
+"""Plane geometry of walls and bodies for the Python side: orientation, segments, distances, poses.
 
 One segment test serves the start-pose check, the maze polygon check, the sensing rays and the
 NumPy twin of the kernels' swept-hull test; it is the Python copy of the emitted C's
@@ -8,7 +8,7 @@ which broadcast against each other.
 
 import numpy as np
 
-__all__ = ["orient", "segments_meet"]
+__all__ = ["orient", "segments_meet", "point_segment_distance", "pose_corners"]
 
 
 def orient(ax, ay, bx, by, cx, cy):
@@ -46,3 +46,19 @@ def _within(ax, ay, bx, by, cx, cy):
     """Give True where C lies in the bounding box of the segment AB."""
     return ((np.minimum(ax, bx) <= cx) & (cx <= np.maximum(ax, bx))
             & (np.minimum(ay, by) <= cy) & (cy <= np.maximum(ay, by)))
+
+
+def point_segment_distance(cx, cy, px, py, qx, qy):
+    """Give the Euclidean distance (m) from the points C to the segments PQ; arrays broadcast."""
+    ex, ey = qx - px, qy - py
+    len2 = ex * ex + ey * ey
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.where(len2 > 0.0, np.clip(((cx - px) * ex + (cy - py) * ey) / len2, 0.0, 1.0), 0.0)
+    return np.hypot(cx - px - a * ex, cy - py - a * ey)
+
+
+def pose_corners(corners, x, y, theta):
+    """Give the world positions (4 x 2, m) of body-frame ``corners`` (4 x 2) at the pose (x, y, theta)."""
+    c, s = np.cos(theta), np.sin(theta)
+    bx, by = np.asarray(corners, dtype=float).T
+    return np.c_[x + c * bx - s * by, y + s * bx + c * by]

@@ -12,7 +12,6 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import math
 import os
 import shlex
 import sys
@@ -23,8 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from hybridgen.errors import ScenarioError
+from hybridgen.inputs.reader import Reader, optional
 from hybridgen.inputs.source import read_source
-from hybridgen.simulate.scenario import Scenario
+from hybridgen.simulate.scenario import Scenario, load_scenario
 
 __all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
@@ -32,9 +32,10 @@ COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_go
            "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "perception_median_ms",
            "search_median_ms", "blocked_stops", "relaxed_decisions", "wall_s"]
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
-_FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
-           "controller.t_run": "t_run", "limits.time": "time_limit", "safety": "safety"}
-_DICTS = {"noise": "noise", "parameters": "parameters", "goal": "goal"}
+# What a sweep may override: these scenario key paths, and NAME under these groups.
+OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
+             "safety")
+OVERRIDE_GROUPS = ("noise", "parameters", "goal")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,85 +67,61 @@ class SweepResult:
 def load_sweep(path: str | os.PathLike[str]) -> Sweep:
     """Read a sweep file: ``scenarios: [...]``, ``grid: {key.path: [values] or {range: [a, b]}}``."""
     src = read_source(path, ScenarioError)
-    data = src.data
+    r = Reader(src)
+    if not isinstance(src.data, dict):
+        r.fail((), "expected a mapping with 'scenarios' and 'grid'")
+    data = r.mapping(src.data, (), ("scenarios", "grid", "variants", "description", "save_runs"))
     base = Path(path).resolve().parent
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping with 'scenarios' and 'grid'")
-    for key in data:
-        if key not in ("scenarios", "grid", "variants", "description", "save_runs"):
-            src.fail((key,), f"unknown key {key!r} (allowed: scenarios, grid, variants, description, save_runs)")
     raw = data.get("scenarios")
     if not isinstance(raw, list) or not raw:
-        src.fail(("scenarios",), "expected a non-empty list of scenario files")
+        r.fail(("scenarios",), "expected a non-empty list of scenario files")
     scenarios = []
     for i, item in enumerate(raw):
         if not isinstance(item, str) or not (base / item).is_file():
-            src.fail(("scenarios", i), f"no such scenario file: {item!r}")
+            r.fail(("scenarios", i), f"no such scenario file: {item!r}")
         scenarios.append(str((base / item).resolve()))
+
     def check_key(keys, key):
-        if key not in _FIELDS and key.split(".")[0] not in _DICTS:
-            allowed = ", ".join(sorted(_FIELDS) + [f"{d}.NAME" for d in _DICTS])
-            src.fail(keys, f"unknown override {key!r} (allowed: {allowed})")
+        if key not in OVERRIDES and key.split(".")[0] not in OVERRIDE_GROUPS:
+            allowed = ", ".join(sorted(OVERRIDES) + [f"{g}.NAME" for g in OVERRIDE_GROUPS])
+            r.fail(keys, f"unknown override {key!r} (allowed: {allowed})")
 
     variants = {}
     raw_variants = data.get("variants") or {}
     if not isinstance(raw_variants, dict):
-        src.fail(("variants",), "expected a mapping: variant name -> {key.path: value}")
+        r.fail(("variants",), "expected a mapping: variant name -> {key.path: value}")
     for vname, overrides in raw_variants.items():
         if not isinstance(overrides, dict) or not overrides:
-            src.fail(("variants", vname), "expected a mapping of overrides")
+            r.fail(("variants", vname), "expected a mapping of overrides")
         for key, value in overrides.items():
             check_key(("variants", vname, key), key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                src.fail(("variants", vname, key), "expected a finite number")
+            r.number(value, ("variants", vname, key), what="a finite number")
         variants[vname] = dict(overrides)
     grid = {}
-    for key, values in (data.get("grid") or {}).items():
+    for key, values in r.mapping(optional(data, "grid", {}), ("grid",)).items():
         check_key(("grid", key), key)
         if isinstance(values, dict) and set(values) == {"range"}:
             lo_hi = values["range"]
             if (not isinstance(lo_hi, list) or len(lo_hi) != 2
                     or not all(isinstance(v, int) and not isinstance(v, bool) for v in lo_hi)):
-                src.fail(("grid", key, "range"), "expected [first, stop] integers")
+                r.fail(("grid", key, "range"), "expected [first, stop] integers")
             values = list(range(lo_hi[0], lo_hi[1]))
         if not isinstance(values, list) or not values:
-            src.fail(("grid", key), "expected a non-empty list of values or {range: [a, b]}")
+            r.fail(("grid", key), "expected a non-empty list of values or {range: [a, b]}")
         for j, v in enumerate(values):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                src.fail(("grid", key, j), "expected a finite number")
+            r.number(v, ("grid", key, j), what="a finite number")
         grid[key] = values
     return Sweep(str(path), tuple(scenarios), grid, bool(data.get("save_runs", False)), variants)
 
 
 def apply_overrides(scenario: Scenario, overrides: dict) -> Scenario:
-    """Give a copy of ``scenario`` with key-path overrides applied.
+    """Give ``scenario`` read again from its file with key-path ``overrides`` in place.
 
-    ``goal.NAME`` moves the goal and the parameters that follow it (``from_goal``); overriding such
-    a parameter itself is a :class:`ScenarioError`, as in a scenario file.
+    The overridden file is validated as the file is (a ``t_min`` above ``t_max`` is refused, a
+    ``goal.x`` moves the parameters that follow the goal, a parameter that follows the goal cannot
+    be set apart from it); a failure is a :class:`ScenarioError` that names the override.
     """
-    changes, dicts = {}, {}
-    for key, value in overrides.items():
-        if key in _FIELDS:
-            changes[_FIELDS[key]] = float(value)
-        else:
-            group, name = key.split(".", 1)
-            dicts.setdefault(_DICTS[group], {})[name] = value
-    follows = {p.name: p.from_goal for p in scenario.model.parameters if p.from_goal in scenario.goal}
-    for name in dicts.get("parameters", {}):
-        if name in follows:
-            raise ScenarioError(f"override parameters.{name}: model {scenario.model.name} takes it from "
-                                f"goal.{follows[name]}; override goal.{follows[name]} instead",
-                                file=scenario.path)
-    for name in dicts.get("goal", {}):
-        if name not in scenario.goal:
-            raise ScenarioError(f"override goal.{name}: the scenario's goal has no {name!r} "
-                                f"(it has: {', '.join(scenario.goal)})", file=scenario.path)
-    for field_name, extra in dicts.items():
-        changes[field_name] = {**getattr(scenario, field_name), **extra}
-    if "goal" in changes:
-        changes["parameters"] = {**changes.get("parameters", scenario.parameters),
-                                 **{p: changes["goal"][s] for p, s in follows.items()}}
-    return dataclasses.replace(scenario, **changes)
+    return load_scenario(scenario.path, overrides)
 
 
 def run_id(scenario_path, overrides):
@@ -157,11 +134,10 @@ def _run_one(task):
     """Run one (scenario, overrides) and give its results row (runs in a worker)."""
     from hybridgen.kernels.compiled import compile_model
     from hybridgen.simulate.run import run_scenario
-    from hybridgen.simulate.scenario import load_scenario
 
     scenario_path, overrides, out_dir, variant, command = task
     start = time.perf_counter()
-    scenario = apply_overrides(load_scenario(scenario_path), overrides)
+    scenario = load_scenario(scenario_path, overrides)
     kernels = compile_model(scenario.model)
     record = run_scenario(scenario, kernels, out_dir=out_dir, command=command)
     summary = record.summary()
@@ -233,7 +209,6 @@ def run_sweep(sweep: Sweep, out_dir: str | os.PathLike[str], workers: int = 2, s
     -------
     SweepResult
     """
-    from hybridgen.simulate.scenario import load_scenario
 
     for path in sweep.scenarios:  # a bad scenario or maze fails here, before anything is written
         load_scenario(path)

@@ -29,7 +29,7 @@ def test_a_run_that_fails_to_start_makes_the_sweep_exit_1_and_is_retried(tmp_pat
     path = _sweep_file(tmp_path, "{parameters.goal_x: [5], limits.time: [1]}")
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert "failed to start" in err and "takes it from goal.x" in err and "Traceback" not in err
+    assert "failed to start" in err and "takes goal_x from goal.x" in err and "Traceback" not in err
     (failure,) = _csv(tmp_path / "out" / "failures.csv")
     assert failure["failure"] == "failed to start" and "goal.x" in failure["error"]
     assert _csv(tmp_path / "out" / "results.csv") == []  # not finished: the next call tries it again
@@ -66,5 +66,12 @@ def test_a_goal_override_moves_the_parameters_that_follow_it():
     moved = apply_overrides(scenario, {"goal.x": 5, "goal.y": 2.5})
     assert moved.goal == {"x": 5, "y": 2.5}
     assert moved.parameters == {"goal_x": 5, "goal_y": 2.5}
-    with pytest.raises(ScenarioError, match="goal has no 'theta'"):
-        apply_overrides(scenario, {"goal.theta": 1})
+    with pytest.raises(ScenarioError, match="'z' is not a state of model tracked_car"):
+        apply_overrides(scenario, {"goal.z": 1})
+
+
+def test_an_override_is_validated_like_the_file_it_overrides(tmp_path, capsys, hybridgen_cache):
+    path = _sweep_file(tmp_path, "{controller.t_min: [0.5], limits.time: [1]}")  # the file's t_max: 0.4 s
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "t_min (0.5 s) must not exceed t_max (0.4 s) (the value 0.5 is an override)" in err

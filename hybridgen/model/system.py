@@ -15,6 +15,7 @@ import sympy as sp
 
 from hybridgen.errors import ModelError
 from hybridgen.inputs.expr import COST_FUNCTIONS, ExprSyntaxError, parse_expr, parse_inequality
+from hybridgen.inputs.reader import Reader, kind, optional
 from hybridgen.inputs.source import format_keys, read_source
 from hybridgen.resources import template_macros
 
@@ -190,6 +191,20 @@ class Model:
         own = [Transition(name, name)]
         return own + [tr for tr in self.transitions if tr.source == name and tr.target != name]
 
+    def rhs(self, mode: "str | Mode") -> tuple:
+        """Give the mode's right-hand side ``f(x, cf(x))``: the plant with its control values put in
+        (SymPy expressions of the states and parameters, in state order)."""
+        inputs = self._controls(mode)
+        return tuple(sp.sympify(f).xreplace(inputs) for f in self.plant)
+
+    def running_cost(self, mode: "str | Mode"):
+        """Give the running cost ``g(x, cf(x))`` of the mode (a SymPy expression)."""
+        return sp.sympify(self.cost).xreplace(self._controls(mode))
+
+    def _controls(self, mode):
+        m = self.mode(mode) if isinstance(mode, str) else mode
+        return {sym: sp.sympify(m.inputs[sym.name]) for sym in self.inputs}
+
     def parameter_values(self, overrides: dict | None = None) -> list[float]:
         """Give the parameter vector: defaults, replaced by ``overrides`` (a name -> value dict)."""
         overrides = overrides or {}
@@ -203,36 +218,8 @@ class Model:
 # ---------------------------------------------------------------------------------------------
 # loading
 
-class _Reader:
-    """Validation helpers bound to one source file."""
-
-    def __init__(self, src):
-        self.src = src
-
-    def fail(self, keys, message):
-        self.src.fail(keys, message)
-
-    def mapping(self, value, keys, allowed=None, required=()):
-        if not isinstance(value, dict):
-            self.fail(keys, f"expected a mapping, got {_kind(value)}")
-        for key in required:
-            if key not in value:
-                self.fail(keys, f"missing required key {key!r}")
-        if allowed is not None:
-            for key in value:
-                if key not in allowed:
-                    self.fail(keys + (key,), f"unknown key {key!r} (allowed: {', '.join(allowed)})")
-        return value
-
-    def number(self, value, keys, positive=False, nonnegative=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(keys, f"expected a number, got {_kind(value)}")
-        value = float(value)
-        if positive and not value > 0:
-            self.fail(keys, f"expected a positive number, got {value:g}")
-        if nonnegative and value < 0:
-            self.fail(keys, f"expected a number >= 0, got {value:g}")
-        return value
+class _Reader(Reader):
+    """The shared reader, with what only a model file has: durations, identifiers, expressions."""
 
     def seconds(self, value, keys):
         value = self.number(value, keys, positive=True)
@@ -242,7 +229,7 @@ class _Reader:
 
     def text(self, value, keys):
         if not isinstance(value, str):
-            self.fail(keys, f"expected a string, got {_kind(value)}")
+            self.fail(keys, f"expected a string, got {kind(value)}")
         return value
 
     def ident(self, value, keys, what):
@@ -263,22 +250,11 @@ class _Reader:
 
     def inequality(self, value, keys, names):
         if not isinstance(value, str):
-            self.fail(keys, f"expected an inequality such as 'u <= 3', got {_kind(value)}")
+            self.fail(keys, f"expected an inequality such as 'u <= 3', got {kind(value)}")
         try:
             return parse_inequality(value, names)
         except ExprSyntaxError as exc:
             self.fail(keys, str(exc))
-
-
-def _opt(raw, key, default):
-    """Give ``raw[key]``, or ``default`` where the key is missing or left empty (YAML null)."""
-    value = raw.get(key)
-    return default if value is None else value
-
-
-def _kind(value):
-    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean", int: "a number",
-            float: "a number", type(None): "nothing"}.get(type(value), type(value).__name__)
 
 
 TOP_KEYS = ("name", "description", "states", "inputs", "parameters", "plant", "body", "clock",
@@ -304,8 +280,8 @@ def load_model(path: str | PathLike[str]) -> Model:
     description = r.text(top.get("description", ""), ("description",))
 
     states = _named_entries(r, top["states"], ("states",), "state")
-    inputs = _named_entries(r, _opt(top, "inputs", {}), ("inputs",), "input")
-    params_raw = _named_entries(r, _opt(top, "parameters", {}), ("parameters",), "parameter",
+    inputs = _named_entries(r, optional(top, "inputs", {}), ("inputs",), "input")
+    params_raw = _named_entries(r, optional(top, "parameters", {}), ("parameters",), "parameter",
                                 with_default=True)
     taken = {}
     for group, entries in (("states", states), ("inputs", inputs), ("parameters", params_raw)):
@@ -341,12 +317,12 @@ def load_model(path: str | PathLike[str]) -> Model:
 
     body = _body(r, top.get("body"), state_names)
     t_min, t_max = _clock(r, top.get("clock", {}))
-    numeric = r.mapping(_opt(top, "numeric", {}), ("numeric",), ("max_step",))
+    numeric = r.mapping(optional(top, "numeric", {}), ("numeric",), ("max_step",))
     max_step = r.number(numeric.get("max_step", 1e-3), ("numeric", "max_step"), positive=True)
 
-    shared_raw = _opt(top, "invariants", [])
+    shared_raw = optional(top, "invariants", [])
     if not isinstance(shared_raw, list):
-        r.fail(("invariants",), f"expected a list of invariants, got {_kind(shared_raw)}")
+        r.fail(("invariants",), f"expected a list of invariants, got {kind(shared_raw)}")
     shared = [(item, ("invariants", i), {}) for i, item in enumerate(shared_raw)]
 
     modes_raw = top["modes"]
@@ -360,10 +336,10 @@ def load_model(path: str | PathLike[str]) -> Model:
             specs.extend(_family(r, item, keys))
         else:
             r.mapping(item, keys, ("name", "inputs", "invariants"), required=("name",))
-            inv = _opt(item, "invariants", [])
+            inv = optional(item, "invariants", [])
             if not isinstance(inv, list):
-                r.fail(keys + ("invariants",), f"expected a list, got {_kind(inv)}")
-            ins = r.mapping(_opt(item, "inputs", {}), keys + ("inputs",))
+                r.fail(keys + ("invariants",), f"expected a list, got {kind(inv)}")
+            ins = r.mapping(optional(item, "inputs", {}), keys + ("inputs",))
             specs.append((item["name"], {k: (v, keys + ("inputs", k)) for k, v in ins.items()},
                           [(x, keys + ("invariants", j), {}) for j, x in enumerate(inv)], keys))
     if len(specs) > MAX_MODES:
@@ -394,7 +370,7 @@ def load_model(path: str | PathLike[str]) -> Model:
                             if len(kk) > 2 and kk[-3] == "values")
         modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys), value_lines))
 
-    transitions = _transitions(r, _opt(top, "transitions", []), mode_names, in_state_param,
+    transitions = _transitions(r, optional(top, "transitions", []), mode_names, in_state_param,
                                state_names)
     # Forced transitions belong to δ even if the modeller did not list them.
     listed = {(tr.source, tr.target) for tr in transitions}
@@ -427,7 +403,7 @@ def _named_entries(r, raw, keys, what, with_default=False):
             if isinstance(spec, dict):
                 r.mapping(spec, keys + (n,), ("default", "unit", "description", "from_goal"),
                           required=("default",))
-                unit = r.text(_opt(spec, "unit", ""), keys + (n, "unit"))
+                unit = r.text(optional(spec, "unit", ""), keys + (n, "unit"))
                 from_goal = spec.get("from_goal")
                 if from_goal is not None:
                     r.text(from_goal, keys + (n, "from_goal"))
@@ -437,7 +413,7 @@ def _named_entries(r, raw, keys, what, with_default=False):
         else:
             spec = {} if spec is None else spec
             r.mapping(spec, keys + (n,), ("unit", "description"))
-            out[n] = (r.text(_opt(spec, "unit", ""), keys + (n, "unit")), None)
+            out[n] = (r.text(optional(spec, "unit", ""), keys + (n, "unit")), None)
     if not out and what == "state":
         r.fail(keys, "a model needs at least one state")
     return out
@@ -503,9 +479,9 @@ def _family(r, item, keys):
             invs = []
             if isinstance(spec, dict):
                 r.mapping(spec, lk, ("value", "invariants"), required=("value",))
-                raw_inv = _opt(spec, "invariants", [])
+                raw_inv = optional(spec, "invariants", [])
                 if not isinstance(raw_inv, list):
-                    r.fail(lk + ("invariants",), f"expected a list, got {_kind(raw_inv)}")
+                    r.fail(lk + ("invariants",), f"expected a list, got {kind(raw_inv)}")
                 invs = [(x, lk + ("invariants", j)) for j, x in enumerate(raw_inv)]
                 spec = spec["value"]
             axis.append((label, spec, lk, invs))
@@ -518,10 +494,10 @@ def _family(r, item, keys):
         if len(labelled) > 1 and inp not in placeholders:
             r.fail(keys + ("family",), f"the name template {template!r} has no placeholder {{{inp}}}: "
                                        f"the {len(labelled)} values of {inp!r} would give modes of one name")
-    fixed = r.mapping(_opt(item, "inputs", {}), keys + ("inputs",))
-    common = _opt(item, "invariants", [])
+    fixed = r.mapping(optional(item, "inputs", {}), keys + ("inputs",))
+    common = optional(item, "invariants", [])
     if not isinstance(common, list):
-        r.fail(keys + ("invariants",), f"expected a list, got {_kind(common)}")
+        r.fail(keys + ("invariants",), f"expected a list, got {kind(common)}")
     specs = []
     for combo in itertools.product(*[axis for _, axis in axes]):
         subst = {inp: label for (inp, _), (label, *_rest) in zip(axes, combo)}
@@ -588,7 +564,7 @@ def _patterns(r, raw, keys, mode_names):
     for j, pat in enumerate(items):
         kk = keys + (j,) if isinstance(raw, list) else keys
         if not isinstance(pat, str):
-            r.fail(kk, f"expected a mode name or pattern, got {_kind(pat)}")
+            r.fail(kk, f"expected a mode name or pattern, got {kind(pat)}")
         hits = [m for m in mode_names if fnmatch.fnmatchcase(m, pat)]
         if not hits:
             r.fail(kk, f"{pat!r} matches no mode (modes: {', '.join(mode_names)})")
@@ -598,7 +574,7 @@ def _patterns(r, raw, keys, mode_names):
 
 def _transitions(r, raw, mode_names, names, state_names):
     if not isinstance(raw, list):
-        r.fail(("transitions",), f"expected a list of transitions, got {_kind(raw)}")
+        r.fail(("transitions",), f"expected a list of transitions, got {kind(raw)}")
     out, seen = [], set()
     for i, item in enumerate(raw):
         keys = ("transitions", i)
@@ -610,7 +586,7 @@ def _transitions(r, raw, mode_names, names, state_names):
             guard = r.inequality(item["guard"], keys + ("guard",), names)
             guard_text = " ".join(item["guard"].split())
         reset = {}
-        for k, v in r.mapping(_opt(item, "reset", {}), keys + ("reset",)).items():
+        for k, v in r.mapping(optional(item, "reset", {}), keys + ("reset",)).items():
             if k not in state_names:
                 r.fail(keys + ("reset", k), f"{k!r} is not a declared state")
             reset[k] = r.expr(v, keys + ("reset", k), names)

@@ -29,7 +29,7 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.printing.numpy import SciPyPrinter
 
-from hybridgen.geometry import orient, segments_meet
+from hybridgen.geometry import orient, point_segment_distance, pose_corners, segments_meet
 from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP
 from hybridgen.model.system import TIME
 
@@ -99,9 +99,7 @@ class WallGeometry:
 
     def corners_at(self, x, y, theta):
         """The body's four corners in the world at pose ``(x, y, theta)`` (4 x 2)."""
-        c, s = math.cos(theta), math.sin(theta)
-        bx, by = self.corners[:, 0], self.corners[:, 1]
-        return np.c_[x + c * bx - s * by, y + s * bx + c * by]
+        return pose_corners(self.corners, x, y, theta)
 
     def sweep_is_clear(self, pose_a, pose_b, stray):
         """Does the body clear every wall by ``safety`` while it moves from ``pose_a`` to ``pose_b``?
@@ -125,9 +123,9 @@ class WallGeometry:
         meets = segments_meet(hx, hy, jx, jy, px, py, qx, qy).any(axis=0)
         meets |= (orient(hx, hy, jx, jy, px, py) >= 0.0).all(axis=0)  # an end point inside
         meets |= (orient(hx, hy, jx, jy, qx, qy) >= 0.0).all(axis=0)
-        d = np.minimum.reduce([_point_segment_distance(hx, hy, px, py, qx, qy),
-                               _point_segment_distance(px, py, hx, hy, jx, jy),
-                               _point_segment_distance(qx, qy, hx, hy, jx, jy)]).min(axis=0)
+        d = np.minimum.reduce([point_segment_distance(hx, hy, px, py, qx, qy),
+                               point_segment_distance(px, py, hx, hy, jx, jy),
+                               point_segment_distance(qx, qy, hx, hy, jx, jy)]).min(axis=0)
         return np.where(meets, 0.0, d)
 
     def _meets(self, px, py, qx, qy):
@@ -161,23 +159,9 @@ class WallGeometry:
             dy = np.maximum(np.maximum(self.right - y, y - self.left), 0.0)
             return np.hypot(dx, dy)
 
-        ex, ey = qx - px, qy - py
-        len2 = ex * ex + ey * ey
         cx, cy = self.corners[:, :1], self.corners[:, 1:]  # 4 x 1, broadcast against the walls
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a = np.clip(((cx - px) * ex + (cy - py) * ey) / len2, 0.0, 1.0)
-        a = np.where(len2 > 0.0, a, 0.0)
-        corners = np.hypot(cx - px - a * ex, cy - py - a * ey).min(axis=0)
+        corners = point_segment_distance(cx, cy, px, py, qx, qy).min(axis=0)
         return np.minimum(np.minimum(to_box(px, py), to_box(qx, qy)), corners)
-
-
-def _point_segment_distance(cx, cy, px, py, qx, qy):
-    """Distance from the points C to the segments PQ (arrays broadcast)."""
-    ex, ey = qx - px, qy - py
-    len2 = ex * ex + ey * ey
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(len2 > 0.0, np.clip(((cx - px) * ex + (cy - py) * ey) / len2, 0.0, 1.0), 0.0)
-    return np.hypot(cx - px - a * ex, cy - py - a * ey)
 
 
 def _convex_hull(points):
@@ -540,10 +524,7 @@ class IvpPredictor(_Predictor):
         self.method, self.rtol, self.atol = method, rtol, atol
         self._rhs = {}
         for mode in model.modes:
-            inputs = {sym: sp.sympify(mode.inputs[sym.name]) for sym in model.inputs}
-            rhs = [sp.sympify(f).xreplace(inputs) for f in model.plant]
-            cost = sp.sympify(model.cost).xreplace(inputs)
-            self._rhs[mode.name] = self._augmented_rhs(rhs, cost)
+            self._rhs[mode.name] = self._augmented_rhs(list(model.rhs(mode)), model.running_cost(mode))
         self._last = None  # (mode, x0 bytes, dense solution, end time) of the last time_to_violation
 
     def _solve(self, name, x0, t_end, events=None):

@@ -4,13 +4,13 @@ Figures are drawn on :class:`matplotlib.figure.Figure` objects, never through py
 importing hybridgen leaves the user's backend (``MPLBACKEND``, a notebook's inline figures) alone.
 """
 
-import math
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
+from hybridgen.geometry import pose_corners
 from hybridgen.simulate.record import RunRecord
 
 __all__ = ["plot_run", "as_record", "body_corners", "draw_walls", "maze_figure", "maze_spans"]
@@ -24,9 +24,7 @@ def as_record(run):
 def body_corners(model, state):
     """Give the body's corners (4 x 2, m) at ``state``."""
     index = {s.name: i for i, s in enumerate(model.states)}
-    x, y, th = (state[index[n]] for n in model.body.pose)
-    c, s = math.cos(th), math.sin(th)
-    return np.array([(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in model.body.corners])
+    return pose_corners(model.body.corners, *(state[index[n]] for n in model.body.pose))
 
 
 def draw_walls(ax, walls, seen=None, unseen_label="wall never seen"):

@@ -46,10 +46,8 @@ class Plant:
     def _rhs_of(self, mode):
         if mode not in self._rhs:
             model = self.model
-            m = model.mode(mode)
-            subs = {sym: m.inputs[sym.name] for sym in model.inputs}
-            subs.update({p.symbol: self._params.get(p.name, p.default) for p in model.parameters})
-            exprs = [sp.sympify(f).xreplace(subs) for f in model.plant]
+            values = {p.symbol: self._params.get(p.name, p.default) for p in model.parameters}
+            exprs = [f.xreplace(values) for f in model.rhs(mode)]
             self._rhs[mode] = sp.lambdify([model.state_symbols], exprs, modules="math")
         return self._rhs[mode]
 

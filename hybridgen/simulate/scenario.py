@@ -1,7 +1,6 @@
 """Scenario files: the model, the maze, where the car starts, where it must go, and the controller."""
 
 import importlib.util
-import math
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
@@ -9,11 +8,12 @@ from pathlib import Path
 import numpy as np
 
 from hybridgen.errors import ScenarioError
-from hybridgen.geometry import orient, segments_meet
+from hybridgen.geometry import orient, pose_corners, segments_meet
+from hybridgen.inputs.reader import Reader, optional
 from hybridgen.inputs.source import read_source
 from hybridgen.model.system import MAX_SECONDS, load_model
 from hybridgen.world.loaders import DEFAULT_CELL_SIZE, load_maze_file
-from hybridgen.world.maze import Maze, finite
+from hybridgen.world.maze import Maze
 
 __all__ = ["Scenario", "load_scenario", "load_hook"]
 
@@ -47,51 +47,50 @@ _TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", 
         "description", "safety", "noise", "sensing", "explore")
 
 
-def load_scenario(path: str | PathLike[str]) -> Scenario:
-    """Read and validate a scenario file (paths inside are relative to it)."""
-    src = read_source(path, ScenarioError)
-    data = src.data
-    base = Path(path).resolve().parent
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping")
-    for key in data:
-        if key not in _TOP:
-            src.fail((key,), f"unknown key {key!r} (allowed: {', '.join(_TOP)})")
-    for key in ("model", "start", "goal"):
-        if key not in data:
-            src.fail((), f"missing required key {key!r}")
-    if data.get("description") is not None and not isinstance(data["description"], str):
-        src.fail(("description",), "expected a string")
+def load_scenario(path: str | PathLike[str], overrides: dict | None = None) -> Scenario:
+    """Read and validate a scenario file (paths inside are relative to it).
 
-    def optional(key, default):  # a missing key and an empty one (YAML null) both mean the default
-        return default if data.get(key) is None else data[key]
+    ``overrides`` maps key paths (``controller.t_min``, ``goal.x``, ``safety``...) to values that
+    replace the file's before it is validated, so a sweep's runs are checked as the file is; an
+    error at an overridden key says so.
+    """
+    src = read_source(path, ScenarioError)
+    overrides = dict(overrides or {})
+    if isinstance(src.data, dict):
+        for key, value in overrides.items():
+            *groups, name = key.split(".")
+            target = src.data
+            for group in groups:
+                target = target.setdefault(group, {}) if isinstance(target.get(group, {}), dict) else {}
+            target[name] = value
+    try:
+        return _scenario(src, Path(path))
+    except ScenarioError as exc:
+        if exc.key in overrides:
+            exc.message += f" (the value {overrides[exc.key]!r} is an override)"
+        raise
+
+
+def _scenario(src, path):
+    r = _NumberReader(src)
+    data = r.mapping(src.data, (), _TOP, required=("model", "start", "goal"))
+    base = path.resolve().parent
+    if data.get("description") is not None:
+        r.text(data["description"], ("description",))
 
     def ref(key):
         value = data[key]
         if not isinstance(value, str):
-            src.fail((key,), "expected a path relative to the scenario file")
+            r.fail((key,), "expected a path relative to the scenario file")
         target = base / value
         if not target.is_file():
-            src.fail((key,), f"no such file: {value}")
+            r.fail((key,), f"no such file: {value}")
         return target
 
     model = load_model(ref("model"))
     maze, maze_start, maze_goals = _maze(src, data.get("maze"), base)
     states = [s.name for s in model.states]
-
-    def number(value, keys, positive=False, nonnegative=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not finite(value):
-            src.fail(keys, "expected a finite number")
-        if positive and not value > 0:
-            src.fail(keys, "expected a positive number")
-        if nonnegative and value < 0:
-            src.fail(keys, "expected a number >= 0")
-        return float(value)
-
-    def mapping(value, keys):
-        if not isinstance(value, dict):
-            src.fail(keys, "expected a mapping")
-        return value
+    number, mapping = r.number, r.mapping
 
     start_raw = dict(mapping(data["start"], ("start",)))
     if start_raw.pop("from_maze", False):
@@ -132,7 +131,7 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
 
     params = {}
     known = {p.name for p in model.parameters}
-    for key, value in mapping(optional("parameters", {}), ("parameters",)).items():
+    for key, value in mapping(optional(data, "parameters", {}), ("parameters",)).items():
         if key not in known:
             src.fail(("parameters", key), f"{key!r} is not a parameter of model {model.name}")
         params[key] = number(value, ("parameters", key))
@@ -145,10 +144,7 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
                      f"model {model.name} takes {p.name} from goal.{p.from_goal}, so state it there only")
         params[p.name] = goal[p.from_goal]
 
-    ctl = mapping(optional("controller", {}), ("controller",))
-    for key in ctl:
-        if key not in ("horizon", "t_min", "t_max", "t_run"):
-            src.fail(("controller", key), f"unknown key {key!r} (allowed: horizon, t_min, t_max, t_run)")
+    ctl = mapping(optional(data, "controller", {}), ("controller",), ("horizon", "t_min", "t_max", "t_run"))
     horizon = number(ctl.get("horizon", 1.0), ("controller", "horizon"), positive=True)
     t_min = number(ctl.get("t_min", model.t_min), ("controller", "t_min"), positive=True)
     t_max = number(ctl.get("t_max", model.t_max), ("controller", "t_max"), positive=True)
@@ -163,24 +159,16 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
     if horizon / t_min > 60:
         src.fail(("controller", "horizon"), "horizon / t_min must be at most 60 (trace length limit)")
 
-    limits = mapping(optional("limits", {}), ("limits",))
-    for key in limits:
-        if key != "time":
-            src.fail(("limits", key), f"unknown key {key!r} (allowed: time)")
+    limits = mapping(optional(data, "limits", {}), ("limits",), ("time",))
     time_limit = number(limits.get("time", 60.0), ("limits", "time"), positive=True)
     if time_limit > MAX_SECONDS:
         src.fail(("limits", "time"), f"expected at most {MAX_SECONDS:g} s, got {time_limit:g}")
     safety = number(data.get("safety", 0.0), ("safety",), nonnegative=True)
 
     schedule = []
-    raw_schedule = optional("schedule", [])
-    if not isinstance(raw_schedule, list):
-        src.fail(("schedule",), "expected a list of {t: seconds, parameters: {...}}")
+    raw_schedule = r.items(optional(data, "schedule", []), ("schedule",), "{t: seconds, parameters: {...}}")
     for i, item in enumerate(raw_schedule):
-        item = mapping(item, ("schedule", i))
-        for key in item:
-            if key not in ("t", "parameters"):
-                src.fail(("schedule", i, key), f"unknown key {key!r} (allowed: t, parameters)")
+        item = mapping(item, ("schedule", i), ("t", "parameters"))
         t = number(item.get("t"), ("schedule", i, "t"), nonnegative=True)
         values = {}
         for key, value in mapping(item.get("parameters", {}), ("schedule", i, "parameters")).items():
@@ -198,26 +186,19 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
             src.fail(("hook",), f"no such file: {file_part}")
 
     noise = {}
-    for key, value in mapping(optional("noise", {}), ("noise",)).items():
-        if key not in ("heading", "position", "speed", "delay", "seed"):
-            src.fail(("noise", key), f"unknown key {key!r} (allowed: heading, position, speed, delay, seed)")
+    noise_keys = ("heading", "position", "speed", "delay", "seed")
+    for key, value in mapping(optional(data, "noise", {}), ("noise",), noise_keys).items():
         noise[key] = number(value, ("noise", key), nonnegative=True)
-        if key == "seed" and (not isinstance(value, int) or isinstance(value, bool)):
-            src.fail(("noise", key), "expected a whole number >= 0")
+        if key == "seed":
+            r.whole(value, ("noise", key))
 
     sensing = None
     if data.get("sensing") is not None:
-        raw = mapping(data["sensing"], ("sensing",))
-        for key in raw:
-            if key != "range":
-                src.fail(("sensing", key), f"unknown key {key!r} (allowed: range)")
+        raw = mapping(data["sensing"], ("sensing",), ("range",))
         sensing = number(raw.get("range", 2.5), ("sensing", "range"), positive=True)
     explore = None
     if data.get("explore") is not None:
-        raw = mapping(data["explore"], ("explore",))
-        for key in raw:
-            if key not in ("resolution", "clearance"):
-                src.fail(("explore", key), f"unknown key {key!r} (allowed: resolution, clearance)")
+        raw = mapping(data["explore"], ("explore",), ("resolution", "clearance"))
         if maze is None or model.body is None:
             src.fail(("explore",), "exploring needs a maze and a model with a body")
         if "cost_to_go" not in str(model.cost):
@@ -229,6 +210,13 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
                   t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after, sensing, explore)
     _check_geometry(src, sc)
     return sc
+
+
+class _NumberReader(Reader):
+    """The shared reader; a scenario's numbers must be finite, as its messages say."""
+
+    def number(self, value, keys, positive=False, nonnegative=False, at_most=None, what="a finite number"):
+        return super().number(value, keys, positive, nonnegative, at_most, what)
 
 
 def _maze(src, raw, base):
@@ -264,9 +252,7 @@ def _check_geometry(src, sc):
                 src.fail(("goal", name), f"goal {name} = {sc.goal[name]:g} lies outside the maze bounds")
             if not lo <= sc.start[name] <= hi:
                 src.fail(("start", name), f"start {name} = {sc.start[name]:g} lies outside the maze bounds")
-    x, y, th = (sc.start[n] for n in body.pose)
-    c, s = math.cos(th), math.sin(th)
-    corners = [(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in body.corners]
+    corners = [tuple(c) for c in pose_corners(body.corners, *(sc.start[n] for n in body.pose))]
     if _polygon_hits_walls(corners, maze.walls):
         src.fail(("start",), "the start pose puts the body across a wall")
 

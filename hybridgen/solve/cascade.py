@@ -86,11 +86,10 @@ def solve_model(model):
 
 
 def _solve_mode(model, mode):
-    inputs = {sym: mode.inputs[sym.name] for sym in model.inputs}
-    rhs = tuple(sp.sympify(f).xreplace(inputs) for f in model.plant)
+    rhs = model.rhs(mode)
     states = model.state_symbols
     flow = _cascade(rhs, states)
-    g = sp.sympify(model.cost).xreplace(inputs)
+    g = model.running_cost(mode)
     margins, rates = [], []
     for inv in mode.invariants:
         if inv.is_collision:

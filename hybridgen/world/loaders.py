@@ -29,8 +29,9 @@ import numpy as np
 
 from hybridgen.errors import ScenarioError
 from hybridgen.geometry import segments_meet
+from hybridgen.inputs.reader import Reader
 from hybridgen.inputs.source import MAX_FILE_BYTES, read_source
-from hybridgen.world.maze import Maze, load_maze, wall_array
+from hybridgen.world.maze import Maze, finite, load_maze, read_bounds, wall_array
 
 __all__ = ["DEFAULT_CELL_SIZE", "KINDS", "MicromouseMaze", "load_maze_file", "load_micromouse",
            "load_shapes", "parse_micromouse", "read_micromouse"]
@@ -292,12 +293,10 @@ def load_shapes(path, kind=None):
 
 
 def _shapes_from_source(src, kind):
-    data = src.data
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping with 'rectangles' or 'polygons'")
-    for key in data:
-        if key not in _SHAPE_KEYS:
-            src.fail((key,), f"unknown key {key!r} (allowed: {', '.join(_SHAPE_KEYS)})")
+    r = Reader(src)
+    if not isinstance(src.data, dict):
+        r.fail((), "expected a mapping with 'rectangles' or 'polygons'")
+    data = r.mapping(src.data, (), _SHAPE_KEYS)
     if kind is not None and kind not in data:
         src.fail((), f"missing required key {kind!r}")
     if not any(k in data for k in ("walls", "rectangles", "polygons")):
@@ -312,32 +311,17 @@ def _shapes_from_source(src, kind):
     walls = _dedup(np.vstack(parts) if parts else np.zeros((0, 4)))
     if len(walls) == 0:
         src.fail((), "a maze needs at least one wall, box or polygon")
-    bounds = _bounds(src, data.get("bounds"))
+    bounds = read_bounds(src, data.get("bounds"))
     return Maze(src.path, walls, bounds, str(data.get("description", "")))
 
 
-def _number(v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an integer too large for a float
-        return False
+def _finite_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and finite(v)
 
 
 def _show(value):
     text = repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _bounds(src, bounds):
-    if bounds is None:
-        return None
-    if not isinstance(bounds, list) or len(bounds) != 4 or not all(_number(v) for v in bounds):
-        src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] of four finite numbers (m)")
-    if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
-        src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
-    return tuple(float(v) for v in bounds)
 
 
 def _rectangle_walls(src, raw):
@@ -349,7 +333,7 @@ def _rectangle_walls(src, raw):
         if not isinstance(box, list) or len(box) != 4:
             src.fail(keys, "expected a box [xmin, ymin, xmax, ymax] of four numbers (m)")
         for k, v in enumerate(box):
-            if not _number(v):
+            if not _finite_number(v):
                 src.fail(keys + (k,), f"expected a finite number (m), got {_show(v)}")
         x0, y0, x1, y1 = (float(v) for v in box)
         if not (x0 < x1 and y0 < y1):
@@ -372,7 +356,7 @@ def _polygon_walls(src, raw):
             if not isinstance(p, list) or len(p) != 2:
                 src.fail(keys + (k,), "expected a point [x, y] of two numbers (m)")
             for v in p:
-                if not _number(v):
+                if not _finite_number(v):
                     src.fail(keys + (k,),
                              f"expected a point [x, y] of two finite numbers (m), got {_show(v)}")
             pts.append((float(p[0]), float(p[1])))

@@ -7,9 +7,10 @@ from os import PathLike
 import numpy as np
 
 from hybridgen.errors import ScenarioError
+from hybridgen.inputs.reader import Reader
 from hybridgen.inputs.source import read_source
 
-__all__ = ["Maze", "load_maze", "wall_array", "finite", "MAX_COORDINATE"]
+__all__ = ["Maze", "load_maze", "read_bounds", "wall_array", "finite", "MAX_COORDINATE"]
 
 
 @dataclass(frozen=True)
@@ -49,29 +50,29 @@ def wall_array(src, raw, keys):
     return np.array(rows, dtype=float).reshape(-1, 4)
 
 
+def read_bounds(src, bounds):
+    """Validate ``bounds: [xmin, ymin, xmax, ymax]`` (m) of a maze file into a tuple, or None."""
+    if bounds is None:
+        return None
+    if (not isinstance(bounds, list) or len(bounds) != 4
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and finite(v) for v in bounds)):
+        src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] (m), four finite numbers")
+    if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
+        src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
+    return tuple(float(v) for v in bounds)
+
+
 def load_maze(path: str | PathLike[str]) -> Maze:
     """Read a maze file: ``walls: [[x1, y1, x2, y2], ...]`` (m) and optional ``bounds``."""
     src = read_source(path, ScenarioError)
-    data = src.data
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping with 'walls'")
-    for key in data:
-        if key not in ("walls", "bounds", "description"):
-            src.fail((key,), f"unknown key {key!r} (allowed: walls, bounds, description)")
-    if "walls" not in data:
-        src.fail((), "missing required key 'walls'")
+    r = Reader(src)
+    if not isinstance(src.data, dict):
+        r.fail((), "expected a mapping with 'walls'")
+    data = r.mapping(src.data, (), ("walls", "bounds", "description"), required=("walls",))
     walls = wall_array(src, data["walls"], ("walls",))
     if len(walls) == 0:
         src.fail(("walls",), "a maze needs at least one wall")
-    bounds = data.get("bounds")
-    if bounds is not None:
-        if (not isinstance(bounds, list) or len(bounds) != 4
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in bounds)
-                or not all(finite(v) for v in bounds)):
-            src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] (m)")
-        if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
-            src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
-        bounds = tuple(float(v) for v in bounds)
+    bounds = read_bounds(src, data.get("bounds"))
     description = data.get("description")
     if description is not None and not isinstance(description, str):
         src.fail(("description",), "expected a string")
