@@ -46,6 +46,7 @@
 #define MODEL_HEADER HG_STR(MODEL.h)
 #endif
 #include MODEL_HEADER
+#include "geometry_cases.h"
 
 /* The model prefix pasted onto a name: F(_flow) is <name>_flow, K(_OK) is <NAME>_OK. */
 #define F(suffix) HG_CAT(MODEL, suffix)
@@ -445,6 +446,142 @@ static int call_fn(int fn, int mode, const double *x, double t, const env_t *env
         free(ts);
     }
     return rc;
+}
+
+/* ---------------------------------------------------------------------------------------------
+ * Degenerate geometry (issue 15): the walls of geometry_cases.h, Shapely's answers */
+
+/* The straight drive mode of this model (GEOMETRY_STRAIGHT) in *q and the index of its margin that
+ * sees the walls in *j; 0 for a model without the table's body. */
+static int geometry_mode(int *q, int *j)
+{
+    int i, c, mask[MM > 0 ? MM : 1];
+    for (i = 0; i < GEOMETRY_N_MODELS; ++i) {
+        if (strcmp(model_name, GEOMETRY_MODELS[i]) == 0) break;
+    }
+    if (i == GEOMETRY_N_MODELS) return 0;
+    *q = GEOMETRY_STRAIGHT[i];
+    *j = -1;
+    wall_margin_mask(*q, mask);
+    for (c = 0; c < F(_n_margins)(*q); ++c) {
+        if (mask[c]) *j = c;
+    }
+    CHECK(*j >= 0, "mode %d has no margin that sees the walls", *q);
+    return *j >= 0;
+}
+
+/* The body-frame segment w of the frame posed at p, in the world (the kernels' formula). */
+static void geometry_to_world(const double *p, const double *w, double *out)
+{
+    const double c = cos(p[2]), s = sin(p[2]);
+    out[0] = p[0] + c * w[0] - s * w[1];
+    out[1] = p[1] + s * w[0] + c * w[1];
+    out[2] = p[0] + c * w[2] - s * w[3];
+    out[3] = p[1] + s * w[2] + c * w[3];
+}
+
+/* A world of one wall with no safety, a cap of 10 m, and optionally the grid. */
+static world geometry_world(const double *wall, int with_grid)
+{
+    world w = make_world(1, 0);
+    memcpy(w.walls, wall, 4 * sizeof(double));
+    w.env.safety = 0.0;
+    w.env.clearance_cap = 10.0;
+    if (with_grid) {
+        build_grid(&w, 0.5);
+    }
+    return w;
+}
+
+/* Every case at every pose, and turned by +-1e-12 rad: apart, the distance (never negative);
+ * penetrating, a negative margin; touching, exactly +0 (the tolerance policy) or, turned, within
+ * 1e-9 of 0. Never -0. Brute force and grid agree to the bit. */
+static void test_degenerate_margins(void)
+{
+    const double turns[3] = {0.0, 1e-12, -1e-12};
+    int q = 0, j = 0, p, r, c;
+    if (!geometry_mode(&q, &j)) return;
+    for (p = 0; p < GEOMETRY_N_POSES; ++p) {
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < GEOMETRY_N_CASES; ++c) {
+                const geometry_case *gc = &GEOMETRY_CASES[c];
+                const double tol = r == 0 ? 1e-12 : 1e-11;
+                double wall[4], *x = dalloc(NS), *m = dalloc(MM), *m2 = dalloc(MM);
+                world brute, grid;
+                int i;
+                geometry_to_world(GEOMETRY_POSES[p], gc->wall, wall);
+                brute = geometry_world(wall, 0);
+                grid = geometry_world(wall, 1);
+                for (i = 0; i < NS; ++i) x[i] = (i < 3) ? GEOMETRY_POSES[p][i] : 0.0;
+                x[2] += turns[r];
+                EXPECT(F(_margins)(q, x, &brute.env, m), OK, "margins(%s)", gc->family);
+                EXPECT(F(_margins)(q, x, &grid.env, m2), OK, "margins(%s, grid)", gc->family);
+                CHECK(same(m[j], m2[j]), "%s, pose %d turn %g: brute %.17g, grid %.17g", gc->family, p, turns[r],
+                      m[j], m2[j]);
+                CHECK(!(m[j] == 0.0 && signbit(m[j])), "%s, pose %d turn %g: margin -0", gc->family, p, turns[r]);
+                if (gc->kind == 0) {
+                    CHECK(m[j] >= 0.0 && fabs(m[j] - gc->value) <= tol, "%s, pose %d turn %g: apart by %.17g "
+                          "(Shapely), margin %.17g", gc->family, p, turns[r], gc->value, m[j]);
+                } else if (gc->kind == 2) {
+                    CHECK(m[j] < 0.0, "%s, pose %d turn %g: penetrating (Shapely), margin %.17g", gc->family, p,
+                          turns[r], m[j]);
+                } else if (r == 0) {
+                    CHECK(m[j] == 0.0, "%s, pose %d: touching (Shapely), margin %.17g, not 0", gc->family, p, m[j]);
+                } else {
+                    CHECK(fabs(m[j]) <= 1e-9, "%s, pose %d turn %g: touching (Shapely), margin %.17g", gc->family,
+                          p, turns[r], m[j]);
+                }
+                free(x);
+                free(m);
+                free(m2);
+                free_world(&brute);
+                free_world(&grid);
+            }
+        }
+    }
+}
+
+/* The swept-hull test through time_to_violation: a straight drive beside a wall 1e-9 m off the
+ * left side (the Lipschitz test certifies nothing there, the sweep test decides) and past each
+ * degenerate wall. Apart throughout: no violation; penetrating: the first violation at the first
+ * contact, to the scan's step. */
+static void test_degenerate_sweeps(void)
+{
+    const double turns[3] = {0.0, 1e-12, -1e-12};
+    int q = 0, j = 0, p, r, c;
+    if (!geometry_mode(&q, &j)) return;
+    for (p = 0; p < GEOMETRY_N_POSES; ++p) {
+        for (r = 0; r < 3; ++r) {
+            for (c = 0; c < GEOMETRY_N_SWEEPS; ++c) {
+                const geometry_case *gc = &GEOMETRY_SWEEPS[c];
+                world w = make_world(2, 0);
+                double *x = dalloc(NS), t_hit = -1.0;
+                int i, which = -2, rc;
+                geometry_to_world(GEOMETRY_POSES[p], GEOMETRY_SLIDE, w.walls);
+                geometry_to_world(GEOMETRY_POSES[p], gc->wall, w.walls + 4);
+                w.env.safety = 0.0;
+                for (i = 0; i < NS; ++i) x[i] = (i < 3) ? GEOMETRY_POSES[p][i] : 0.0;
+                x[2] += turns[r];
+                rc = F(_time_to_violation)(q, x, GEOMETRY_T_CAP, &w.env, &t_hit, &which);
+                if (gc->kind == 0) {
+                    CHECK(rc == OK && t_hit == GEOMETRY_T_CAP && which == -1, "sweep past %s, pose %d turn %g: "
+                          "apart throughout (Shapely), but %d %s, t_hit %.17g, which %d", gc->family, p, turns[r],
+                          rc, rc_name(rc), t_hit, which);
+                } else if (gc->kind == 2) {
+                    CHECK(rc == OK && t_hit == 0.0 && which == j, "sweep past %s, pose %d turn %g: penetrating at "
+                          "the start (Shapely), but %d, t_hit %.17g, which %d", gc->family, p, turns[r], rc, t_hit,
+                          which);
+                } else {
+                    CHECK(rc == OK && which == j && t_hit >= gc->value - GEOMETRY_T_STEP - 1e-6
+                          && t_hit <= gc->value + 1e-6, "sweep past %s, pose %d turn %g: first contact at %.4f s "
+                          "(Shapely), but %d, t_hit %.17g, which %d", gc->family, p, turns[r], gc->value, rc, t_hit,
+                          which);
+                }
+                free(x);
+                free_world(&w);
+            }
+        }
+    }
 }
 
 /* Codes a successful call of fn may return. */
@@ -1436,6 +1573,8 @@ static const group_t GROUPS[] = {
     {"bad_modes", test_bad_modes},
     {"bad_search_opts", test_bad_search_opts},
     {"huge_search_times", test_huge_search_times},
+    {"degenerate_margins", test_degenerate_margins},
+    {"degenerate_sweeps", test_degenerate_sweeps},
 };
 #define N_GROUPS ((int)(sizeof GROUPS / sizeof GROUPS[0]))
 
