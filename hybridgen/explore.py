@@ -3,7 +3,8 @@
 The paper's supervisor minimises the distance to its goal and sees walls only within its horizon,
 so in a serpentine or a dead end it stalls in a local minimum. An :class:`Explorer` keeps every
 wall the car has seen (walls within ``range`` metres and in line of sight of a body corner or its
-centre) and computes the cost-to-go: the shortest-path distance to the goal over those walls, with
+centre; a sight line that touches another wall, at its end, at a post or along it, is blocked)
+and computes the cost-to-go: the shortest-path distance to the goal over those walls, with
 unknown space assumed open (Dijkstra on a grid, recomputed when new walls appear). The grid goes to
 the kernels as run-time data, where a model's running cost reads it as ``cost_to_go(x, y)``; the
 trace search itself is unchanged.
@@ -15,23 +16,11 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from .geometry import segments_meet
+
 __all__ = ["Explorer"]
 
 _NEIGHBOURS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
-
-
-def _segments_cross(p, q, walls):
-    """For one segment PQ and walls (n x 4): True where the wall properly crosses PQ."""
-    ax, ay, bx, by = walls[:, 0], walls[:, 1], walls[:, 2], walls[:, 3]
-
-    def orient(x1, y1, x2, y2, x3, y3):
-        return (x2 - x1) * (y3 - y1) - (y2 - y1) * (x3 - x1)
-
-    d1 = orient(ax, ay, bx, by, p[0], p[1])
-    d2 = orient(ax, ay, bx, by, q[0], q[1])
-    d3 = orient(p[0], p[1], q[0], q[1], ax, ay)
-    d4 = orient(p[0], p[1], q[0], q[1], bx, by)
-    return (d1 * d2 < 0) & (d3 * d4 < 0)
 
 
 def _point_segment_distance(px, py, walls):
@@ -118,7 +107,8 @@ class Explorer:
                 for pt in points:
                     if math.hypot(pt[0] - ex, pt[1] - ey) > self.range:
                         continue
-                    if not _segments_cross((ex, ey), pt, others).any():
+                    # touching blocks: a ray through a wall's end, a post or along a wall is stopped
+                    if not segments_meet(ex, ey, pt[0], pt[1], *others.T).any():
                         visible = True
                         break
                 if visible:

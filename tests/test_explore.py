@@ -9,7 +9,9 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
+import shapely
 import yaml
 
 from hybridgen.cli import main
@@ -140,6 +142,59 @@ def test_the_explorer_sees_only_walls_in_range_and_line_of_sight(models):
     # unknown space counts as open: the way round the known wall, not through it
     assert explorer.distance(0, 0) > 5.0
 
+
+
+# Sight lines that touch an occluder (issue 15). The eye is a point (a body of zero size at the
+# origin) and the target wall (2, -1)-(2, 1) is sampled at six points; each sight line k, from
+# the eye to sample k, passes through X_k = sample_k / 2 exactly (halving is exact). Shapely
+# decides what each sight line meets.
+TARGET = [2.0, -1.0, 2.0, 1.0]
+SAMPLES = 6
+
+
+def _sight_points():
+    ts = np.linspace(0.0, 1.0, SAMPLES)
+    return np.c_[TARGET[0] + ts * (TARGET[2] - TARGET[0]), TARGET[1] + ts * (TARGET[3] - TARGET[1])]
+
+
+def _occluders(kind, shift):
+    """One occluder per sight line, touching it (shift 0) or ``shift`` m off it."""
+    walls = []
+    for pt in _sight_points():
+        x, y = pt / 2 + [0.0, shift]
+        if kind == "wall end":      # a wall ending on the sight line, off to one side
+            walls.append([x, y, x - 0.05, y])
+        elif kind == "post":        # two walls meeting at a post on the sight line
+            walls += [[x, y, x - 0.05, y], [x, y, x, y + 0.05]]
+        elif kind == "point":       # a wall of zero length on the sight line
+            walls.append([x, y, x, y])
+        else:                       # "along": a wall lying on the sight line
+            walls.append([pt[0] / 4, pt[1] / 4 + shift, x, y])
+    return walls
+
+
+def _sees_target(walls):
+    """Shapely's answer: is any sight line from the origin to a sample of the target clear?"""
+    def geometry(w):  # a wall of zero length as a point: Shapely finds no line meeting a line of zero length
+        return shapely.Point(w[:2]) if w[:2] == w[2:] else shapely.LineString([w[:2], w[2:]])
+
+    others = shapely.GeometryCollection([geometry(list(w)) for w in walls])
+    return any(not shapely.intersects(shapely.LineString([(0.0, 0.0), tuple(pt)]), others)
+               for pt in _sight_points())
+
+
+@pytest.mark.parametrize("kind", ["wall end", "post", "point", "along"])
+@pytest.mark.parametrize("shift", [0.0, 1e-9])
+def test_a_sight_line_that_touches_a_wall_is_blocked(models, kind, shift):
+    """Touching blocks: through a wall's end, a post or a point wall, or along a wall, the target is
+    hidden; 1e-9 m beside them it is seen."""
+    eye = dataclasses.replace(models("tracked_car").body, length=0.0, width=0.0, rear_offset=0.0)
+    occluders = _occluders(kind, shift)
+    walls = [TARGET] + occluders
+    explorer = Explorer(walls, (-1, -2, 3, 2), (2.5, 0), eye, sense_range=5.0, samples=SAMPLES)
+    assert explorer.sense((0.0, 0.0, 0.0))
+    assert bool(explorer.seen[0]) == _sees_target(occluders) == (shift > 0), (kind, shift)
+    assert explorer.seen[1:].all()  # the occluders themselves are in plain view
 
 
 def test_the_search_gets_only_the_walls_seen_so_far(monkeypatch, tmp_path, kernels):
