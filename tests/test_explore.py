@@ -197,6 +197,26 @@ def test_a_sight_line_that_touches_a_wall_is_blocked(models, kind, shift):
     assert explorer.seen[1:].all()  # the occluders themselves are in plain view
 
 
+@pytest.mark.skipif(not MM_DIR.is_dir(), reason=ABSENT)
+@pytest.mark.parametrize("car", ["tracked", "wheeled"])
+def test_at_one_metre_cells_the_car_drives_off_its_start(tmp_path, kernels, car):
+    """Issue 15: at 1 m cells the car's front edge at the start lies on the line of the next cell's
+    walls; it used to be taken for a collision (one blocked stop, min clearance -0.0)."""
+    text = (SCENARIOS / "micromouse" / f"zigzag_{car}.yaml").read_text()
+    for old, new in (("cell_size: 1.2", "cell_size: 1.0"), ("x: 0.6, y: 0.6", "x: 0.5, y: 0.5"),
+                     ("goal: {x: 9, y: 9", "goal: {x: 7.5, y: 7.5"), ("time: 400", "time: 3"),
+                     ("../../models/", f"{ROOT}/examples/models/"), ("../../../../shared/mazes/micromouse/", f"{MM_DIR}/")):
+        assert old in text, old
+        text = text.replace(old, new)
+    (tmp_path / "zigzag_1m.yaml").write_text(text)
+    record = run_scenario(load_scenario(tmp_path / "zigzag_1m.yaml"), kernels(f"{car}_car"), out_dir=tmp_path)
+    summary = record.summary()
+    start, end = record.samples[0][2], record.samples[-1][2]
+    assert math.hypot(end[0] - start[0], end[1] - start[1]) > 0.5, (start, end)
+    assert summary["blocked_stops"] == 0 and summary["collision"] is False
+    assert summary["min_clearance"] > 0.0 and math.copysign(1.0, summary["min_clearance"]) > 0
+
+
 def test_the_search_gets_only_the_walls_seen_so_far(monkeypatch, tmp_path, kernels):
     """Every supervisor of an exploring run is handed the remembered walls, a growing subset."""
     import hybridgen.simulate as simulate
