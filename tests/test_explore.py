@@ -205,11 +205,13 @@ def test_at_one_metre_cells_the_car_drives_off_its_start(tmp_path, kernels, car)
     text = (SCENARIOS / "micromouse" / f"zigzag_{car}.yaml").read_text()
     for old, new in (("cell_size: 1.2", "cell_size: 1.0"), ("x: 0.6, y: 0.6", "x: 0.5, y: 0.5"),
                      ("goal: {x: 9, y: 9", "goal: {x: 7.5, y: 7.5"), ("time: 400", "time: 3"),
-                     ("../../models/", f"{ROOT}/examples/models/"), ("../../../../shared/mazes/micromouse/", f"{MM_DIR}/")):
+                     ("../../models/", f"{ROOT}/examples/models/"),
+                     ("../../../../shared/mazes/micromouse/", f"{MM_DIR}/")):
         assert old in text, old
         text = text.replace(old, new)
     (tmp_path / "zigzag_1m.yaml").write_text(text)
-    record = run_scenario(load_scenario(tmp_path / "zigzag_1m.yaml"), kernels(f"{car}_car"), out_dir=tmp_path)
+    scenario = load_scenario(tmp_path / "zigzag_1m.yaml")
+    record = run_scenario(scenario, kernels(f"{car}_car"), out_dir=tmp_path)
     summary = record.summary()
     start, end = record.samples[0][2], record.samples[-1][2]
     assert math.hypot(end[0] - start[0], end[1] - start[1]) > 0.5, (start, end)

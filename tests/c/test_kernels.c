@@ -12,7 +12,8 @@
  * Every public function is called with valid arguments (random states, walls with and without the
  * uniform grid, times) and with hostile ones (NULL pointers, bad counts, non-finite numbers, bad
  * modes, bad search options, a bad grid, huge poses and dwells); each call must return its
- * documented code.
+ * documented code. For the models with the body of geometry_cases.h, the degenerate_* groups check
+ * margins and swept-hull certification of degenerate walls against Shapely's answers there.
  * Inputs and outputs live in heap blocks of exactly the documented size, so AddressSanitizer
  * reports any read or write past them. Each group of checks runs in a child process with a
  * watchdog, so a crash or an endless loop fails that group instead of the whole suite.
@@ -493,12 +494,25 @@ static world geometry_world(const double *wall, int with_grid)
     return w;
 }
 
+/* The cases are checked at each pose of GEOMETRY_POSES and turned by these (rad): a branch on an
+ * exact zero that flips shows as a jump. */
+static const double GEOMETRY_TURNS[3] = {0.0, 1e-12, -1e-12};
+
+/* A state of the model at pose p of GEOMETRY_POSES turned by `turn`, its other components 0. */
+static double *geometry_state(int p, double turn)
+{
+    double *x = dalloc(NS);
+    int i;
+    for (i = 0; i < NS; ++i) x[i] = (i < 3) ? GEOMETRY_POSES[p][i] : 0.0;
+    x[2] += turn;
+    return x;
+}
+
 /* Every case at every pose, and turned by +-1e-12 rad: apart, the distance (never negative);
  * penetrating, a negative margin; touching, exactly +0 (the tolerance policy) or, turned, within
  * 1e-9 of 0. Never -0. Brute force and grid agree to the bit. */
 static void test_degenerate_margins(void)
 {
-    const double turns[3] = {0.0, 1e-12, -1e-12};
     int q = 0, j = 0, p, r, c;
     if (!geometry_mode(&q, &j)) return;
     for (p = 0; p < GEOMETRY_N_POSES; ++p) {
@@ -506,30 +520,27 @@ static void test_degenerate_margins(void)
             for (c = 0; c < GEOMETRY_N_CASES; ++c) {
                 const geometry_case *gc = &GEOMETRY_CASES[c];
                 const double tol = r == 0 ? 1e-12 : 1e-11;
-                double wall[4], *x = dalloc(NS), *m = dalloc(MM), *m2 = dalloc(MM);
+                double wall[4], *x = geometry_state(p, GEOMETRY_TURNS[r]), *m = dalloc(MM), *m2 = dalloc(MM);
                 world brute, grid;
-                int i;
                 geometry_to_world(GEOMETRY_POSES[p], gc->wall, wall);
                 brute = geometry_world(wall, 0);
                 grid = geometry_world(wall, 1);
-                for (i = 0; i < NS; ++i) x[i] = (i < 3) ? GEOMETRY_POSES[p][i] : 0.0;
-                x[2] += turns[r];
                 EXPECT(F(_margins)(q, x, &brute.env, m), OK, "margins(%s)", gc->family);
                 EXPECT(F(_margins)(q, x, &grid.env, m2), OK, "margins(%s, grid)", gc->family);
-                CHECK(same(m[j], m2[j]), "%s, pose %d turn %g: brute %.17g, grid %.17g", gc->family, p, turns[r],
+                CHECK(same(m[j], m2[j]), "%s, pose %d turn %g: brute %.17g, grid %.17g", gc->family, p, GEOMETRY_TURNS[r],
                       m[j], m2[j]);
-                CHECK(!(m[j] == 0.0 && signbit(m[j])), "%s, pose %d turn %g: margin -0", gc->family, p, turns[r]);
+                CHECK(!(m[j] == 0.0 && signbit(m[j])), "%s, pose %d turn %g: margin -0", gc->family, p, GEOMETRY_TURNS[r]);
                 if (gc->kind == 0) {
                     CHECK(m[j] >= 0.0 && fabs(m[j] - gc->value) <= tol, "%s, pose %d turn %g: apart by %.17g "
-                          "(Shapely), margin %.17g", gc->family, p, turns[r], gc->value, m[j]);
+                          "(Shapely), margin %.17g", gc->family, p, GEOMETRY_TURNS[r], gc->value, m[j]);
                 } else if (gc->kind == 2) {
                     CHECK(m[j] < 0.0, "%s, pose %d turn %g: penetrating (Shapely), margin %.17g", gc->family, p,
-                          turns[r], m[j]);
+                          GEOMETRY_TURNS[r], m[j]);
                 } else if (r == 0) {
                     CHECK(m[j] == 0.0, "%s, pose %d: touching (Shapely), margin %.17g, not 0", gc->family, p, m[j]);
                 } else {
                     CHECK(fabs(m[j]) <= 1e-9, "%s, pose %d turn %g: touching (Shapely), margin %.17g", gc->family,
-                          p, turns[r], m[j]);
+                          p, GEOMETRY_TURNS[r], m[j]);
                 }
                 free(x);
                 free(m);
@@ -547,7 +558,6 @@ static void test_degenerate_margins(void)
  * contact, to the scan's step. */
 static void test_degenerate_sweeps(void)
 {
-    const double turns[3] = {0.0, 1e-12, -1e-12};
     int q = 0, j = 0, p, r, c;
     if (!geometry_mode(&q, &j)) return;
     for (p = 0; p < GEOMETRY_N_POSES; ++p) {
@@ -555,26 +565,24 @@ static void test_degenerate_sweeps(void)
             for (c = 0; c < GEOMETRY_N_SWEEPS; ++c) {
                 const geometry_case *gc = &GEOMETRY_SWEEPS[c];
                 world w = make_world(2, 0);
-                double *x = dalloc(NS), t_hit = -1.0;
-                int i, which = -2, rc;
+                double *x = geometry_state(p, GEOMETRY_TURNS[r]), t_hit = -1.0;
+                int which = -2, rc;
                 geometry_to_world(GEOMETRY_POSES[p], GEOMETRY_SLIDE, w.walls);
                 geometry_to_world(GEOMETRY_POSES[p], gc->wall, w.walls + 4);
                 w.env.safety = 0.0;
-                for (i = 0; i < NS; ++i) x[i] = (i < 3) ? GEOMETRY_POSES[p][i] : 0.0;
-                x[2] += turns[r];
                 rc = F(_time_to_violation)(q, x, GEOMETRY_T_CAP, &w.env, &t_hit, &which);
                 if (gc->kind == 0) {
                     CHECK(rc == OK && t_hit == GEOMETRY_T_CAP && which == -1, "sweep past %s, pose %d turn %g: "
-                          "apart throughout (Shapely), but %d %s, t_hit %.17g, which %d", gc->family, p, turns[r],
+                          "apart throughout (Shapely), but %d %s, t_hit %.17g, which %d", gc->family, p, GEOMETRY_TURNS[r],
                           rc, rc_name(rc), t_hit, which);
                 } else if (gc->kind == 2) {
                     CHECK(rc == OK && t_hit == 0.0 && which == j, "sweep past %s, pose %d turn %g: penetrating at "
-                          "the start (Shapely), but %d, t_hit %.17g, which %d", gc->family, p, turns[r], rc, t_hit,
+                          "the start (Shapely), but %d, t_hit %.17g, which %d", gc->family, p, GEOMETRY_TURNS[r], rc, t_hit,
                           which);
                 } else {
                     CHECK(rc == OK && which == j && t_hit >= gc->value - GEOMETRY_T_STEP - 1e-6
                           && t_hit <= gc->value + 1e-6, "sweep past %s, pose %d turn %g: first contact at %.4f s "
-                          "(Shapely), but %d, t_hit %.17g, which %d", gc->family, p, turns[r], gc->value, rc, t_hit,
+                          "(Shapely), but %d, t_hit %.17g, which %d", gc->family, p, GEOMETRY_TURNS[r], gc->value, rc, t_hit,
                           which);
                 }
                 free(x);
