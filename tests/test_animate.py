@@ -6,10 +6,11 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT
 from PIL import Image
 
 from hybridgen.cli import main
+
+from conftest import ROOT
 
 SCENARIOS = ROOT / "examples" / "scenarios"
 # tab: colours as matplotlib draws them (the car's orange at alpha 0.6 on white)

@@ -18,7 +18,6 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import yaml
-from conftest import ROOT
 
 from hybridgen.cli import main
 from hybridgen.errors import HybridgenError
@@ -26,6 +25,8 @@ from hybridgen.inputs.expr import ExprSyntaxError, parse_expr, parse_inequality
 from hybridgen.model.system import load_model
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
 
 BAD = ROOT / "tests" / "bad_inputs"
 EXPECTED = yaml.safe_load((BAD / "EXPECTED.yaml").read_text())

@@ -16,7 +16,6 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROOT, model_path
 
 from hybridgen.cli import main
 from hybridgen.codegen import emit
@@ -25,6 +24,8 @@ from hybridgen.compiler.build import build_key, build_model
 from hybridgen.errors import BuildError
 from hybridgen.kernels.compiled import Kernels
 from hybridgen.model.system import load_model
+
+from conftest import ROOT, model_path
 
 MODEL = model_path("steering_wheel")  # one state, three modes: the quickest example to build
 

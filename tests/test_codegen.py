@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import pytest
+
 from conftest import MODEL_NAMES, ROOT, model_path
 
 GCC_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]

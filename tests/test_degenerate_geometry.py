@@ -32,9 +32,10 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
+from hybridgen.model.system import load_model
+from hybridgen.reference.predictors import WallGeometry
+
 from hg_reference import body_polygons, wall_geometry
-from hybridgen.model import load_model
-from hybridgen.predictors import WallGeometry
 
 ROOT = Path(__file__).resolve().parent.parent
 C_CASES = ROOT / "tests" / "c" / "geometry_cases.h"
@@ -160,7 +161,7 @@ def lattice_cases():
 
 def inner_body(body):
     """The body with every side moved inwards by TOUCH: a wall that meets it penetrates."""
-    from hybridgen.model import Body
+    from hybridgen.model.system import Body
 
     return Body(body.pose, body.length - 2 * TOUCH, body.width - 2 * TOUCH, body.rear_offset - TOUCH)
 

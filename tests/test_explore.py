@@ -13,14 +13,15 @@ import numpy as np
 import pytest
 import shapely
 import yaml
-from conftest import MM_DIR, ROOT
-from hg_reference import trajectory_clearance
 
 from hybridgen.cli import main
 from hybridgen.simulate.run import run_scenario
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.sweep import COLUMNS, apply_overrides, load_sweep
 from hybridgen.world.explore import Explorer
+
+from conftest import MM_DIR, ROOT
+from hg_reference import trajectory_clearance
 
 SWEEP = ROOT / "examples" / "sweeps" / "micromouse.yaml"
 SCENARIOS = ROOT / "examples" / "scenarios"

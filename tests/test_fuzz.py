@@ -12,7 +12,6 @@ import copy
 import pytest
 import sympy as sp
 import yaml
-from conftest import ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -21,6 +20,8 @@ from hybridgen.inputs.expr import ExprSyntaxError, parse_expr, parse_inequality
 from hybridgen.model.system import load_model
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
 
 EXAMPLES = ROOT / "examples"
 MODELS = sorted((EXAMPLES / "models").glob("*.yaml"))

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+
 from hg_reference import body_polygons, record_worst, wall_geometry
 
 CAP = 2.0

@@ -8,11 +8,12 @@ text in this file (token positions by string search), not against the loader's o
 
 import numpy as np
 import pytest
-from conftest import MM_DIR, ROOT
 
 from hybridgen.errors import ScenarioError
 from hybridgen.world.loaders import KINDS, load_maze_file, load_shapes, parse_micromouse, read_micromouse
 from hybridgen.world.maze import load_maze
+
+from conftest import MM_DIR, ROOT
 
 MM_FILES = ("50.txt", "AAMC15Maze.txt", "test-zigzag-a.txt", "training-8x8-test1.txt")
 C = 0.18

@@ -8,12 +8,13 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ROOT
-from hg_reference import record_worst
 
 from hybridgen.reference.predictors import IvpPredictor, LambdifyPredictor, WallGeometry
 from hybridgen.reference.search import reference_search
 from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
+from hg_reference import record_worst
 
 PAPER_WALLS = load_maze(ROOT / "examples" / "mazes" / "paper.yaml").walls
 SAFETY = 0.05

@@ -13,8 +13,6 @@ import sys
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT
-from hg_reference import trajectory_clearance
 
 import hybridgen
 from hybridgen.cli import main
@@ -23,6 +21,9 @@ from hybridgen.simulate.record import RunRecord
 from hybridgen.simulate.run import run_scenario
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.sweep import load_sweep, run_sweep
+
+from conftest import ROOT
+from hg_reference import trajectory_clearance
 
 EXAMPLES = ROOT / "examples"
 # The wheeled car's control values, as examples/models/wheeled_car.yaml gives them per mode family.

@@ -10,12 +10,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
-from hg_reference import trajectory_clearance
 
 from hybridgen.cli import main
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.sweep import load_sweep, run_sweep
+
+from conftest import ROOT
+from hg_reference import trajectory_clearance
 
 DATA = ROOT / "tests" / "data"
 

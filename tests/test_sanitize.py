@@ -16,6 +16,7 @@ import subprocess
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
+
 from conftest import MODEL_NAMES, ROOT
 
 SUITE = ROOT / "tests" / "c" / "test_kernels.c"

@@ -7,11 +7,12 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROOT
-from hg_reference import trajectory_clearance
 
 from hybridgen.cli import main
 from hybridgen.simulate.scenario import load_scenario
+
+from conftest import ROOT
+from hg_reference import trajectory_clearance
 
 SCENARIOS = ROOT / "examples" / "scenarios"
 MAZE_RUNS = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",

@@ -10,9 +10,10 @@
 import numpy as np
 import pytest
 import sympy as sp
+from scipy.integrate import quad, solve_ivp
+
 from conftest import MODEL_NAMES
 from hg_reference import ATOL, RTOL, mode_rhs, mode_rhs_exprs, record_worst, reference_solution
-from scipy.integrate import quad, solve_ivp
 
 N_STATES_PER_MODE = 20
 T_MAX = {"two_tanks": 4.0}  # longest dwell tested (s); 1.5 s otherwise
@@ -59,9 +60,9 @@ def _low_level_event(model):
 
 
 def mode_cases(name):
-    from conftest import model_path
-
     from hybridgen.model.system import load_model
+
+    from conftest import model_path
 
     model = load_model(model_path(name))
     return [(name, m.name) for m in model.modes]

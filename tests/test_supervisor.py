@@ -2,10 +2,11 @@
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
 from hybridgen.reference.search import reference_search
 from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
 
 MAZE = ROOT / "examples" / "mazes" / "paper.yaml"
 

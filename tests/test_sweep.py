@@ -3,13 +3,14 @@
 import csv
 
 import pytest
-from conftest import ROOT
 
 from hybridgen import sweep as sweep_module
 from hybridgen.cli import main
 from hybridgen.errors import ScenarioError
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.sweep import apply_overrides
+
+from conftest import ROOT
 
 SCENARIOS = ROOT / "examples" / "scenarios"
 

@@ -17,6 +17,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+
 from hg_reference import body_polygons, pose_columns, record_worst, wall_geometry
 
 N_SCAN = 20001

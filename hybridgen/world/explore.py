@@ -16,7 +16,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .geometry import segments_meet
+from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet
 
 __all__ = ["Explorer"]
 
@@ -25,11 +25,7 @@ _NEIGHBOURS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, 
 
 def _point_segment_distance(px, py, walls):
     """Distances from points (arrays) to every wall: shape (points, walls)."""
-    ax, ay = walls[None, :, 0], walls[None, :, 1]
-    ex, ey = walls[None, :, 2] - ax, walls[None, :, 3] - ay
-    len2 = np.maximum(ex * ex + ey * ey, 1e-300)
-    s = np.clip(((px[:, None] - ax) * ex + (py[:, None] - ay) * ey) / len2, 0.0, 1.0)
-    return np.hypot(px[:, None] - ax - s * ex, py[:, None] - ay - s * ey)
+    return point_segment_distance(px[:, None], py[:, None], *(walls[None, :, k] for k in range(4)))
 
 
 class Explorer:
@@ -73,7 +69,6 @@ class Explorer:
             self.seen[:] = True
             self._block(self.walls)
         self._field = None
-        self.updates = 0
 
     @property
     def known_walls(self):
@@ -86,10 +81,8 @@ class Explorer:
         if self.range is None or not len(self.walls):
             return False
         x, y, th = pose
-        c, s = math.cos(th), math.sin(th)
-        eyes = [(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in self.body.corners]
         mid = self.body.length / 2 - self.body.rear_offset
-        eyes.append((x + c * mid, y + s * mid))
+        eyes = [tuple(e) for e in pose_corners(list(self.body.corners) + [(mid, 0.0)], x, y, th)]
         near = np.nonzero(_point_segment_distance(np.array([x]), np.array([y]), self.walls)[0]
                           <= self.range + self.body.radius)[0]
         fresh = [i for i in near if not self.seen[i]]
@@ -179,6 +172,5 @@ class Explorer:
             dist = dijkstra(graph, directed=True, indices=self._open_near(self._cell(*self.goal)))
             finite = np.isfinite(dist)
             dist[~finite] = (dist[finite].max() if finite.any() else 0.0) + 1.0
-            self.updates += 1
             self._field = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
         return self._field
