@@ -6,7 +6,7 @@ import re
 
 import yaml
 
-__all__ = ["Source", "read_source", "MAX_FILE_BYTES"]
+__all__ = ["Source", "read_bytes", "read_source", "MAX_FILE_BYTES"]
 
 MAX_FILE_BYTES = 4 * 1024 * 1024
 MAX_NODES = 100_000
@@ -66,13 +66,9 @@ def format_keys(keys):
     return out or "(top level)"
 
 
-def read_source(path, error):
-    """Parse the YAML file at ``path`` into a :class:`Source`.
-
-    Raises ``error`` (a HybridgenError subclass) for unreadable, non-UTF-8, oversized or
-    malformed files, duplicate keys, non-finite numbers and alias bombs.
-    """
-    path = os.fspath(path)
+def read_bytes(path, error):
+    """Give the bytes of the file at ``path``, raising ``error`` when it is unreadable or larger
+    than MAX_FILE_BYTES (read no further than that)."""
     try:
         with open(path, "rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
@@ -80,6 +76,17 @@ def read_source(path, error):
         raise error(f"cannot read file: {exc.strerror or exc}", file=path) from None
     if len(raw) > MAX_FILE_BYTES:
         raise error(f"file is larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB", file=path)
+    return raw
+
+
+def read_source(path, error):
+    """Parse the YAML file at ``path`` into a :class:`Source`.
+
+    Raises ``error`` (a HybridgenError subclass) for unreadable, non-UTF-8, oversized or
+    malformed files, duplicate keys, non-finite numbers and alias bombs.
+    """
+    path = os.fspath(path)
+    raw = read_bytes(path, error)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

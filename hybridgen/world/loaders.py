@@ -30,7 +30,7 @@ import numpy as np
 from hybridgen.errors import ScenarioError
 from hybridgen.geometry import segments_meet
 from hybridgen.inputs.reader import Reader
-from hybridgen.inputs.source import MAX_FILE_BYTES, read_source
+from hybridgen.inputs.source import read_bytes, read_source
 from hybridgen.world.maze import Maze, finite, load_maze, read_bounds, wall_array
 
 __all__ = ["DEFAULT_CELL_SIZE", "KINDS", "MicromouseMaze", "load_maze_file", "load_micromouse",
@@ -140,13 +140,7 @@ def load_micromouse(path, cell_size=DEFAULT_CELL_SIZE):
 def read_micromouse(path):
     """Read and validate a micromouse text file into a :class:`MicromouseMaze` (cell units)."""
     path = os.fspath(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ScenarioError(f"cannot read file: {exc.strerror or exc}", file=path) from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ScenarioError(f"file is larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB", file=path)
+    raw = read_bytes(path, ScenarioError)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
