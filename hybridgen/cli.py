@@ -304,13 +304,19 @@ class _Progress:
             print(file=sys.stderr)
 
 
+def _metres(value):
+    """Format a clearance (m) to 0.1 mm; a tiny penetration shows as itself, never as '-0.0000'."""
+    text = f"{value + 0.0:.4f}"  # + 0.0: an exact -0.0 is 0
+    return f"{value:.1e}" if text == "-0.0000" else text
+
+
 def _table(summary):
     lat = summary["decision_latency_ms"]
     rows = [
         ("reached", summary["reached"]),
         ("time to goal (s)", "-" if summary["time_to_goal"] is None else f"{summary['time_to_goal']:.2f}"),
         ("collision", summary["collision"]),
-        ("min clearance (m)", "-" if summary["min_clearance"] is None else f"{summary['min_clearance']:.4f}"),
+        ("min clearance (m)", "-" if summary["min_clearance"] is None else _metres(summary["min_clearance"])),
         ("decisions", summary["decisions"]),
         ("blocked stops", summary["blocked_stops"]),
         ("latency median / p99 (ms)", f"{lat['median']:.3f} / {lat['p99']:.3f}"),

@@ -86,3 +86,10 @@ def test_a_guard_is_cited_as_written_with_its_line(tmp_path, hybridgen_cache):
     assert out.returncode == 0, out.stderr
     text = (tmp_path / "guarded" / "guarded.c").read_text()
     assert "/* a -> b (line 9) */" in text and "/* guard (line 10): x >= 2*(1 + 1/2) */" in text
+
+
+def test_a_clearance_is_never_printed_as_negative_zero():
+    from hybridgen.cli import _metres
+
+    assert _metres(0.05) == "0.0500" and _metres(0.0) == "0.0000" and _metres(-0.0) == "0.0000"
+    assert _metres(-2e-5) == "-2.0e-05" and _metres(-0.01) == "-0.0100"
