@@ -43,7 +43,7 @@ _C_NAMES = {"NULL", "offsetof", "HUGE_VAL", "HUGE_VALF", "HUGE_VALL", "FP_INFINI
             "FP_ILOGB0", "FP_ILOGBNAN", "MATH_ERRNO", "MATH_ERREXCEPT", "math_errhandling", "fmin",
             "fmax", "cbrt", "fma", "body_margin", "env"}
 _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
-MAX_SECONDS = 1e6  # the longest dwell the kernels accept (T_LIMIT in the template)
+MAX_SECONDS = 1e6  # the longest dwell the kernels accept (HG_T_LIMIT, through hybridgen.codegen.constants)
 
 
 def _c_names():

@@ -29,19 +29,12 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.printing.numpy import SciPyPrinter
 
+from hybridgen.codegen.constants import QUAD_PANEL, TOUCH_EPS, TTV_MAX_EVALS, TTV_STACK, TTV_TOL, gauss_legendre
 from hybridgen.geometry import orient, segments_meet
 from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP
 from hybridgen.model.system import TIME
 
 __all__ = ["WallGeometry", "LambdifyPredictor", "IvpPredictor"]
-
-# The constants of the kernels' time_to_violation and segment cost (templates/model.c.jinja).
-TTV_TOL = 1e-10      # s, width of the final bracket around a violation
-TTV_MAX_EVALS = 3000  # state evaluations before giving up (conservatively)
-TTV_STACK = 80       # open intervals
-QUAD_PANEL = 0.5     # s, longest Gauss-Legendre panel
-QUAD_NODES = 8
-TOUCH_EPS = 4 * 2.220446049250313e-16  # a clearance within this times the coordinates' size touches
 
 NUMERIC_RTOL, NUMERIC_ATOL = 1e-10, 1e-12  # solve_ivp for the modes without a closed-form flow
 IVP_MAX_STEP = 0.05  # s: an event shorter than a step can be missed, so steps are kept short
@@ -400,7 +393,7 @@ class LambdifyPredictor(_Predictor):
                 "accel": None if ms.sweep_accel is None else self._lambdify(args, ms.sweep_accel),
                 "collision": [inv.is_collision for inv in ms.mode.invariants],
             }
-        nodes, weights = np.polynomial.legendre.leggauss(QUAD_NODES)
+        nodes, weights = gauss_legendre()
         self._quad_nodes, self._quad_weights = nodes, weights
 
     def _integrate(self, fns, x0, t):

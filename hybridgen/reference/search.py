@@ -6,11 +6,10 @@ It explores every trace, with no bound, through any *predictor* that offers ``fl
 the same trace; it is slow on purpose: it is the definition written out.
 """
 
+from hybridgen.codegen.constants import DWELL_EPS
 from hybridgen.kernels.compiled import Trace
 
 __all__ = ["reference_search"]
-
-DWELL_EPS = 1e-12
 
 
 def reference_search(model, predictor, mode, x0, walls, *, horizon, t_min, t_max, forced=None):

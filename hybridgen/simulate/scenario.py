@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hybridgen.codegen.constants import MAX_HORIZON_DWELLS
 from hybridgen.errors import ScenarioError
 from hybridgen.geometry import orient, segments_meet
 from hybridgen.inputs.source import read_source
@@ -160,8 +161,9 @@ def load_scenario(path: str | PathLike[str]) -> Scenario:
         src.fail(("controller", "t_min"), f"t_min ({t_min:g} s) must not exceed t_max ({t_max:g} s)")
     if t_run > t_min:
         src.fail(("controller", "t_run"), f"t_run ({t_run:g} s) must not exceed t_min ({t_min:g} s)")
-    if horizon / t_min > 60:
-        src.fail(("controller", "horizon"), "horizon / t_min must be at most 60 (trace length limit)")
+    if horizon / t_min > MAX_HORIZON_DWELLS:
+        src.fail(("controller", "horizon"),
+                 f"horizon / t_min must be at most {MAX_HORIZON_DWELLS} (trace length limit)")
 
     limits = mapping(optional("limits", {}), ("limits",))
     for key in limits:
