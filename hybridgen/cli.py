@@ -17,7 +17,7 @@ from hybridgen.report.animate import FPS, MAX_FRAMES, STEP_S
 
 EXAMPLES = {
     "compile": "hybridgen compile examples/models/tracked_car.yaml\n"
-               "  -> generated/tracked_car/{tracked_car.c, tracked_car.h, hg_runtime.h}, module cached",
+               "  -> generated/tracked_car/{tracked_car.c, tracked_car.h, hg_runtime.c, ...}, module cached",
     "check": "hybridgen check examples/models/wheeled_car.yaml",
     "show": "hybridgen show examples/models/wheeled_car.yaml --mode steer_left",
     "run": "hybridgen run examples/scenarios/paper_tracked.yaml --out runs/paper_tracked",

@@ -1,5 +1,5 @@
 /*
- * hg_runtime.h -- small numerical runtime for hybridgen generated C code.
+ * hg_math.h -- small numerical runtime for hybridgen generated C code: sinc and Fresnel.
  *
  * Self-contained C99: needs only <math.h>, allocates nothing and has no
  * mutable global state.  Every function is `static inline`, so several
@@ -12,8 +12,8 @@
  *   hg_fresnel_c(x)       C(x)
  *   hg_fresnel_s(x)       S(x)
  */
-#ifndef HG_RUNTIME_H
-#define HG_RUNTIME_H
+#ifndef HG_MATH_H
+#define HG_MATH_H
 
 #include <math.h>
 
@@ -262,4 +262,4 @@ static inline double hg_fresnel_s(double x)
     return s;
 }
 
-#endif /* HG_RUNTIME_H */
+#endif /* HG_MATH_H */

@@ -162,6 +162,28 @@ def test_the_key_covers_model_templates_sources_flags_and_build_variables(tmp_pa
         assert build_key(MODEL) != base
 
 
+def test_the_key_covers_the_fixed_runtime_and_the_shared_constants(tmp_path, monkeypatch):
+    """hg_runtime.c, hg_runtime.h, hg_math.h and constants.py shape every model's module."""
+    base = build_key(MODEL)
+    templates = tmp_path / "templates"
+    shutil.copytree(build.TEMPLATE_DIR, templates)
+    for fixed in ("hg_runtime.c", "hg_runtime.h", "hg_math.h", "hg_constants.h.jinja"):
+        with monkeypatch.context() as m:
+            m.setattr(build, "TEMPLATE_DIR", templates)
+            original = (templates / fixed).read_text()
+            (templates / fixed).write_text(original + "/* changed */\n")
+            assert build_key(MODEL) != base, fixed
+            (templates / fixed).write_text(original)
+            assert build_key(MODEL) == base, fixed
+    package = tmp_path / "hybridgen"
+    shutil.copytree(build._PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__"))
+    with monkeypatch.context() as m:
+        m.setattr(build, "_PACKAGE_DIR", package)
+        with open(package / "codegen" / "constants.py", "a") as fh:
+            fh.write("# changed\n")
+        assert build_key(MODEL) != base
+
+
 def test_a_changed_template_or_flag_is_never_served_a_stale_module(tmp_path, monkeypatch):
     first = build_model(MODEL)  # the session cache: usually built already by other tests
     again = build_model(MODEL)

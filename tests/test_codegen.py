@@ -43,7 +43,8 @@ def _compiler():
 @pytest.mark.parametrize("name", MODEL_NAMES)
 def test_emitted_c_compiles_strictly(emitted, name, tmp_path):
     files = emitted(name)
-    assert set(files) == {f"{name}.c", f"{name}.h", "hg_runtime.h"}
+    assert set(files) == {f"{name}.c", f"{name}.h", "hg_constants.h", "hg_math.h", "hg_runtime.h",
+                          "hg_runtime.c"}
     for fname, text in files.items():
         (tmp_path / fname).write_text(text)
     cmd = [_compiler(), *GCC_FLAGS, "-c", f"{name}.c", "-o", f"{name}.o"]

@@ -1,4 +1,4 @@
-"""Tests of the C runtime header templates/hg_runtime.h.
+"""Tests of the C math header templates/hg_math.h (sinc, Fresnel integrals).
 
 The header is compiled through cffi (API mode) once per module and its
 functions are compared with scipy / numpy and with mpmath (high precision,
@@ -19,7 +19,7 @@ scipy_special = pytest.importorskip("scipy.special")
 mpmath = pytest.importorskip("mpmath")
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
-HEADER = TEMPLATES / "hg_runtime.h"
+HEADER = TEMPLATES / "hg_math.h"
 
 CDEF = """
 double hg_sinc(double z);
@@ -34,17 +34,17 @@ TINY = 1e-300  # guards the denominator of relative errors at x = 0
 @pytest.fixture(scope="module")
 def rt(tmp_path_factory):
     """(ffi, lib) of the header compiled into a throw-away extension."""
-    build_dir = tmp_path_factory.mktemp("hg_runtime_build")
+    build_dir = tmp_path_factory.mktemp("hg_math_build")
     ffi = cffi.FFI()
     ffi.cdef(CDEF)
     ffi.set_source(
-        "_hg_runtime_test",
-        '#include "hg_runtime.h"',
+        "_hg_math_test",
+        '#include "hg_math.h"',
         include_dirs=[str(TEMPLATES)],
         extra_compile_args=["-std=c99", "-O2"],
     )
     so_path = ffi.compile(tmpdir=str(build_dir), verbose=False)
-    spec = importlib.util.spec_from_file_location("_hg_runtime_test", so_path)
+    spec = importlib.util.spec_from_file_location("_hg_math_test", so_path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module.ffi, module.lib
@@ -210,12 +210,12 @@ def test_header_compiles_strictly(tmp_path):
     # static inline functions must not trigger -Wunused-function.
     unused = tmp_path / "unused.c"
     unused.write_text(
-        '#include "hg_runtime.h"\n#include "hg_runtime.h"\n'
+        '#include "hg_math.h"\n#include "hg_math.h"\n'
         "int hg_test_dummy(void);\nint hg_test_dummy(void) { return 0; }\n"
     )
     used = tmp_path / "used.c"
     used.write_text(
-        '#include "hg_runtime.h"\n'
+        '#include "hg_math.h"\n'
         "double hg_test_use(double x);\n"
         "double hg_test_use(double x)\n{\n"
         "    double c, s;\n"

@@ -2,8 +2,13 @@
 
 Expressions are printed by SymPy's C99 printer with three changes: numbers are printed losslessly
 (the shortest decimal that reads back as the same double), ``pi`` is a literal (``M_PI`` is not C99),
-and ``sinc``/``fresnelc``/``fresnels`` call the small runtime in ``templates/hg_runtime.h``.
-Each function body is split into inputs, common subexpressions (``hg_cN``) and outputs.
+and ``sinc``/``fresnelc``/``fresnels`` call ``templates/hg_math.h``. Each function body is split
+into inputs, common subexpressions (``hg_cN``) and outputs.
+
+A model's ``<name>.c`` holds only what depends on the model (its modes, tables and dispatch); the
+model-independent kernels are the fixed ``hg_runtime.c`` / ``hg_runtime.h``, which ``<name>.c``
+includes, with ``hg_constants.h`` rendered from :mod:`hybridgen.codegen.constants`. All of them are
+emitted beside the model's files, so ``generated/<name>/`` compiles on its own.
 """
 
 import math
@@ -13,19 +18,21 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import jinja2
-import numpy as np
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from hybridgen import __version__
+from hybridgen.codegen.constants import MAX_SEGMENTS, STATUS, c_constants, gauss_legendre
 from hybridgen.model.system import TIME
 from hybridgen.resources import TEMPLATE_DIR
 
-__all__ = ["emit_model", "GeneratedCode", "c_expression", "QUADRATURE_NODES"]
+__all__ = ["emit_model", "GeneratedCode", "c_expression", "FIXED_FILES"]
 
-RUNTIME = "hg_runtime.h"
-QUADRATURE_NODES = 8
-MAX_SEGMENTS = 64
+MATH_HEADER = "hg_math.h"          # sinc and the Fresnel integrals
+RUNTIME_HEADER = "hg_runtime.h"    # what the runtime needs from a model
+RUNTIME_SOURCE = "hg_runtime.c"    # the model-independent kernels
+CONSTANTS_HEADER = "hg_constants.h"  # rendered from hybridgen.codegen.constants
+FIXED_FILES = (MATH_HEADER, RUNTIME_HEADER, RUNTIME_SOURCE)  # copied from templates/ as they are
 
 
 class _Printer(C99CodePrinter):
@@ -63,7 +70,7 @@ class _Printer(C99CodePrinter):
 
     def _print_Function(self, expr):
         if expr.func.__name__ == "cost_to_go":
-            return f"field_value(env, {self._print(expr.args[0])}, {self._print(expr.args[1])})"
+            return f"hg_field_value(env, {self._print(expr.args[0])}, {self._print(expr.args[1])})"
         return super()._print_Function(expr)
 
 
@@ -143,7 +150,7 @@ def _margin_body(rows, scalar_exprs, scalar_targets, read_x, params):
     """The body of ``margins_<mode>(hg_x, env, hg_out)``: wall clearances, then scalar margins."""
     read_env_p = {p: f"env->params[{i}]" for i, p in enumerate(params)}
     scalar = function_body(scalar_exprs, scalar_targets, {**read_x, **read_env_p}, arrays=())
-    collision = [f"hg_out[{r['k']}] = body_margin(hg_x, env);" for r in rows if r["collision"]]
+    collision = [f"hg_out[{r['k']}] = hg_body_margin(hg_x, env);" for r in rows if r["collision"]]
     lines = [ln for ln in scalar.lines if not ln.startswith("(void)")]
     voids = []
     if not collision:
@@ -175,7 +182,8 @@ def emit_model(solution):
     Returns
     -------
     GeneratedCode
-        ``<name>.h``, ``<name>.c`` and ``hg_runtime.h``, plus the cffi declarations.
+        ``<name>.h``, ``<name>.c``, ``hg_constants.h`` and the fixed files (:data:`FIXED_FILES`),
+        plus the cffi declarations.
     """
     model = solution.model
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
@@ -188,7 +196,7 @@ def emit_model(solution):
     read_x = {s: f"hg_x[{i}]" for i, s in enumerate(states)}
     read_p = {p: f"hg_p[{i}]" for i, p in enumerate(params)}
     n = len(states)
-    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE_NODES)
+    nodes, weights = gauss_legendre()
 
     modes = []
     max_margins = max([len(ms.margins) for ms in solution.modes] + [1])
@@ -280,7 +288,8 @@ def emit_model(solution):
         "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],
         "modes": modes, "successors": successors, "successor_lines": successor_lines, "special": special,
         "geometry": geometry,
-        "max_step": repr(model.max_step), "runtime": RUNTIME,
+        "max_step": repr(model.max_step), "math_header": MATH_HEADER, "runtime_header": RUNTIME_HEADER,
+        "runtime_source": RUNTIME_SOURCE, "status": STATUS, "constants": c_constants(),
         "quadrature": [(repr(float(x)), repr(float(w))) for x, w in zip(nodes, weights)],
         "wrap": wrap_comment,
         "uses_field": any(f.func.__name__ == "cost_to_go" for ms in solution.modes
@@ -293,6 +302,7 @@ def emit_model(solution):
     files = {
         f"{model.name}.h": env.get_template("model.h.jinja").render(**context),
         f"{model.name}.c": env.get_template("model.c.jinja").render(**context),
-        RUNTIME: (TEMPLATE_DIR / RUNTIME).read_text(),
+        CONSTANTS_HEADER: env.get_template(CONSTANTS_HEADER + ".jinja").render(**context),
+        **{fname: (TEMPLATE_DIR / fname).read_text() for fname in FIXED_FILES},
     }
     return GeneratedCode(model.name, files, api, context["mode_code"])

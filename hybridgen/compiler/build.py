@@ -260,6 +260,8 @@ def _build_into(model, final, module_name, timings, say):
         _strict_check(src, model.name)
         ffi = cffi.FFI()
         ffi.cdef(code.cdef)
+        # <name>.c includes the fixed hg_runtime.c (all static), so it is the one source to compile:
+        # a second entry would define the runtime twice. build_key hashes both through TEMPLATE_DIR.
         ffi.set_source(module_name, f'#include "{model.name}.h"', sources=[str(src / f"{model.name}.c")],
                        include_dirs=[str(src)], extra_compile_args=MODULE_FLAGS, libraries=["m"])
         log = work / "compile.log"

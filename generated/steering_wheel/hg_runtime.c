@@ -1,0 +1,892 @@
+/*
+ * hg_runtime.c -- the model-independent kernels of hybridgen: the body-vs-walls geometry, the
+ * certified location of the first violation along a dwell, the search over restricted
+ * H-predictive traces, and the argument checks of the public API. Part of hybridgen; the same for
+ * every model. Do not compile it on its own: <name>.c includes it after describing its model (see
+ * hg_runtime.h for what it must define first); every symbol here is static.
+ *
+ * Conventions: a margin m >= 0 means its invariant holds (touching counts as holding); times are
+ * seconds from the start of the dwell; functions return HG_OK (0), a positive note or a negative
+ * HG_ERR_* code.
+ */
+
+#if HG_WITH_FIELD
+/* cost_to_go(x, y): bilinear interpolation of env->field, clamped to the grid; 0 without one. */
+static double hg_field_value(const hg_env *env, double x, double y)
+{
+    double fx, fy, ax, ay;
+    int i, j;
+    if (env->field == NULL) {
+        return 0.0;
+    }
+    fx = fmin(fmax((x - env->field_x0) / env->field_h, 0.0), (double)(env->field_nx - 1));
+    fy = fmin(fmax((y - env->field_y0) / env->field_h, 0.0), (double)(env->field_ny - 1));
+    i = (int)fmin(floor(fx), (double)(env->field_nx - 2));
+    j = (int)fmin(floor(fy), (double)(env->field_ny - 2));
+    ax = fx - i;
+    ay = fy - j;
+    {
+        const double *f = env->field + (size_t)i * env->field_ny + j;
+        return (1.0 - ax) * ((1.0 - ay) * f[0] + ay * f[1])
+               + ax * ((1.0 - ay) * f[env->field_ny] + ay * f[env->field_ny + 1]);
+    }
+}
+#endif /* HG_WITH_FIELD */
+
+#if HG_WITH_BODY
+/* ------------------------------------------------------------------------------------------
+ * Body vs walls. In the body frame (origin at the pose point, x along the heading) the body is
+ * the rectangle [X_BACK, X_FRONT] x [Y_RIGHT, Y_LEFT], which the model's C defines.
+ */
+
+/* Signed area test: > 0 when C lies left of the line A -> B. */
+static double hg_orient(double ax, double ay, double bx, double by, double cx, double cy)
+{
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
+}
+
+/* Is C inside the bounding box of the segment AB? */
+static int hg_within(double ax, double ay, double bx, double by, double cx, double cy)
+{
+    return fmin(ax, bx) <= cx && cx <= fmax(ax, bx) && fmin(ay, by) <= cy && cy <= fmax(ay, by);
+}
+
+/* Do the closed segments AB and PQ meet? This is the linear system A + b (B - A) = P + a (Q - P),
+ * solved by Cramer's rule: a = o(A,B,P) / (o(A,B,P) - o(A,B,Q)), b = o(P,Q,A) / (o(P,Q,A) - o(P,Q,B))
+ * with o the orientation, so 0 < a, b < 1 exactly when the ends of each segment lie strictly on
+ * both sides of the other's line. Where an orientation is 0 the segments meet only if that end
+ * lies inside the other segment's extent: collinear segments meet where they overlap, a wall in
+ * line with a side but beyond its end does not meet it, and a determinant of rounding noise never
+ * decides. Each orientation of a point is computed on its own, so a wall through a corner is
+ * seen by both sides that end there. */
+static int hg_segments_meet(double ax, double ay, double bx, double by, double px, double py, double qx, double qy)
+{
+    const double op = hg_orient(ax, ay, bx, by, px, py), oq = hg_orient(ax, ay, bx, by, qx, qy);
+    const double oa = hg_orient(px, py, qx, qy, ax, ay), ob = hg_orient(px, py, qx, qy, bx, by);
+    if (((op > 0.0 && oq < 0.0) || (op < 0.0 && oq > 0.0)) && ((oa > 0.0 && ob < 0.0) || (oa < 0.0 && ob > 0.0))) {
+        return 1;
+    }
+    return (op == 0.0 && hg_within(ax, ay, bx, by, px, py)) || (oq == 0.0 && hg_within(ax, ay, bx, by, qx, qy))
+           || (oa == 0.0 && hg_within(px, py, qx, qy, ax, ay)) || (ob == 0.0 && hg_within(px, py, qx, qy, bx, by));
+}
+
+/* Does the wall PQ meet a side of the body? The paper's four linear systems, wall vs side k from
+ * corner k to corner k + 1 (counter-clockwise from the back right corner). */
+static int hg_crosses_body(double px, double py, double qx, double qy)
+{
+    const double cx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+    const double cy[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+    int k;
+    for (k = 0; k < 4; ++k) {
+        if (hg_segments_meet(cx[k], cy[k], cx[(k + 1) % 4], cy[(k + 1) % 4], px, py, qx, qy)) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Euclidean distance from the point (px, py) to the body rectangle (0 inside), m. */
+static double hg_point_body_distance(double px, double py)
+{
+    const double dx = fmax(fmax(X_BACK - px, px - X_FRONT), 0.0);
+    const double dy = fmax(fmax(Y_RIGHT - py, py - Y_LEFT), 0.0);
+    return sqrt(dx * dx + dy * dy);
+}
+
+/* Euclidean distance from the point C to the segment PQ, m. */
+static double hg_point_segment_distance(double cx, double cy, double px, double py, double qx, double qy)
+{
+    const double ex = qx - px, ey = qy - py;
+    const double len2 = ex * ex + ey * ey;
+    double s = 0.0;
+    if (len2 > 0.0) {
+        s = ((cx - px) * ex + (cy - py) * ey) / len2;
+        s = fmin(fmax(s, 0.0), 1.0);
+    }
+    return hypot(cx - px - s * ex, cy - py - s * ey);
+}
+
+/* Signed clearance between the body and the wall PQ given in the body frame, m.
+ * Apart: the Euclidean distance, min(|P - body|, |Q - body|, |corner_k - PQ|) (between two
+ * disjoint convex sets the closest pair includes a vertex). Overlapping: minus the smallest
+ * overlap along the separating-axis candidates x, y and the wall normal. */
+static double hg_wall_margin(double px, double py, double qx, double qy)
+{
+    const double inside_p = (px >= X_BACK && px <= X_FRONT && py >= Y_RIGHT && py <= Y_LEFT);
+    const double inside_q = (qx >= X_BACK && qx <= X_FRONT && qy >= Y_RIGHT && qy <= Y_LEFT);
+    if (inside_p || inside_q || hg_crosses_body(px, py, qx, qy)) {
+        const double nx = py - qy, ny = qx - px;
+        const double len = hypot(nx, ny);
+        double depth = fmin(X_FRONT - fmin(px, qx), fmax(px, qx) - X_BACK);
+        depth = fmin(depth, fmin(Y_LEFT - fmin(py, qy), fmax(py, qy) - Y_RIGHT));
+        if (len > 0.0) {
+            const double v = (px * nx + py * ny) / len;
+            double lo = INFINITY, hi = -INFINITY;
+            const double cxs[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+            const double cys[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+            int k;
+            for (k = 0; k < 4; ++k) {
+                const double w = (cxs[k] * nx + cys[k] * ny) / len;
+                lo = fmin(lo, w);
+                hi = fmax(hi, w);
+            }
+            depth = fmin(depth, fmin(hi - v, v - lo));
+        }
+        return -fmax(depth, 0.0);
+    }
+    {
+        double d = fmin(hg_point_body_distance(px, py), hg_point_body_distance(qx, qy));
+        d = fmin(d, hg_point_segment_distance(X_BACK, Y_RIGHT, px, py, qx, qy));
+        d = fmin(d, hg_point_segment_distance(X_FRONT, Y_RIGHT, px, py, qx, qy));
+        d = fmin(d, hg_point_segment_distance(X_FRONT, Y_LEFT, px, py, qx, qy));
+        d = fmin(d, hg_point_segment_distance(X_BACK, Y_LEFT, px, py, qx, qy));
+        return d;
+    }
+}
+
+/* Clearance to one wall w = (x1, y1, x2, y2) of a body posed at (x, y) with heading (c, s), or
+ * cap when the wall is farther than cap from every body point. Touching: a clearance within
+ * HG_TOUCH_EPS (BODY_RADIUS + the largest |coordinate| of pose and wall) of 0 is rounding (of the
+ * coordinates themselves, of the move into the body frame, of the clearance) and is exactly 0,
+ * never -0. */
+static double hg_world_wall_margin(const double *w, double x, double y, double c, double s, double cap)
+{
+    const double ax = w[0] - x, ay = w[1] - y, bx = w[2] - x, by = w[3] - y;
+    const double size = fmax(fmax(fabs(x), fabs(y)),
+                             fmax(fmax(fabs(w[0]), fabs(w[1])), fmax(fabs(w[2]), fabs(w[3]))));
+    double m;
+    if (hg_point_segment_distance(x, y, w[0], w[1], w[2], w[3]) > BODY_RADIUS + cap) {
+        return cap;  /* no body point comes within cap of this wall */
+    }
+    m = hg_wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
+    return (fabs(m) <= HG_TOUCH_EPS * (BODY_RADIUS + size)) ? 0.0 : m;
+}
+
+/* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
+ * outside [0, cell_start[nx * ny]]: the env is inconsistent and the caller answers as for a
+ * collision, rather than read outside the caller's arrays. */
+static int hg_cell_items(const hg_env *env, int cell, int *k0, int *k1)
+{
+    const int n_items = env->cell_start[env->grid_nx * env->grid_ny];
+    *k0 = env->cell_start[cell];
+    *k1 = env->cell_start[cell + 1];
+    return *k0 >= 0 && *k1 <= n_items;
+}
+
+/* The wall that item k of the grid names, or NULL when it names none in [0, n_walls). */
+static const double *hg_cell_wall(const hg_env *env, int k)
+{
+    const int i = env->cell_walls[k];
+    return (i >= 0 && i < env->n_walls) ? env->walls + 4 * i : NULL;
+}
+
+/* Distance (m) from the point (x, y) to grid cell (ix, iy) along one axis each: 0 inside. */
+static double hg_cell_gap(double p, double lo, double size)
+{
+    return fmax(fmax(lo - p, p - (lo + size)), 0.0);
+}
+
+/* no_collision margin: min over walls of the signed clearance, clamped at env->clearance_cap,
+ * minus env->safety. With a grid only the cells within reach of the clamp are visited, and of
+ * those only the ones nearer the pose than BODY_RADIUS + max(best so far, 0): walls farther away
+ * cannot lower the minimum, so the result equals brute force. */
+static double hg_body_margin(const double *hg_x, const hg_env *env)
+{
+    const double x = hg_x[POSE_X], y = hg_x[POSE_Y];
+    const double c = cos(hg_x[POSE_THETA]), s = sin(hg_x[POSE_THETA]);
+    double best = env->clearance_cap;
+    int i;
+    if (env->cell_start == NULL) {
+        for (i = 0; i < env->n_walls; ++i) {
+            best = fmin(best, hg_world_wall_margin(env->walls + 4 * i, x, y, c, s, best));
+        }
+    } else {
+        /* cell range in doubles first: a far pose must not overflow the int cast */
+        const double reach = BODY_RADIUS + env->clearance_cap;
+        const double inv = 1.0 / env->grid_cell;
+        const double fx0 = fmax(floor((x - reach - env->grid_x0) * inv), 0.0);
+        const double fx1 = fmin(floor((x + reach - env->grid_x0) * inv), (double)(env->grid_nx - 1));
+        const double fy0 = fmax(floor((y - reach - env->grid_y0) * inv), 0.0);
+        const double fy1 = fmin(floor((y + reach - env->grid_y0) * inv), (double)(env->grid_ny - 1));
+        if (fx0 <= fx1 && fy0 <= fy1) {
+            const int ix0 = (int)fx0, ix1 = (int)fx1, iy0 = (int)fy0, iy1 = (int)fy1;
+            int ix, iy, k;
+            for (iy = iy0; iy <= iy1; ++iy) {
+                const double gy = hg_cell_gap(y, env->grid_y0 + iy * env->grid_cell, env->grid_cell);
+                for (ix = ix0; ix <= ix1; ++ix) {
+                    const double gx = hg_cell_gap(x, env->grid_x0 + ix * env->grid_cell, env->grid_cell);
+                    const double r = BODY_RADIUS + fmax(best, 0.0);
+                    int k0, k1;
+                    if (gx * gx + gy * gy > r * r) {
+                        continue;  /* no point of the cell is within reach */
+                    }
+                    if (!hg_cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
+                        return NAN;  /* counts as violated */
+                    }
+                    for (k = k0; k < k1; ++k) {
+                        const double *w = hg_cell_wall(env, k);
+                        if (w == NULL) {
+                            return NAN;
+                        }
+                        best = fmin(best, hg_world_wall_margin(w, x, y, c, s, best));
+                    }
+                }
+            }
+        }
+    }
+    return best - env->safety;
+}
+
+/* Euclidean distance between the wall PQ and the convex polygon (hx, hy)[0 .. n), listed
+ * counter-clockwise; 0 when they meet. */
+static double hg_wall_polygon_distance(const double *w, const double *hx, const double *hy, int n)
+{
+    double d = INFINITY;
+    int i, inside_p = 1, inside_q = 1;
+    for (i = 0; i < n; ++i) {
+        const int j = (i + 1) % n;
+        if (hg_segments_meet(hx[i], hy[i], hx[j], hy[j], w[0], w[1], w[2], w[3])) {
+            return 0.0;  /* the wall crosses or touches edge i */
+        }
+        inside_p = inside_p && hg_orient(hx[i], hy[i], hx[j], hy[j], w[0], w[1]) >= 0.0;
+        inside_q = inside_q && hg_orient(hx[i], hy[i], hx[j], hy[j], w[2], w[3]) >= 0.0;
+        d = fmin(d, hg_point_segment_distance(hx[i], hy[i], w[0], w[1], w[2], w[3]));
+        d = fmin(d, hg_point_segment_distance(w[0], w[1], hx[i], hy[i], hx[j], hy[j]));
+        d = fmin(d, hg_point_segment_distance(w[2], w[3], hx[i], hy[i], hx[j], hy[j]));
+    }
+    return (inside_p || inside_q) ? 0.0 : d;
+}
+
+/* Does the body stay clear of every wall (by env->safety) while it moves from pose xa to pose
+ * xb, given that no body point strays more than `stray` metres from the straight-line blend of
+ * its two positions? Every body position then lies in the convex hull of the body at xa and at
+ * xb, widened by `stray`; the hull is the monotone chain of the eight corners. */
+static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, const hg_env *env)
+{
+    const double *poses[2];
+    double px[8], py[8], hx[16], hy[16];
+    double cx, cy, reach;
+    int i, j, n = 0, lower;
+    if (env->clearance_cap < env->safety) {
+        return 0;  /* every margin is negative: nothing to certify */
+    }
+    poses[0] = xa;
+    poses[1] = xb;
+    for (i = 0; i < 2; ++i) {
+        const double x = poses[i][POSE_X], y = poses[i][POSE_Y];
+        const double c = cos(poses[i][POSE_THETA]), s = sin(poses[i][POSE_THETA]);
+        const double bx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+        const double by[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+        for (j = 0; j < 4; ++j) {
+            px[4 * i + j] = x + c * bx[j] - s * by[j];
+            py[4 * i + j] = y + s * bx[j] + c * by[j];
+        }
+    }
+    for (i = 1; i < 8; ++i) {  /* insertion sort by x, then y */
+        const double tx = px[i], ty = py[i];
+        for (j = i - 1; j >= 0 && (px[j] > tx || (px[j] == tx && py[j] > ty)); --j) {
+            px[j + 1] = px[j];
+            py[j + 1] = py[j];
+        }
+        px[j + 1] = tx;
+        py[j + 1] = ty;
+    }
+    for (i = 0; i < 8; ++i) {  /* lower hull */
+        while (n >= 2 && hg_orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= 0.0) --n;
+        hx[n] = px[i];
+        hy[n] = py[i];
+        ++n;
+    }
+    lower = n + 1;
+    for (i = 6; i >= 0; --i) {  /* upper hull */
+        while (n >= lower && hg_orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= 0.0) --n;
+        hx[n] = px[i];
+        hy[n] = py[i];
+        ++n;
+    }
+    n -= 1;  /* the last point repeats the first */
+    cx = 0.5 * (xa[POSE_X] + xb[POSE_X]);
+    cy = 0.5 * (xa[POSE_Y] + xb[POSE_Y]);
+    reach = BODY_RADIUS + 0.5 * hypot(xb[POSE_X] - xa[POSE_X],
+                                      xb[POSE_Y] - xa[POSE_Y]);
+    {
+        const double need = stray + env->safety;
+        const double far = reach + need;  /* walls beyond this distance of (cx, cy) are clear */
+        if (env->cell_start == NULL) {
+            for (i = 0; i < env->n_walls; ++i) {
+                const double *w = env->walls + 4 * i;
+                if (hg_point_segment_distance(cx, cy, w[0], w[1], w[2], w[3]) <= far
+                    && !(hg_wall_polygon_distance(w, hx, hy, n) > need)) {
+                    return 0;
+                }
+            }
+        } else {
+            const double inv = 1.0 / env->grid_cell;
+            const double fx0 = fmax(floor((cx - far - env->grid_x0) * inv), 0.0);
+            const double fx1 = fmin(floor((cx + far - env->grid_x0) * inv), (double)(env->grid_nx - 1));
+            const double fy0 = fmax(floor((cy - far - env->grid_y0) * inv), 0.0);
+            const double fy1 = fmin(floor((cy + far - env->grid_y0) * inv), (double)(env->grid_ny - 1));
+            if (fx0 <= fx1 && fy0 <= fy1) {
+                int ix, iy, k;
+                for (iy = (int)fy0; iy <= (int)fy1; ++iy) {
+                    for (ix = (int)fx0; ix <= (int)fx1; ++ix) {
+                        int k0, k1;
+                        if (!hg_cell_items(env, iy * env->grid_nx + ix, &k0, &k1)) {
+                            return 0;  /* not certified */
+                        }
+                        for (k = k0; k < k1; ++k) {
+                            const double *w = hg_cell_wall(env, k);
+                            if (w == NULL || !(hg_wall_polygon_distance(w, hx, hy, n) > need)) {
+                                return 0;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    return 1;
+}
+#endif /* HG_WITH_BODY */
+
+#if HG_WITH_RK4
+/* Classical fourth-order Runge-Kutta on the state and the running cost J' = g, with
+ * ceil(t / RK4_MAX_STEP) equal steps. */
+static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_env *p, double *x_out,
+                             double *J)
+{
+    double x[N_STATES + 1], k1[N_STATES + 1], k2[N_STATES + 1], k3[N_STATES + 1], k4[N_STATES + 1];
+    double tmp[N_STATES + 1];
+    const long steps = (t > 0.0) ? (long)ceil(t / RK4_MAX_STEP) : 0;
+    const double h = (steps > 0) ? t / (double)steps : 0.0;
+    long n;
+    int i;
+    for (i = 0; i < N_STATES; ++i) {
+        x[i] = x0[i];
+    }
+    x[N_STATES] = 0.0;
+    for (n = 0; n < steps; ++n) {
+        f(x, p, k1);
+        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + 0.5 * h * k1[i];
+        f(tmp, p, k2);
+        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + 0.5 * h * k2[i];
+        f(tmp, p, k3);
+        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + h * k3[i];
+        f(tmp, p, k4);
+        for (i = 0; i <= N_STATES; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    for (i = 0; i < N_STATES; ++i) {
+        x_out[i] = x[i];
+    }
+    *J = x[N_STATES];
+}
+#endif /* HG_WITH_RK4 */
+
+/* ==========================================================================================
+ * Earliest violation along a dwell. An interval [a, b] is free of violations of margin k when
+ * m_k(a) + m_k(b) >= L_k (b - a), with L_k = max(rate_k(a), rate_k(b)) bounding |dm_k/dt| on
+ * [a, b] (exact when the rate is monotone or convex in t along the flow, as for constant and
+ * constant-rate controls). For no_collision an interval is also free when the body, moving from
+ * its pose at a to its pose at b, stays inside the convex hull of the two bodies widened by the
+ * interpolation error (b - a)^2 / 8 * max|acceleration| and that region clears every wall.
+ * Uncertified intervals are bisected, leftmost first, so the first violation is never skipped;
+ * it is bracketed to HG_TTV_TOL and its left end returned. */
+typedef struct {
+    double a, b;
+    double xa[N_STATES], xb[N_STATES];
+    double ma[MAX_MARGINS], mb[MAX_MARGINS], la[MAX_MARGINS], lb[MAX_MARGINS];
+} hg_interval;
+
+static void hg_evaluate(int mode, const double *x0, double t, const hg_env *env, double *x, double *m,
+                        double *l)
+{
+    flow_any(mode, x0, t, env, x);
+    margins_any(mode, x, env, m);
+    rates_any(mode, x, env->params, l);
+}
+
+static int hg_first_violation(int mode, const double *x0, double t_cap, double t_block,
+                              const hg_env *env, double *t_hit, int *which)
+{
+    const int nm = N_MARGINS[mode];
+    hg_interval stack[HG_TTV_STACK];
+    int top = 0, k;
+    long evals = 0;
+    for (k = 0; k < MAX_MARGINS; ++k) {
+        stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
+    }
+    for (k = 0; k < N_STATES; ++k) {
+        stack[0].xa[k] = x0[k];
+    }
+    *t_hit = t_cap;
+    *which = -1;
+    if (nm == 0) {
+        return HG_OK;
+    }
+    stack[0].a = 0.0;
+    stack[0].b = t_cap;
+    margins_any(mode, x0, env, stack[0].ma);
+    rates_any(mode, x0, env->params, stack[0].la);
+    for (k = 0; k < nm; ++k) {
+        if (!(stack[0].ma[k] >= 0.0)) {
+            *t_hit = 0.0;
+            *which = k;
+            return HG_OK;
+        }
+    }
+    if (!(t_cap > 0.0)) {
+        return HG_OK;
+    }
+    hg_evaluate(mode, x0, t_cap, env, stack[0].xb, stack[0].mb, stack[0].lb);
+    top = 1;
+    while (top > 0) {
+        const hg_interval iv = stack[--top];
+        const double w = iv.b - iv.a;
+        int certified = 1, negative = -1;
+#if HG_WITH_BODY
+        int swept = -1;  /* the sweep test, computed at most once per interval */
+#endif
+        for (k = 0; k < nm; ++k) {
+            if (!(iv.mb[k] >= 0.0)) {
+                certified = 0;
+                if (negative < 0) {
+                    negative = k;
+                }
+            } else if (iv.ma[k] + iv.mb[k] < fmax(iv.la[k], iv.lb[k]) * w) {
+#if HG_WITH_BODY
+                /* The Lipschitz test is blind to motion along a wall; the sweep test is not. */
+                if (COLLISION[mode][k]) {
+                    if (swept < 0) {
+                        const double stray = 0.125 * w * w * fmax(accel_any(mode, iv.xa, env->params),
+                                                                  accel_any(mode, iv.xb, env->params));
+                        swept = hg_sweep_is_clear(iv.xa, iv.xb, stray, env);
+                    }
+                    if (swept) {
+                        continue;
+                    }
+                }
+#endif
+                certified = 0;
+            }
+        }
+        if (certified) {
+            continue;
+        }
+        if (negative >= 0 && iv.b < t_block) {
+            *t_hit = iv.a;  /* a violation before t_block: its exact time is not needed */
+            *which = negative;
+            return HG_OK;
+        }
+        if (w <= HG_TTV_TOL) {
+            if (negative >= 0) {
+                *t_hit = iv.a;
+                *which = negative;
+                return HG_OK;
+            }
+            continue;  /* a dip shallower than L * HG_TTV_TOL / 2 touches but does not cross */
+        }
+        if (++evals > HG_TTV_MAX_EVALS || top + 2 > HG_TTV_STACK) {
+            int worst = 0;
+            for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
+                if (iv.ma[k] < iv.ma[worst]) {
+                    worst = k;
+                }
+            }
+            *t_hit = iv.a;
+            *which = worst;
+            return HG_UNRESOLVED;
+        }
+        {
+            hg_interval *right = &stack[top], *left = &stack[top + 1];
+            const double c = iv.a + 0.5 * w;
+            right->a = c;
+            right->b = iv.b;
+            left->a = iv.a;
+            left->b = c;
+            hg_evaluate(mode, x0, c, env, right->xa, right->ma, right->la);
+            for (k = 0; k < N_STATES; ++k) {
+                right->xb[k] = iv.xb[k];
+                left->xa[k] = iv.xa[k];
+                left->xb[k] = right->xa[k];
+            }
+            for (k = 0; k < MAX_MARGINS; ++k) {
+                right->mb[k] = iv.mb[k];
+                right->lb[k] = iv.lb[k];
+                left->ma[k] = iv.ma[k];
+                left->la[k] = iv.la[k];
+                left->mb[k] = right->ma[k];
+                left->lb[k] = right->la[k];
+            }
+            top += 2;
+        }
+    }
+    return HG_OK;
+}
+
+/* ==========================================================================================
+ * Restricted H-predictive traces (Definition 4.2), depth first: each dwell is the longest time
+ * the invariant holds, clipped to [t_min, t_max] and to the horizon; a branch whose invariant
+ * fails before t_min is cut as blocked; a dwell ended by an invariant with a forced transition
+ * continues in the forced mode only. With opts->bound, successors are tried cheapest first and
+ * a branch whose running cost (or its lower bound after the shortest possible dwell) already
+ * reaches the best complete trace is cut; the cost is a sum of nonnegative segment costs, so
+ * the chosen trace is the same as without the bound, up to ties. */
+typedef struct {
+    const hg_env *env;
+    const hg_search_opts *opts;
+    hg_trace *best;
+    int modes[HG_MAX_SEGMENTS];
+    double dwells[HG_MAX_SEGMENTS];
+    int forced_first;
+} hg_search_state;
+
+typedef struct {
+    int q;
+    double lower;             /* running cost after the shortest dwell q can have: a lower bound */
+    double xr[N_STATES];      /* state after the transition's action */
+} hg_candidate;
+
+static void hg_expand(hg_search_state *st, int prev, int forced, const double *x, double elapsed,
+                      double cost, int depth)
+{
+    const hg_search_opts *o = st->opts;
+    const double *p = st->env->params;
+    const double cap = fmin(o->t_max, o->horizon - elapsed);
+    const double shortest = fmin(o->t_min, cap);
+    hg_candidate cand[N_MODES + 1];
+    int list[N_MODES + 1];
+    int n = 0, nc = 0, i, k;
+    if (forced >= 0) {
+        list[n++] = forced;
+    } else {
+        for (i = 0; SUCCESSORS[prev][i] >= 0; ++i) {
+            list[n++] = SUCCESSORS[prev][i];
+        }
+    }
+    for (i = 0; i < n; ++i) {
+        hg_candidate *c = &cand[nc];
+        c->q = list[i];
+        if (c->q != prev) {
+            if (!transition_any(prev, c->q, x, p, c->xr)) {
+                continue;
+            }
+        } else {
+            for (k = 0; k < N_STATES; ++k) {
+                c->xr[k] = x[k];
+            }
+        }
+        c->lower = cost;
+        if (o->bound) {
+            /* g >= 0, so no dwell of q can cost less than its shortest one */
+            c->lower += segment_cost_any(c->q, c->xr, shortest, st->env);
+            if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
+                st->best->pruned += 1;
+                continue;
+            }
+        }
+        ++nc;
+    }
+    if (o->bound) {  /* cheapest first: a good trace early makes the bound bite */
+        for (i = 1; i < nc; ++i) {
+            const hg_candidate tmp = cand[i];
+            for (k = i - 1; k >= 0 && cand[k].lower > tmp.lower; --k) {
+                cand[k + 1] = cand[k];
+            }
+            cand[k + 1] = tmp;
+        }
+    }
+    for (i = 0; i < nc; ++i) {
+        const hg_candidate *c = &cand[i];
+        const int q = c->q;
+        double t_hit, dwell, total;
+        int which, status, next_forced = -1;
+        if (st->best->nodes >= o->max_nodes) {
+            return;
+        }
+        if (o->bound && st->best->n_segments > 0 && c->lower >= st->best->cost) {
+            st->best->pruned += 1;
+            continue;
+        }
+        st->best->nodes += 1;
+        status = hg_first_violation(q, c->xr, cap, shortest - HG_DWELL_EPS, st->env, &t_hit, &which);
+        if (which >= 0 && t_hit < shortest - HG_DWELL_EPS) {
+            st->best->blocked += 1;
+            continue;
+        }
+        dwell = (which >= 0) ? t_hit : cap;
+        if (which >= 0 && status == HG_OK) {
+            next_forced = FORCED[q][which];
+        }
+        total = cost + segment_cost_any(q, c->xr, dwell, st->env);
+        if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
+            st->best->pruned += 1;
+            continue;
+        }
+        st->modes[depth] = q;
+        st->dwells[depth] = dwell;
+        if (depth == 0) {
+            st->forced_first = next_forced;
+        }
+        if (elapsed + dwell >= o->horizon - HG_DWELL_EPS) {
+            st->best->explored += 1;
+            if (st->best->n_segments == 0 || total < st->best->cost) {
+                st->best->n_segments = depth + 1;
+                st->best->cost = total;
+                st->best->forced_next = st->forced_first;
+                for (k = 0; k <= depth; ++k) {
+                    st->best->modes[k] = st->modes[k];
+                    st->best->dwells[k] = st->dwells[k];
+                }
+            }
+        } else if (depth + 1 < HG_MAX_SEGMENTS) {
+            double xn[N_STATES];
+            flow_any(q, c->xr, dwell, st->env, xn);
+            hg_expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
+        }
+    }
+}
+
+/* ==========================================================================================
+ * Public API: argument checks, then the kernels above. */
+static int hg_check_env(const hg_env *env)
+{
+    if (env == NULL || (N_PARAMS > 0 && env->params == NULL)) {
+        return HG_ERR_NULL;
+    }
+    if (env->n_walls < 0 || (env->n_walls > 0 && env->walls == NULL)) {
+        return HG_ERR_ARG;
+    }
+    if (!(env->safety >= 0.0) || !(env->clearance_cap > 0.0) || !isfinite(env->safety)
+        || !isfinite(env->clearance_cap)) {
+        return HG_ERR_ARG;
+    }
+    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > 0.0)
+                               || !isfinite(env->field_h) || env->field_nx > HG_INT_LIMIT / env->field_ny
+                               || !isfinite(env->field_x0) || !isfinite(env->field_y0))) {
+        return HG_ERR_ARG;
+    }
+    /* the grid: its grid_nx * grid_ny + 1 offsets must be indexable by an int, and the cells
+     * finite (an infinite origin or cell size would hide every wall) */
+    if (env->cell_start != NULL && (env->cell_walls == NULL || env->grid_nx <= 0 || env->grid_ny <= 0
+                                    || env->grid_nx > (HG_INT_LIMIT - 1) / env->grid_ny
+                                    || !(env->grid_cell > 0.0) || !isfinite(env->grid_cell)
+                                    || !isfinite(env->grid_x0) || !isfinite(env->grid_y0))) {
+        return HG_ERR_ARG;
+    }
+    return HG_OK;
+}
+
+static int hg_check_state(const double *x)
+{
+    int i;
+    if (x == NULL) {
+        return HG_ERR_NULL;
+    }
+    for (i = 0; i < N_STATES; ++i) {
+        if (!isfinite(x[i])) {
+            return HG_ERR_NONFINITE;
+        }
+    }
+    return HG_OK;
+}
+
+static int hg_check_time(double t)
+{
+    if (!isfinite(t)) {
+        return HG_ERR_NONFINITE;
+    }
+    if (t < 0.0 || t > HG_T_LIMIT || t / RK4_MAX_STEP > HG_RK4_MAX_STEPS) {
+        return HG_ERR_ARG;
+    }
+    return HG_OK;
+}
+
+static int hg_check_call(int mode, const double *x, double t, const hg_env *env)
+{
+    int status;
+    if (mode < 0 || mode >= N_MODES) {
+        return HG_ERR_MODE;
+    }
+    status = hg_check_env(env);
+    if (status == HG_OK) {
+        status = hg_check_state(x);
+    }
+    if (status == HG_OK) {
+        status = hg_check_time(t);
+    }
+    return status;
+}
+
+/* Number of margins of a mode (the length of its invariant), or ERR_MODE. */
+static int hg_n_margins(int mode)
+{
+    return (mode < 0 || mode >= N_MODES) ? HG_ERR_MODE : N_MARGINS[mode];
+}
+
+/* x = flow of mode from x0 after t seconds. */
+static int hg_flow(int mode, const double *x0, double t, const hg_env *env, double *x)
+{
+    const int status = hg_check_call(mode, x0, t, env);
+    if (status != HG_OK) {
+        return status;
+    }
+    if (x == NULL) {
+        return HG_ERR_NULL;
+    }
+    flow_any(mode, x0, t, env, x);
+    return HG_OK;
+}
+
+/* m[0 .. n_margins(mode)) = margins of the invariants of mode at x (>= 0 holds). */
+static int hg_margins(int mode, const double *x, const hg_env *env, double *m)
+{
+    const int status = hg_check_call(mode, x, 0.0, env);
+    if (status != HG_OK) {
+        return status;
+    }
+    if (m == NULL) {
+        return HG_ERR_NULL;
+    }
+    margins_any(mode, x, env, m);
+    return HG_OK;
+}
+
+/* Earliest t in [0, t_cap] at which an invariant of mode fails along its flow from x0: t_hit is
+ * the last time it provably holds (within HG_TTV_TOL of the crossing) and which the failing margin;
+ * which = -1 and t_hit = t_cap when it holds throughout. Returns UNRESOLVED when the evaluation
+ * budget ran out; t_hit is then a conservative early stop. */
+static int hg_time_to_violation(int mode, const double *x0, double t_cap, const hg_env *env,
+                                double *t_hit, int *which)
+{
+    const int status = hg_check_call(mode, x0, t_cap, env);
+    if (status != HG_OK) {
+        return status;
+    }
+    if (t_hit == NULL || which == NULL) {
+        return HG_ERR_NULL;
+    }
+    return hg_first_violation(mode, x0, t_cap, 0.0, env, t_hit, which);
+}
+
+/* J = ∫_0^t g(x(s), cf(x(s))) ds along the flow of mode from x0. */
+static int hg_segment_cost(int mode, const double *x0, double t, const hg_env *env, double *J)
+{
+    const int status = hg_check_call(mode, x0, t, env);
+    if (status != HG_OK) {
+        return status;
+    }
+    if (J == NULL) {
+        return HG_ERR_NULL;
+    }
+    *J = segment_cost_any(mode, x0, t, env);
+    return HG_OK;
+}
+
+/* x_out = A(from, to)(x); returns 1 when the transition is in delta and its extra guard holds,
+ * 0 when it is not enabled, or a negative error. The target invariant is not checked here. */
+static int hg_transition(int from, int to, const double *x, const hg_env *env, double *x_out)
+{
+    int i, status = hg_check_call(from, x, 0.0, env);
+    if (status != HG_OK) {
+        return status;
+    }
+    if (to < 0 || to >= N_MODES) {
+        return HG_ERR_MODE;
+    }
+    if (x_out == NULL) {
+        return HG_ERR_NULL;
+    }
+    for (i = 0; SUCCESSORS[from][i] >= 0; ++i) {
+        if (SUCCESSORS[from][i] == to) {
+            return (to == from) ? (transition_any(from, from, x, env->params, x_out), 1)
+                                : transition_any(from, to, x, env->params, x_out);
+        }
+    }
+    return 0;
+}
+
+/* The least-cost restricted H-predictive trace from mode at x0 (forced >= 0: the first mode must
+ * be that one). best->n_segments = 0 when every trace is blocked. Returns TRUNCATED when the node
+ * budget ran out (best is then the best trace found so far). */
+static int hg_search(int mode, int forced, const double *x0, const hg_env *env,
+                     const hg_search_opts *opts, hg_trace *best)
+{
+    hg_search_state st;
+    const int status = hg_check_call(mode, x0, 0.0, env);
+    if (status != HG_OK) {
+        return status;
+    }
+    if (opts == NULL || best == NULL) {
+        return HG_ERR_NULL;
+    }
+    if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
+        || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
+        || opts->horizon / opts->t_min > (double)HG_MAX_HORIZON_DWELLS || opts->max_nodes <= 0
+        || hg_check_time(opts->t_max) != HG_OK) {  /* every dwell is at most t_max */
+        return HG_ERR_ARG;
+    }
+    best->n_segments = 0;
+    best->forced_next = -1;
+    best->cost = INFINITY;
+    best->explored = 0;
+    best->blocked = 0;
+    best->pruned = 0;
+    best->nodes = 0;
+    st.env = env;
+    st.opts = opts;
+    st.best = best;
+    st.forced_first = -1;
+    hg_expand(&st, mode, forced, x0, 0.0, 0.0, 0);
+    return (best->nodes >= opts->max_nodes) ? HG_TRUNCATED : HG_OK;
+}
+
+/* Batched forms: n calls with rows of x0 (n x N_STATES) and per-row times; stop at the first error. */
+static int hg_flow_batch(int mode, int n, const double *x0, const double *t, const hg_env *env, double *x)
+{
+    int i, status = HG_OK;
+    if (n < 0 || (n > 0 && (x0 == NULL || t == NULL || x == NULL))) {
+        return (n < 0) ? HG_ERR_ARG : HG_ERR_NULL;
+    }
+    for (i = 0; i < n && status == HG_OK; ++i) {
+        status = hg_flow(mode, x0 + (size_t)i * N_STATES, t[i], env, x + (size_t)i * N_STATES);
+    }
+    return status;
+}
+
+static int hg_margins_batch(int mode, int n, const double *x, const hg_env *env, double *m)
+{
+    int i, status = HG_OK;
+    if (n < 0 || (n > 0 && (x == NULL || m == NULL))) {
+        return (n < 0) ? HG_ERR_ARG : HG_ERR_NULL;
+    }
+    for (i = 0; i < n && status == HG_OK; ++i) {
+        status = hg_margins(mode, x + (size_t)i * N_STATES, env, m + (size_t)i * MAX_MARGINS);
+    }
+    return status;
+}
+
+static int hg_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
+                                      const hg_env *env, double *t_hit, int *which)
+{
+    int i, status = HG_OK;
+    if (n < 0 || (n > 0 && (x0 == NULL || t_cap == NULL || t_hit == NULL || which == NULL))) {
+        return (n < 0) ? HG_ERR_ARG : HG_ERR_NULL;
+    }
+    for (i = 0; i < n && status >= HG_OK; ++i) {
+        status = hg_time_to_violation(mode, x0 + (size_t)i * N_STATES, t_cap[i], env, t_hit + i, which + i);
+    }
+    return status;
+}
+
+static int hg_segment_cost_batch(int mode, int n, const double *x0, const double *t,
+                                 const hg_env *env, double *J)
+{
+    int i, status = HG_OK;
+    if (n < 0 || (n > 0 && (x0 == NULL || t == NULL || J == NULL))) {
+        return (n < 0) ? HG_ERR_ARG : HG_ERR_NULL;
+    }
+    for (i = 0; i < n && status == HG_OK; ++i) {
+        status = hg_segment_cost(mode, x0 + (size_t)i * N_STATES, t[i], env, J + i);
+    }
+    return status;
+}
