@@ -68,7 +68,8 @@ bench: venv
 	$(PY) bench/benchmarks.py
 
 # The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c
-# under AddressSanitizer and UBSan, then cppcheck; tests/test_sanitize.py runs the same in `make test`.
+# under AddressSanitizer and UBSan, the model-independent runtime once with tests/c/test_runtime.c
+# (a mock model of its own), then cppcheck; tests/test_sanitize.py runs the same in `make test`.
 SAN_CC ?= gcc
 SAN_FLAGS := -std=c99 -g -O1 -fsanitize=address,undefined -fno-sanitize-recover=all \
 	-fsanitize=float-cast-overflow -Wall -Wextra
@@ -87,6 +88,12 @@ sanitize:
 			tests/c/test_kernels.c generated/$$m/$$m.c -o build/sanitize/test_$$m -lm || exit 1; \
 		build/sanitize/test_$$m || status=1; \
 	done; \
+	rt=generated/$(firstword $(SAN_MODELS)); \
+	echo "sanitize: hg_runtime.c (tests/c/test_runtime.c)"; \
+	$(SAN_CC) $(SAN_FLAGS) -I$$rt tests/c/test_runtime.c -o build/sanitize/test_runtime -lm || exit 1; \
+	build/sanitize/test_runtime || status=1; \
+	echo "cppcheck: hg_runtime.c"; \
+	cppcheck $(CPPCHECK_FLAGS) -I$$rt tests/c/test_runtime.c || status=1; \
 	for m in $(SAN_MODELS); do \
 		echo "cppcheck: generated/$$m/$$m.c"; \
 		cppcheck $(CPPCHECK_FLAGS) -Igenerated/$$m generated/$$m/$$m.c || status=1; \

@@ -3,8 +3,9 @@
 The C suite ``tests/c/test_kernels.c`` (valid and hostile calls of every public kernel: NULL
 pointers, bad counts, NaN/Inf states and times, bad modes, bad search options, bad grids, huge
 poses) is compiled against each example model under AddressSanitizer and UBSan and run, and
-cppcheck checks the emitted C, as ``make sanitize`` does. The C is emitted afresh from the
-current templates (the golden test in test_codegen.py ties it to ``generated/``).
+cppcheck checks the emitted C, as ``make sanitize`` does. ``tests/c/test_runtime.c`` tests the
+model-independent ``hg_runtime.c`` once, on a mock model of its own, the same way. The C is emitted
+afresh from the current templates (the golden test in test_codegen.py ties it to ``generated/``).
 
 Skipped, with the reason, when gcc cannot build with ``-fsanitize=address`` or when cppcheck is
 not installed (``make venv`` installs it where apt-get is available).
@@ -19,6 +20,7 @@ import pytest
 from conftest import MODEL_NAMES, ROOT
 
 SUITE = ROOT / "tests" / "c" / "test_kernels.c"
+RUNTIME_SUITE = ROOT / "tests" / "c" / "test_runtime.c"
 CC = os.environ.get("SAN_CC", "gcc")
 # the Makefile's SAN_FLAGS
 SAN_FLAGS = ["-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
@@ -109,3 +111,38 @@ def test_cppcheck_clean(emitted, name):
     proc = subprocess.run([cppcheck, *CPPCHECK_FLAGS, f"-I{src}", str(src / f"{name}.c")],
                           capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
     assert proc.returncode == 0, f"cppcheck reports problems in {name}.c:\n{_tail(proc.stdout + proc.stderr)}"
+
+
+def test_every_model_carries_the_same_runtime(emitted):
+    """The fixed C (hg_*.c, hg_*.h) is the same file in every model's folder: one runtime, tested once."""
+    first = emitted[MODEL_NAMES[0]]
+    for name in MODEL_NAMES[1:]:
+        for fixed in sorted(first.glob("hg_*")):
+            assert (emitted[name] / fixed.name).read_text() == fixed.read_text(), f"{name}/{fixed.name} differs"
+
+
+def test_runtime_under_asan_and_ubsan(asan, emitted, tmp_path):
+    """tests/c/test_runtime.c: the runtime's geometry, event location and search against brute force."""
+    src = emitted[MODEL_NAMES[0]]
+    exe = tmp_path / "test_runtime"
+    cmd = [asan, *SAN_FLAGS, f"-I{src}", str(RUNTIME_SUITE), "-o", str(exe), "-lm"]
+    build = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, f"$ {' '.join(cmd)}\n{_tail(build.stdout + build.stderr)}"
+    assert "warning" not in build.stderr, _tail(build.stderr)
+    proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=RUN_TIMEOUT_S,
+                          env={**os.environ, "UBSAN_OPTIONS": "print_stacktrace=1"})
+    summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
+    assert proc.returncode == 0 and summary.startswith("runtime: ") and summary.endswith(" 0 failed"), (
+        f"the runtime suite failed (exit status {proc.returncode}); rerun with `make sanitize`:\n"
+        f"{_tail(proc.stdout + proc.stderr, 60)}")
+
+
+def test_runtime_cppcheck_clean(emitted):
+    """cppcheck finds nothing in hg_runtime.c, compiled inside the runtime suite's mock model."""
+    cppcheck = shutil.which("cppcheck")
+    if cppcheck is None:
+        pytest.skip("cppcheck not installed (make venv installs it with apt-get where it can)")
+    src = emitted[MODEL_NAMES[0]]
+    proc = subprocess.run([cppcheck, *CPPCHECK_FLAGS, f"-I{src}", str(RUNTIME_SUITE)],
+                          capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    assert proc.returncode == 0, f"cppcheck reports problems in hg_runtime.c:\n{_tail(proc.stdout + proc.stderr)}"
