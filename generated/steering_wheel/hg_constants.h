@@ -14,21 +14,23 @@
 #define HG_ERR_NONFINITE -3
 #define HG_ERR_ARG -4
 
-#define HG_MAX_SEGMENTS 64  /* longest trace the search returns (segments) */
-#define HG_MAX_HORIZON_DWELLS 63  /* horizon / t_min may be at most this */
-#define HG_T_LIMIT 1000000.0  /* longest dwell a kernel accepts (s) */
-#define HG_RK4_MAX_STEPS 10000000.0  /* RK4 steps one dwell may take */
-#define HG_DWELL_EPS 1e-12  /* s */
-#define HG_TTV_TOL 1e-10  /* width of the final bracket around a violation (s) */
-#define HG_TTV_MAX_EVALS 3000  /* state evaluations before time_to_violation gives up (conservatively) */
-#define HG_TTV_STACK 80  /* open intervals; the bisection depth stays below 64 */
-#define HG_QUAD_PANEL 0.5  /* Gauss-Legendre panel length (s) */
-#define HG_QUAD_NODES 8  /* Gauss-Legendre points per panel */
-#define HG_TOUCH_EPS 8.881784197001252e-16  /* 4 DBL_EPSILON: a clearance within this times the size of its coordinates touches */
+#define MAX_SEGMENTS 64  /* longest trace the search returns (dwell segments) */
+#define MAX_HORIZON_DWELLS 63  /* horizon / t_min may be at most this */
+#define T_LIMIT 1000000.0  /* longest dwell a kernel accepts (s) */
+#define RK4_MAX_STEPS 10000000.0  /* RK4 steps one dwell may take */
+#define DWELL_EPS 1e-12  /* s: a dwell this close to t_min or to the horizon reaches it */
+#define TTV_TOL 1e-10  /* width of the final bracket around a violation (s) */
+#define TTV_MAX_EVALS 3000  /* state evaluations before time_to_violation gives up (conservatively) */
+#define TTV_STACK 80  /* open intervals; the bisection depth stays below 64 */
+#define QUAD_PANEL 0.5  /* Gauss-Legendre panel length (s) */
+#define QUAD_NODES 8  /* Gauss-Legendre points per panel */
+/* 4 DBL_EPSILON: a clearance within TOUCH_EPS times the size of the coordinates it comes from is
+ * rounding, and counts as touching (0) */
+#define TOUCH_EPS 8.881784197001252e-16
 
 #if HG_WITH_QUADRATURE  /* set by the model's C: a mode integrates its cost by quadrature */
 /* Gauss-Legendre nodes and weights on [-1, 1] (8 points). */
-static const double HG_GL_NODE[HG_QUAD_NODES] = {
+static const double HG_GL_NODE[QUAD_NODES] = {
     -0.9602898564975362,
     -0.7966664774136267,
     -0.525532409916329,
@@ -38,7 +40,7 @@ static const double HG_GL_NODE[HG_QUAD_NODES] = {
     0.7966664774136267,
     0.9602898564975362,
 };
-static const double HG_GL_WEIGHT[HG_QUAD_NODES] = {
+static const double HG_GL_WEIGHT[QUAD_NODES] = {
     0.10122853629037706,
     0.22238103445337443,
     0.3137066458778869,

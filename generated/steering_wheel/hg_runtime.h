@@ -31,7 +31,8 @@
  *   static double segment_cost_any(int mode, const double *x0, double t, const hg_env *env)
  *   static int transition_any(int from, int to, const double *x, const double *p, double *x_out)
  *
- * Only <math.h> and <stddef.h>; no allocation; no mutable globals.
+ * Only <math.h> and <stddef.h>; no allocation; no mutable globals. hybridgen copies this file
+ * unchanged from templates/ into every generated/<name>/: edit templates/hg_runtime.h, not a copy.
  */
 #ifndef HG_RUNTIME_H
 #define HG_RUNTIME_H

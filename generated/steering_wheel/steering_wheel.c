@@ -277,7 +277,8 @@ static int transition_any(int from, int to, const double *hg_x, const double *hg
 #include "hg_runtime.c"
 
 /* ==========================================================================================
- * Public API (steering_wheel.h): the runtime's checked kernels, under the model's names. */
+ * Public API (steering_wheel.h): the runtime's checked kernels under the model's names (hg_runtime.c says
+ * what each one gives back). */
 int steering_wheel_n_margins(int mode)
 {
     return hg_n_margins(mode);

@@ -126,15 +126,15 @@ static double running_cost_forward_left(const double *hg_x, const tracked_car_en
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_forward_left(const double *hg_x0, double t, const tracked_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_forward_left(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_forward_left(x, env);
         }
@@ -223,15 +223,15 @@ static double running_cost_forward_straight(const double *hg_x, const tracked_ca
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_forward_straight(const double *hg_x0, double t, const tracked_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_forward_straight(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_forward_straight(x, env);
         }
@@ -324,15 +324,15 @@ static double running_cost_forward_right(const double *hg_x, const tracked_car_e
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_forward_right(const double *hg_x0, double t, const tracked_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_forward_right(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_forward_right(x, env);
         }
@@ -425,15 +425,15 @@ static double running_cost_reverse_left(const double *hg_x, const tracked_car_en
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_reverse_left(const double *hg_x0, double t, const tracked_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_reverse_left(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_reverse_left(x, env);
         }
@@ -522,15 +522,15 @@ static double running_cost_reverse_straight(const double *hg_x, const tracked_ca
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_reverse_straight(const double *hg_x0, double t, const tracked_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_reverse_straight(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_reverse_straight(x, env);
         }
@@ -622,15 +622,15 @@ static double running_cost_reverse_right(const double *hg_x, const tracked_car_e
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_reverse_right(const double *hg_x0, double t, const tracked_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_reverse_right(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_reverse_right(x, env);
         }
@@ -848,7 +848,8 @@ static int transition_any(int from, int to, const double *hg_x, const double *hg
 #include "hg_runtime.c"
 
 /* ==========================================================================================
- * Public API (tracked_car.h): the runtime's checked kernels, under the model's names. */
+ * Public API (tracked_car.h): the runtime's checked kernels under the model's names (hg_runtime.c says
+ * what each one gives back). */
 int tracked_car_n_margins(int mode)
 {
     return hg_n_margins(mode);

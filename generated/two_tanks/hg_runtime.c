@@ -3,7 +3,8 @@
  * certified location of the first violation along a dwell, the search over restricted
  * H-predictive traces, and the argument checks of the public API. Part of hybridgen; the same for
  * every model. Do not compile it on its own: <name>.c includes it after describing its model (see
- * hg_runtime.h for what it must define first); every symbol here is static.
+ * hg_runtime.h for what it must define first); every symbol here is static. hybridgen copies it
+ * unchanged from templates/ into every generated/<name>/: edit templates/hg_runtime.c, not a copy.
  *
  * Conventions: a margin m >= 0 means its invariant holds (touching counts as holding); times are
  * seconds from the start of the dwell; functions return HG_OK (0), a positive note or a negative
@@ -146,7 +147,7 @@ static double hg_wall_margin(double px, double py, double qx, double qy)
 
 /* Clearance to one wall w = (x1, y1, x2, y2) of a body posed at (x, y) with heading (c, s), or
  * cap when the wall is farther than cap from every body point. Touching: a clearance within
- * HG_TOUCH_EPS (BODY_RADIUS + the largest |coordinate| of pose and wall) of 0 is rounding (of the
+ * TOUCH_EPS (BODY_RADIUS + the largest |coordinate| of pose and wall) of 0 is rounding (of the
  * coordinates themselves, of the move into the body frame, of the clearance) and is exactly 0,
  * never -0. */
 static double hg_world_wall_margin(const double *w, double x, double y, double c, double s, double cap)
@@ -159,7 +160,7 @@ static double hg_world_wall_margin(const double *w, double x, double y, double c
         return cap;  /* no body point comes within cap of this wall */
     }
     m = hg_wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
-    return (fabs(m) <= HG_TOUCH_EPS * (BODY_RADIUS + size)) ? 0.0 : m;
+    return (fabs(m) <= TOUCH_EPS * (BODY_RADIUS + size)) ? 0.0 : m;
 }
 
 /* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
@@ -390,7 +391,7 @@ static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_e
  * its pose at a to its pose at b, stays inside the convex hull of the two bodies widened by the
  * interpolation error (b - a)^2 / 8 * max|acceleration| and that region clears every wall.
  * Uncertified intervals are bisected, leftmost first, so the first violation is never skipped;
- * it is bracketed to HG_TTV_TOL and its left end returned. */
+ * it is bracketed to TTV_TOL and its left end returned. */
 typedef struct {
     double a, b;
     double xa[N_STATES], xb[N_STATES];
@@ -409,7 +410,7 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
                               const hg_env *env, double *t_hit, int *which)
 {
     const int nm = N_MARGINS[mode];
-    hg_interval stack[HG_TTV_STACK];
+    hg_interval stack[TTV_STACK];
     int top = 0, k;
     long evals = 0;
     for (k = 0; k < MAX_MARGINS; ++k) {
@@ -477,15 +478,15 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
             *which = negative;
             return HG_OK;
         }
-        if (w <= HG_TTV_TOL) {
+        if (w <= TTV_TOL) {
             if (negative >= 0) {
                 *t_hit = iv.a;
                 *which = negative;
                 return HG_OK;
             }
-            continue;  /* a dip shallower than L * HG_TTV_TOL / 2 touches but does not cross */
+            continue;  /* a dip shallower than L * TTV_TOL / 2 touches but does not cross */
         }
-        if (++evals > HG_TTV_MAX_EVALS || top + 2 > HG_TTV_STACK) {
+        if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
             int worst = 0;
             for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
                 if (iv.ma[k] < iv.ma[worst]) {
@@ -535,8 +536,8 @@ typedef struct {
     const hg_env *env;
     const hg_search_opts *opts;
     hg_trace *best;
-    int modes[HG_MAX_SEGMENTS];
-    double dwells[HG_MAX_SEGMENTS];
+    int modes[MAX_SEGMENTS];
+    double dwells[MAX_SEGMENTS];
     int forced_first;
 } hg_search_state;
 
@@ -608,8 +609,8 @@ static void hg_expand(hg_search_state *st, int prev, int forced, const double *x
             continue;
         }
         st->best->nodes += 1;
-        status = hg_first_violation(q, c->xr, cap, shortest - HG_DWELL_EPS, st->env, &t_hit, &which);
-        if (which >= 0 && t_hit < shortest - HG_DWELL_EPS) {
+        status = hg_first_violation(q, c->xr, cap, shortest - DWELL_EPS, st->env, &t_hit, &which);
+        if (which >= 0 && t_hit < shortest - DWELL_EPS) {
             st->best->blocked += 1;
             continue;
         }
@@ -627,7 +628,7 @@ static void hg_expand(hg_search_state *st, int prev, int forced, const double *x
         if (depth == 0) {
             st->forced_first = next_forced;
         }
-        if (elapsed + dwell >= o->horizon - HG_DWELL_EPS) {
+        if (elapsed + dwell >= o->horizon - DWELL_EPS) {
             st->best->explored += 1;
             if (st->best->n_segments == 0 || total < st->best->cost) {
                 st->best->n_segments = depth + 1;
@@ -638,7 +639,7 @@ static void hg_expand(hg_search_state *st, int prev, int forced, const double *x
                     st->best->dwells[k] = st->dwells[k];
                 }
             }
-        } else if (depth + 1 < HG_MAX_SEGMENTS) {
+        } else if (depth + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
             flow_any(q, c->xr, dwell, st->env, xn);
             hg_expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
@@ -695,7 +696,7 @@ static int hg_check_time(double t)
     if (!isfinite(t)) {
         return HG_ERR_NONFINITE;
     }
-    if (t < 0.0 || t > HG_T_LIMIT || t / RK4_MAX_STEP > HG_RK4_MAX_STEPS) {
+    if (t < 0.0 || t > T_LIMIT || t / RK4_MAX_STEP > RK4_MAX_STEPS) {
         return HG_ERR_ARG;
     }
     return HG_OK;
@@ -752,7 +753,7 @@ static int hg_margins(int mode, const double *x, const hg_env *env, double *m)
 }
 
 /* Earliest t in [0, t_cap] at which an invariant of mode fails along its flow from x0: t_hit is
- * the last time it provably holds (within HG_TTV_TOL of the crossing) and which the failing margin;
+ * the last time it provably holds (within TTV_TOL of the crossing) and which the failing margin;
  * which = -1 and t_hit = t_cap when it holds throughout. Returns UNRESOLVED when the evaluation
  * budget ran out; t_hit is then a conservative early stop. */
 static int hg_time_to_violation(int mode, const double *x0, double t_cap, const hg_env *env,
@@ -821,7 +822,7 @@ static int hg_search(int mode, int forced, const double *x0, const hg_env *env,
     }
     if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
         || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
-        || opts->horizon / opts->t_min > (double)HG_MAX_HORIZON_DWELLS || opts->max_nodes <= 0
+        || opts->horizon / opts->t_min > (double)MAX_HORIZON_DWELLS || opts->max_nodes <= 0
         || hg_check_time(opts->t_max) != HG_OK) {  /* every dwell is at most t_max */
         return HG_ERR_ARG;
     }

@@ -255,7 +255,8 @@ static int transition_any(int from, int to, const double *hg_x, const double *hg
 #include "hg_runtime.c"
 
 /* ==========================================================================================
- * Public API (two_tanks.h): the runtime's checked kernels, under the model's names. */
+ * Public API (two_tanks.h): the runtime's checked kernels under the model's names (hg_runtime.c says
+ * what each one gives back). */
 int two_tanks_n_margins(int mode)
 {
     return hg_n_margins(mode);

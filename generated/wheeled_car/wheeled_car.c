@@ -152,15 +152,15 @@ static double running_cost_steer_left_fwd(const double *hg_x, const wheeled_car_
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_steer_left_fwd(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_left_fwd(x, env);
         }
@@ -372,15 +372,15 @@ static double running_cost_steer_left_rev(const double *hg_x, const wheeled_car_
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_steer_left_rev(const double *hg_x0, double t, const wheeled_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_steer_left_rev(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_left_rev(x, env);
         }
@@ -480,15 +480,15 @@ static double running_cost_hold_fwd(const double *hg_x, const wheeled_car_env *e
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_hold_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_hold_fwd(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_hold_fwd(x, env);
         }
@@ -678,15 +678,15 @@ static double running_cost_hold_rev(const double *hg_x, const wheeled_car_env *e
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_hold_rev(const double *hg_x0, double t, const wheeled_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_hold_rev(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_hold_rev(x, env);
         }
@@ -804,15 +804,15 @@ static double running_cost_steer_right_fwd(const double *hg_x, const wheeled_car
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_steer_right_fwd(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_right_fwd(x, env);
         }
@@ -1024,15 +1024,15 @@ static double running_cost_steer_right_rev(const double *hg_x, const wheeled_car
     return hg_g;
 }
 
-/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most HG_QUAD_PANEL s. */
+/* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
 static double segment_cost_steer_right_rev(const double *hg_x0, double t, const wheeled_car_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_steer_right_rev(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_right_rev(x, env);
         }
@@ -1181,7 +1181,8 @@ static int transition_any(int from, int to, const double *hg_x, const double *hg
 #include "hg_runtime.c"
 
 /* ==========================================================================================
- * Public API (wheeled_car.h): the runtime's checked kernels, under the model's names. */
+ * Public API (wheeled_car.h): the runtime's checked kernels under the model's names (hg_runtime.c says
+ * what each one gives back). */
 int wheeled_car_n_margins(int mode)
 {
     return hg_n_margins(mode);

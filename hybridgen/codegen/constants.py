@@ -13,7 +13,7 @@ from hybridgen.model.system import MAX_SECONDS
 
 __all__ = ["STATUS", "MAX_SEGMENTS", "MAX_HORIZON_DWELLS", "T_LIMIT", "RK4_MAX_STEPS", "DWELL_EPS",
            "TTV_TOL", "TTV_MAX_EVALS", "TTV_STACK", "QUAD_PANEL", "QUAD_NODES", "TOUCH_EPS",
-           "gauss_legendre", "c_constants"]
+           "gauss_legendre", "c_literals"]
 
 # What every kernel returns: <NAME>_<code> in the model's header, HG_<code> in the runtime.
 STATUS = {"OK": 0, "UNRESOLVED": 1, "TRUNCATED": 2,
@@ -37,20 +37,11 @@ def gauss_legendre():
     return np.polynomial.legendre.leggauss(QUAD_NODES)
 
 
-def c_constants():
-    """Give (name, C literal, comment) for each constant hg_constants.h defines, in order."""
-    return [
-        ("HG_MAX_SEGMENTS", str(MAX_SEGMENTS), "longest trace the search returns (segments)"),
-        ("HG_MAX_HORIZON_DWELLS", str(MAX_HORIZON_DWELLS), "horizon / t_min may be at most this"),
-        ("HG_T_LIMIT", repr(float(T_LIMIT)), "longest dwell a kernel accepts (s)"),
-        ("HG_RK4_MAX_STEPS", repr(float(RK4_MAX_STEPS)), "RK4 steps one dwell may take"),
-        ("HG_DWELL_EPS", repr(DWELL_EPS), "s"),
-        ("HG_TTV_TOL", repr(TTV_TOL), "width of the final bracket around a violation (s)"),
-        ("HG_TTV_MAX_EVALS", str(TTV_MAX_EVALS),
-         "state evaluations before time_to_violation gives up (conservatively)"),
-        ("HG_TTV_STACK", str(TTV_STACK), "open intervals; the bisection depth stays below 64"),
-        ("HG_QUAD_PANEL", repr(QUAD_PANEL), "Gauss-Legendre panel length (s)"),
-        ("HG_QUAD_NODES", str(QUAD_NODES), "Gauss-Legendre points per panel"),
-        ("HG_TOUCH_EPS", repr(TOUCH_EPS),
-         "4 DBL_EPSILON: a clearance within this times the size of its coordinates touches"),
-    ]
+def c_literals():
+    """Give each constant hg_constants.h defines as its C literal, by name (the template lists them)."""
+    return {
+        "MAX_SEGMENTS": str(MAX_SEGMENTS), "MAX_HORIZON_DWELLS": str(MAX_HORIZON_DWELLS),
+        "T_LIMIT": repr(float(T_LIMIT)), "RK4_MAX_STEPS": repr(float(RK4_MAX_STEPS)), "DWELL_EPS": repr(DWELL_EPS),
+        "TTV_TOL": repr(TTV_TOL), "TTV_MAX_EVALS": str(TTV_MAX_EVALS), "TTV_STACK": str(TTV_STACK),
+        "QUAD_PANEL": repr(QUAD_PANEL), "QUAD_NODES": str(QUAD_NODES), "TOUCH_EPS": repr(TOUCH_EPS),
+    }

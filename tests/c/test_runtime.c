@@ -65,8 +65,8 @@ typedef struct {
 
 typedef struct {
     int n_segments;
-    int modes[HG_MAX_SEGMENTS];
-    double dwells[HG_MAX_SEGMENTS];
+    int modes[MAX_SEGMENTS];
+    double dwells[MAX_SEGMENTS];
     int forced_next;
     double cost;
     long explored;
@@ -141,12 +141,12 @@ static double running_cost(const double *x, const hg_env *env)
 
 static double segment_cost_any(int mode, const double *x0, double t, const hg_env *env)
 {
-    const int panels = (t > HG_QUAD_PANEL) ? (int)ceil(t / HG_QUAD_PANEL) : 1;
+    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
     const double h = t / panels;
     double x[N_STATES], J = 0.0;
     int i, k;
     for (i = 0; i < panels; ++i) {
-        for (k = 0; k < HG_QUAD_NODES; ++k) {
+        for (k = 0; k < QUAD_NODES; ++k) {
             flow_any(mode, x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
             J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost(x, env);
         }
@@ -434,7 +434,7 @@ static void test_first_violation_against_scan(void)
             flow_any(mode, x0, t_hit, &env, x);
             margins_any(mode, x, &env, m);
             CHECK(m[which] >= -1e-12, "trial %d: margin %d is %.3g at t_hit", trial, which, m[which]);
-            flow_any(mode, x0, fmin(t_hit + 4.0 * HG_TTV_TOL, t_cap), &env, x);
+            flow_any(mode, x0, fmin(t_hit + 4.0 * TTV_TOL, t_cap), &env, x);
             margins_any(mode, x, &env, m);
             after = m[which];
             CHECK(after <= 1e-8, "trial %d: margin %d is %.3g just after t_hit", trial, which, after);
@@ -457,7 +457,7 @@ static void test_first_violation_against_scan(void)
 typedef struct {
     double cost;
     int n;
-    int modes[HG_MAX_SEGMENTS];
+    int modes[MAX_SEGMENTS];
     long complete;
 } enumeration;
 
@@ -482,7 +482,7 @@ static void enumerate(const hg_env *env, const hg_search_opts *o, int prev, int 
             xr[2] = x[2];
         }
         status = hg_time_to_violation(q, xr, cap, env, &t_hit, &which);
-        if (status < 0 || (which >= 0 && t_hit < shortest - HG_DWELL_EPS)) {
+        if (status < 0 || (which >= 0 && t_hit < shortest - DWELL_EPS)) {
             continue;  /* blocked */
         }
         dwell = (which >= 0) ? t_hit : cap;
@@ -491,7 +491,7 @@ static void enumerate(const hg_env *env, const hg_search_opts *o, int prev, int 
         }
         total = cost + segment_cost_any(q, xr, dwell, env);
         modes[depth] = q;
-        if (elapsed + dwell >= o->horizon - HG_DWELL_EPS) {
+        if (elapsed + dwell >= o->horizon - DWELL_EPS) {
             best->complete += 1;
             if (best->n == 0 || total < best->cost) {
                 int k;
@@ -501,7 +501,7 @@ static void enumerate(const hg_env *env, const hg_search_opts *o, int prev, int 
                     best->modes[k] = modes[k];
                 }
             }
-        } else if (depth + 1 < HG_MAX_SEGMENTS) {
+        } else if (depth + 1 < MAX_SEGMENTS) {
             flow_any(q, xr, dwell, env, xn);
             enumerate(env, o, q, next_forced, xn, elapsed + dwell, total, depth + 1, modes, best);
         }
@@ -518,7 +518,7 @@ static void test_search_against_enumeration(void)
         hg_search_opts o;
         hg_trace bounded, full;
         enumeration ref;
-        int modes[HG_MAX_SEGMENTS], sb, sf, k, mode = trial % N_MODES;
+        int modes[MAX_SEGMENTS], sb, sf, k, mode = trial % N_MODES;
         o.horizon = 1.5;
         o.t_min = 0.4;
         o.t_max = 0.8;
@@ -558,8 +558,8 @@ static void test_search_against_enumeration(void)
         o.max_nodes = 3;
         o.bound = 0;
         CHECK(hg_search(0, -1, x0, &env, &o, &t) == HG_TRUNCATED && t.nodes == 3, "a budget of 3 nodes: %ld", t.nodes);
-        o.horizon = o.t_min * (HG_MAX_HORIZON_DWELLS + 1);
-        CHECK(hg_search(0, -1, x0, &env, &o, &t) == HG_ERR_ARG, "a horizon of more than HG_MAX_HORIZON_DWELLS dwells");
+        o.horizon = o.t_min * (MAX_HORIZON_DWELLS + 1);
+        CHECK(hg_search(0, -1, x0, &env, &o, &t) == HG_ERR_ARG, "a horizon of more than MAX_HORIZON_DWELLS dwells");
     }
 }
 
@@ -590,7 +590,7 @@ static void test_rk4_field_and_checks(void)
         CHECK(hg_flow(3, x0, 1.0, &env, x) == HG_ERR_MODE, "mode out of range");
         CHECK(hg_flow(0, nan_state, 1.0, &env, x) == HG_ERR_NONFINITE, "a NaN state");
         CHECK(hg_flow(0, x0, -1.0, &env, x) == HG_ERR_ARG, "a negative time");
-        CHECK(hg_flow(0, x0, HG_T_LIMIT * 2.0, &env, x) == HG_ERR_ARG, "a time beyond HG_T_LIMIT");
+        CHECK(hg_flow(0, x0, T_LIMIT * 2.0, &env, x) == HG_ERR_ARG, "a time beyond T_LIMIT");
         CHECK(hg_flow(0, x0, 1.0, NULL, x) == HG_ERR_NULL, "no env");
         env.clearance_cap = 0.0;
         CHECK(hg_flow(0, x0, 1.0, &env, x) == HG_ERR_ARG, "a clearance cap of 0");
