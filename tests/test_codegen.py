@@ -58,6 +58,27 @@ def test_emitted_c_compiles_strictly(emitted, name, tmp_path):
     assert out.returncode == 0, out.stderr
 
 
+def test_two_models_link_into_one_program(emitted, tmp_path):
+    """Each model's C carries its own static copy of the runtime: two of them link without a clash."""
+    objects, includes, calls = [], [], []
+    for name in ("tracked_car", "wheeled_car"):
+        folder = tmp_path / name
+        folder.mkdir()
+        for fname, text in emitted(name).items():
+            (folder / fname).write_text(text)
+        out = subprocess.run([_compiler(), *GCC_FLAGS, "-c", f"{name}.c", "-o", f"{name}.o"], cwd=folder,
+                             capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        objects.append(str(folder / f"{name}.o"))
+        includes.append(f'#include "{name}/{name}.h"')
+        calls.append(f"{name}_n_margins(0)")
+    (tmp_path / "main.c").write_text("\n".join(includes) + f"\nint main(void) {{ return {' + '.join(calls)} < 0; }}\n")
+    out = subprocess.run([_compiler(), *GCC_FLAGS, "main.c", *objects, "-o", "both", "-lm"], cwd=tmp_path,
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert subprocess.run([str(tmp_path / "both")]).returncode == 0
+
+
 EMIT_SCRIPT = r"""
 import json, sys
 sys.path.insert(0, sys.argv[1])
