@@ -496,15 +496,8 @@ class IvpPredictor(_Predictor):
 
     Parameters
     ----------
-    model : Model
-    walls : array_like, optional
-        n x 4 walls (m).
-    params : dict or sequence, optional
-        Parameter values (defaults of the model where missing).
-    safety, clearance_cap : float
-        As for :class:`~hybridgen.kernels.compiled.Environment` (m).
-    field : tuple, optional
-        The cost-to-go grid of ``cost_to_go(x, y)``, as for :class:`~hybridgen.kernels.compiled.Environment`.
+    model, walls, params, safety, clearance_cap, field
+        As for :class:`LambdifyPredictor`.
     method : str
         The solve_ivp method.
     rtol, atol : float
