@@ -60,6 +60,8 @@ def animate_run(run, step=None, fps=FPS):
     from .plot import as_record, body_corners, draw_walls, maze_figure, maze_spans
 
     record = as_record(run)
+    if record.folder is None:
+        raise ValueError("a record held in memory has no run folder to write run.gif into")
     folder = Path(record.folder)
     model, maze = record.scenario.model, record.scenario.maze
     if model.body is None or maze is None:

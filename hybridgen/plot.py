@@ -86,6 +86,8 @@ def plot_run(run, out_dir=None):
     In a run that sensed its walls, walls the car never saw are drawn dashed in grey.
     """
     record = as_record(run)
+    if out_dir is None and record.folder is None:
+        raise ValueError("a record held in memory has no run folder: give out_dir")
     out_dir = Path(out_dir or record.folder)
     model, maze = record.scenario.model, record.scenario.maze
     names = [s.name for s in model.states]

@@ -72,7 +72,8 @@ def run_metadata(kernels, scenario, command=None):
     from . import __version__
 
     build = getattr(kernels, "build", None)
-    return {"scenario": str(Path(scenario.path).resolve()), "hybridgen_version": __version__, "build_key": build.key if build is not None else None,
+    return {"scenario": str(Path(scenario.path).resolve()), "hybridgen_version": __version__,
+            "build_key": build.key if build is not None else None,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "seeds": {"noise.seed": int(scenario.noise.get("seed", 0))},
             "command": command if command is not None else shlex.join(sys.argv)}
@@ -100,7 +101,7 @@ class RunRecord:
     trace_paths: list = field(default_factory=list)
     new_walls: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)         # see run_metadata
-    folder: Path | None = None                       # where the record was read from
+    folder: Path | None = None                       # the run folder; None for a run held in memory
 
     def summary(self):
         """Give the summary.json content.

@@ -3,6 +3,7 @@
 import math
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -117,7 +118,8 @@ def run_scenario(scenario, kernels, out_dir=None, progress=None, reference=False
     """
     model = kernels.model
     names = {s.name: i for i, s in enumerate(model.states)}
-    record = RunRecord(scenario, meta=run_metadata(kernels, scenario, command))
+    record = RunRecord(scenario, meta=run_metadata(kernels, scenario, command),
+                       folder=None if out_dir is None else Path(out_dir))
     writer = RecordWriter(out_dir, scenario) if out_dir is not None else None
     params = dict(scenario.parameters)
     safety = scenario.safety
