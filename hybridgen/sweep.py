@@ -1,7 +1,7 @@
 """Sweeps: a grid of scenarios × parameter values, run in parallel, gathered into one table.
 
 A sweep file names scenario files and a grid of overrides (scenario key paths such as
-``controller.horizon``, ``noise.seed``, ``safety``, ``parameters.goal_x``). Every combination is
+``controller.horizon``, ``noise.seed``, ``safety``, ``goal.x``, ``parameters.w_path``). Every combination is
 one run; each finished run is appended to ``results.csv`` at once, so a killed sweep resumes
 where it stopped without redoing finished runs. Runs go to local worker processes, or to a Dask
 distributed cluster when a scheduler address (or a ``Client``) is given.
@@ -12,7 +12,6 @@ import dataclasses
 import hashlib
 import itertools
 import json
-import math
 import os
 import shlex
 import sys
@@ -22,17 +21,21 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
-from .source import read_source
+from hybridgen.errors import ScenarioError
+from hybridgen.inputs.reader import Reader, optional
+from hybridgen.inputs.source import read_source
+from hybridgen.simulate.scenario import Scenario, load_scenario
 
-__all__ = ["Sweep", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
+__all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
 COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
            "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "perception_median_ms",
            "search_median_ms", "blocked_stops", "relaxed_decisions", "wall_s"]
-_FIELDS = {"controller.horizon": "horizon", "controller.t_min": "t_min", "controller.t_max": "t_max",
-           "controller.t_run": "t_run", "limits.time": "time_limit", "safety": "safety"}
-_DICTS = {"noise": "noise", "parameters": "parameters"}
+FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
+# What a sweep may override: these scenario key paths, and NAME under these groups.
+OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
+             "safety")
+OVERRIDE_GROUPS = ("noise", "parameters", "goal")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,71 +56,72 @@ class Sweep:
                 for s in self.scenarios for name, v in variants for c in combos]
 
 
-def load_sweep(path):
+@dataclasses.dataclass(frozen=True)
+class SweepResult:
+    """A sweep's rows (every finished run, resumed ones included; COLUMNS as str) and the runs of
+    this call that failed to start or crashed (FAILURE_COLUMNS; also in ``failures.csv``)."""
+    rows: list
+    failures: list
+
+
+def load_sweep(path: str | os.PathLike[str]) -> Sweep:
     """Read a sweep file: ``scenarios: [...]``, ``grid: {key.path: [values] or {range: [a, b]}}``."""
     src = read_source(path, ScenarioError)
-    data = src.data
+    r = Reader(src)
+    if not isinstance(src.data, dict):
+        r.fail((), "expected a mapping with 'scenarios' and 'grid'")
+    data = r.mapping(src.data, (), ("scenarios", "grid", "variants", "description", "save_runs"))
     base = Path(path).resolve().parent
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping with 'scenarios' and 'grid'")
-    for key in data:
-        if key not in ("scenarios", "grid", "variants", "description", "save_runs"):
-            src.fail((key,), f"unknown key {key!r} (allowed: scenarios, grid, variants, description, save_runs)")
     raw = data.get("scenarios")
     if not isinstance(raw, list) or not raw:
-        src.fail(("scenarios",), "expected a non-empty list of scenario files")
+        r.fail(("scenarios",), "expected a non-empty list of scenario files")
     scenarios = []
     for i, item in enumerate(raw):
         if not isinstance(item, str) or not (base / item).is_file():
-            src.fail(("scenarios", i), f"no such scenario file: {item!r}")
+            r.fail(("scenarios", i), f"no such scenario file: {item!r}")
         scenarios.append(str((base / item).resolve()))
+
     def check_key(keys, key):
-        if key not in _FIELDS and key.split(".")[0] not in _DICTS:
-            allowed = ", ".join(sorted(_FIELDS) + [f"{d}.NAME" for d in _DICTS])
-            src.fail(keys, f"unknown override {key!r} (allowed: {allowed})")
+        if key not in OVERRIDES and key.split(".")[0] not in OVERRIDE_GROUPS:
+            allowed = ", ".join(sorted(OVERRIDES) + [f"{g}.NAME" for g in OVERRIDE_GROUPS])
+            r.fail(keys, f"unknown override {key!r} (allowed: {allowed})")
 
     variants = {}
     raw_variants = data.get("variants") or {}
     if not isinstance(raw_variants, dict):
-        src.fail(("variants",), "expected a mapping: variant name -> {key.path: value}")
+        r.fail(("variants",), "expected a mapping: variant name -> {key.path: value}")
     for vname, overrides in raw_variants.items():
         if not isinstance(overrides, dict) or not overrides:
-            src.fail(("variants", vname), "expected a mapping of overrides")
+            r.fail(("variants", vname), "expected a mapping of overrides")
         for key, value in overrides.items():
             check_key(("variants", vname, key), key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                src.fail(("variants", vname, key), "expected a finite number")
+            r.number(value, ("variants", vname, key), what="a finite number")
         variants[vname] = dict(overrides)
     grid = {}
-    for key, values in (data.get("grid") or {}).items():
+    for key, values in r.mapping(optional(data, "grid", {}), ("grid",)).items():
         check_key(("grid", key), key)
         if isinstance(values, dict) and set(values) == {"range"}:
             lo_hi = values["range"]
             if (not isinstance(lo_hi, list) or len(lo_hi) != 2
                     or not all(isinstance(v, int) and not isinstance(v, bool) for v in lo_hi)):
-                src.fail(("grid", key, "range"), "expected [first, stop] integers")
+                r.fail(("grid", key, "range"), "expected [first, stop] integers")
             values = list(range(lo_hi[0], lo_hi[1]))
         if not isinstance(values, list) or not values:
-            src.fail(("grid", key), "expected a non-empty list of values or {range: [a, b]}")
+            r.fail(("grid", key), "expected a non-empty list of values or {range: [a, b]}")
         for j, v in enumerate(values):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                src.fail(("grid", key, j), "expected a finite number")
+            r.number(v, ("grid", key, j), what="a finite number")
         grid[key] = values
     return Sweep(str(path), tuple(scenarios), grid, bool(data.get("save_runs", False)), variants)
 
 
-def apply_overrides(scenario, overrides):
-    """Give a copy of ``scenario`` with key-path overrides applied."""
-    changes, dicts = {}, {}
-    for key, value in overrides.items():
-        if key in _FIELDS:
-            changes[_FIELDS[key]] = float(value)
-        else:
-            group, name = key.split(".", 1)
-            dicts.setdefault(_DICTS[group], {})[name] = value
-    for field_name, extra in dicts.items():
-        changes[field_name] = {**getattr(scenario, field_name), **extra}
-    return dataclasses.replace(scenario, **changes)
+def apply_overrides(scenario: Scenario, overrides: dict) -> Scenario:
+    """Give ``scenario`` read again from its file with key-path ``overrides`` in place.
+
+    The overridden file is validated as the file is (a ``t_min`` above ``t_max`` is refused, a
+    ``goal.x`` moves the parameters that follow the goal, a parameter that follows the goal cannot
+    be set apart from it); a failure is a :class:`ScenarioError` that names the override.
+    """
+    return load_scenario(scenario.path, overrides)
 
 
 def run_id(scenario_path, overrides):
@@ -128,13 +132,12 @@ def run_id(scenario_path, overrides):
 
 def _run_one(task):
     """Run one (scenario, overrides) and give its results row (runs in a worker)."""
-    from .kernels import compile_model
-    from .scenario import load_scenario
-    from .simulate import run_scenario
+    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.simulate.run import run_scenario
 
     scenario_path, overrides, out_dir, variant, command = task
     start = time.perf_counter()
-    scenario = apply_overrides(load_scenario(scenario_path), overrides)
+    scenario = load_scenario(scenario_path, overrides)
     kernels = compile_model(scenario.model)
     record = run_scenario(scenario, kernels, out_dir=out_dir, command=command)
     summary = record.summary()
@@ -158,6 +161,25 @@ def _run_one(task):
     }
 
 
+def _run_or_failure(task):
+    """Run one task; give ("row", row), or ("failure", row) when it failed to start or crashed."""
+    from hybridgen.errors import HybridgenError
+
+    try:
+        return "row", _run_one(task)
+    except HybridgenError as exc:  # a bad override, a model that does not build
+        return "failure", _failure(task, "failed to start", exc)
+    except Exception as exc:  # noqa: BLE001 - one run's bug must not end the other runs
+        return "failure", _failure(task, "crashed", exc)
+
+
+def _failure(task, kind, exc):
+    scenario_path, overrides, _, variant, _ = task
+    return {"run_id": run_id(scenario_path, overrides), "scenario": Path(scenario_path).stem,
+            "variant": variant, "parameters": json.dumps(overrides, sort_keys=True), "failure": kind,
+            "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
+
+
 def _done(results):
     """The run ids already in ``results`` (a results.csv of these COLUMNS, or no file)."""
     if not results.is_file():
@@ -170,15 +192,23 @@ def _done(results):
         return {row["run_id"] for row in reader}
 
 
-def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
-    """Run every run of ``sweep`` not yet in ``out_dir/results.csv``; give all rows.
+def run_sweep(sweep: Sweep, out_dir: str | os.PathLike[str], workers: int = 2, scheduler=None,
+              progress: bool = True) -> SweepResult:
+    """Run every run of ``sweep`` not yet in ``out_dir/results.csv``.
+
+    A run that fails to start (a :class:`~hybridgen.errors.HybridgenError`) or crashes (any other
+    exception, or its worker process dying) is not written to ``results.csv``, so the next call
+    retries it; this call's failures go to ``out_dir/failures.csv``, one line each to stderr.
 
     Parameters
     ----------
     scheduler : str or dask.distributed.Client, optional
         A Dask scheduler address (``tcp://host:8786``) or a Client; else local processes.
+
+    Returns
+    -------
+    SweepResult
     """
-    from .scenario import load_scenario
 
     for path in sweep.scenarios:  # a bad scenario or maze fails here, before anything is written
         load_scenario(path)
@@ -194,6 +224,7 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
             run_dir = str(out / "runs" / rid) if sweep.save_runs else None
             tasks.append((scenario_path, overrides, run_dir, variant, command))
     total, finished = len(sweep.runs), len(sweep.runs) - len(tasks)
+    failures = []
     new_file = not results.is_file()
     with open(results, "a", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
@@ -201,40 +232,60 @@ def run_sweep(sweep, out_dir, workers=2, scheduler=None, progress=True):
             writer.writeheader()
             fh.flush()
 
-        def record(row):
+        def record(outcome):
             nonlocal finished
-            writer.writerow(row)
-            fh.flush()
-            os.fsync(fh.fileno())
+            kind, row = outcome
+            if kind == "row":
+                writer.writerow(row)
+                fh.flush()
+                os.fsync(fh.fileno())
+            else:
+                failures.append(row)
+                lead = "\n" if sys.stderr.isatty() else ""  # below the progress bar
+                print(f"{lead}hybridgen: run {row['run_id']} "
+                      f"({row['scenario']} {row['parameters']}) {row['failure']}: {row['error']}",
+                      file=sys.stderr, flush=True)
             finished += 1
             if progress and (sys.stderr.isatty() or finished == total or finished % max(1, total // 10) == 0):
                 bar = "#" * int(30 * finished / max(total, 1))
                 end = "" if sys.stderr.isatty() else "\n"
                 print(f"\r  [{bar:<30}] {finished}/{total} runs", end=end, file=sys.stderr, flush=True)
 
+        def gather(pairs):  # (task, future) pairs in completion order; a dead worker is a crash
+            for task, future in pairs:
+                try:
+                    record(future.result())
+                except Exception as exc:  # noqa: BLE001 - e.g. BrokenProcessPool, a lost Dask worker
+                    record(("failure", _failure(task, "crashed", exc)))
+
         if tasks and scheduler is not None:
-            from dask.distributed import Client, as_completed as dask_completed
+            from dask.distributed import Client
+            from dask.distributed import as_completed as dask_completed
 
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
             try:
-                for future in dask_completed(client.map(_run_one, tasks, pure=False)):
-                    record(future.result())
+                futures = dict(zip(client.map(_run_or_failure, tasks, pure=False), tasks))
+                gather((futures[f], f) for f in dask_completed(list(futures)))
             finally:
                 if not isinstance(scheduler, Client):
                     client.close()
         elif tasks and workers > 1:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                for future in as_completed([pool.submit(_run_one, t) for t in tasks]):
-                    record(future.result())
+                futures = {pool.submit(_run_or_failure, t): t for t in tasks}
+                gather((futures[f], f) for f in as_completed(futures))
         else:
             for task in tasks:
-                record(_run_one(task))
+                record(_run_or_failure(task))
     if progress and tasks and sys.stderr.isatty():
         print(file=sys.stderr)
+    with open(out / "failures.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=FAILURE_COLUMNS)
+        writer.writeheader()
+        writer.writerows(failures)
     with open(results, newline="") as fh:
         rows = list(csv.DictReader(fh))
     write_summary(rows, out)
-    return rows
+    return SweepResult(rows, failures)
 
 
 def _described(row):

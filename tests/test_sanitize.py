@@ -56,8 +56,8 @@ def asan(tmp_path_factory):
 @pytest.fixture(scope="module")
 def emitted(solutions, tmp_path_factory):
     """The C of each example model, emitted now from the templates: {name: folder}."""
-    from hybridgen.build import write_generated
-    from hybridgen.emit import emit_model
+    from hybridgen.codegen.emit import emit_model
+    from hybridgen.compiler.build import write_generated
 
     root = tmp_path_factory.mktemp("sanitize_src")
     folders = {}

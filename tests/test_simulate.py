@@ -3,12 +3,13 @@
 import csv
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
 
 from hybridgen.cli import main
-from hybridgen.scenario import load_scenario
+from hybridgen.simulate.scenario import load_scenario
 
 from conftest import ROOT
 from hg_reference import trajectory_clearance
@@ -100,16 +101,36 @@ def test_run_that_misses_the_goal_still_writes_everything_and_exits_1(tmp_path):
         assert (out / f).is_file()
 
 
+def test_moving_only_the_goal_moves_the_car_there(tmp_path):
+    """The scenario's goal is the one place it is stated: the cost's goal_x/goal_y follow it."""
+    for sub, name in (("models", "tracked_car.yaml"), ("mazes", "paper.yaml")):
+        (tmp_path / sub).mkdir()
+        shutil.copy(ROOT / "examples" / sub / name, tmp_path / sub / name)
+    text = (SCENARIOS / "paper_tracked.yaml").read_text()
+    moved = text.replace("goal: {x: 7, y: 2,", "goal: {x: 5, y: 2.5,")
+    assert moved != text and "goal_x" not in moved
+    (tmp_path / "scenarios").mkdir()
+    scenario_file = tmp_path / "scenarios" / "moved_goal.yaml"
+    scenario_file.write_text(moved)
+    assert load_scenario(scenario_file).parameters == {"goal_x": 5.0, "goal_y": 2.5}
+    status = main(["run", str(scenario_file), "--out", str(tmp_path / "run"), "--quiet"])
+    end = _rows(tmp_path / "run" / "trajectory.csv")[-1]
+    assert status == 0
+    assert math.hypot(float(end["x [m]"]) - 5, float(end["y [m]"]) - 2.5) <= 0.25
+
+
 def test_latency_runs_from_state_in_to_command_out(monkeypatch, tmp_path, kernels):
     """An exploring decision's latency holds the look at its state, the cost-to-go update and the
     search, and nothing the loop does between decisions (here a slow progress callback)."""
     import time
 
-    import hybridgen.simulate as simulate
-    from hybridgen.explore import Explorer
+    import hybridgen.simulate.run as simulate
+    from hybridgen.supervisor import Supervisor
+    from hybridgen.world.explore import Explorer
 
-    look_s, update_s, search_s, between_s = 0.004, 0.03, 0.002, 0.05
-    sense, field, decide = Explorer.sense, Explorer.field, simulate.Supervisor.decide
+    # between_s stands well above what a rebuild really costs on a loaded machine (~30 ms here)
+    look_s, update_s, search_s, between_s = 0.004, 0.03, 0.002, 0.25
+    sense, field, decide = Explorer.sense, Explorer.field, Supervisor.decide
 
     def slow_sense(self, pose):
         time.sleep(look_s)
@@ -126,7 +147,7 @@ def test_latency_runs_from_state_in_to_command_out(monkeypatch, tmp_path, kernel
 
     monkeypatch.setattr(Explorer, "sense", slow_sense)
     monkeypatch.setattr(Explorer, "field", slow_field)
-    monkeypatch.setattr(simulate.Supervisor, "decide", slow_decide)
+    monkeypatch.setattr(Supervisor, "decide", slow_decide)
     scenario = load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml")
     record = simulate.run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path,
                                    progress=lambda *a: time.sleep(between_s))

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hybridgen.scenario import load_maze
-from hybridgen.search import reference_search
+from hybridgen.reference.search import reference_search
+from hybridgen.world.maze import load_maze
 
 from conftest import ROOT
 

@@ -5,17 +5,19 @@
 """
 
 import fnmatch
-import functools
 import itertools
 import keyword
 import re
 from dataclasses import dataclass, field
+from os import PathLike
 
 import sympy as sp
 
-from .errors import ModelError
-from .expr import COST_FUNCTIONS, ExprSyntaxError, parse_expr, parse_inequality
-from .source import format_keys, read_source
+from hybridgen.errors import ModelError
+from hybridgen.inputs.expr import COST_FUNCTIONS, ExprSyntaxError, parse_expr, parse_inequality
+from hybridgen.inputs.reader import Reader, kind, optional
+from hybridgen.inputs.source import format_keys, read_source
+from hybridgen.resources import template_macros
 
 __all__ = ["Model", "Mode", "Invariant", "Transition", "Body", "State", "Parameter", "load_model",
            "NO_COLLISION", "TIME"]
@@ -45,16 +47,9 @@ _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
 MAX_SECONDS = 1e6  # the longest dwell the kernels accept (T_LIMIT in the template)
 
 
-@functools.lru_cache(maxsize=1)
 def _c_names():
     """_C_NAMES and the macros the templates define under fixed names."""
-    from .build import TEMPLATE_DIR  # build imports this module lazily: import it only when needed
-
-    names = set(_C_NAMES)
-    for f in sorted(TEMPLATE_DIR.iterdir()):
-        if f.suffix in (".jinja", ".h"):
-            names.update(re.findall(r"#\s*define\s+([A-Za-z_]\w*)", f.read_text()))
-    return frozenset(names)
+    return _C_NAMES | template_macros()
 
 
 @dataclass(frozen=True)
@@ -67,11 +62,16 @@ class State:
 
 @dataclass(frozen=True)
 class Parameter:
-    """A named constant with a default; scenarios may override it at run time."""
+    """A named constant with a default; scenarios may override it at run time.
+
+    ``from_goal`` names a state: the parameter then takes the scenario goal's value of that state,
+    so a scenario states its goal once (``goal_x: {default: 7, from_goal: x}``).
+    """
     name: str
     default: float
     unit: str
     symbol: sp.Symbol
+    from_goal: str | None = None
 
 
 @dataclass(frozen=True)
@@ -102,19 +102,20 @@ class Mode:
     inputs: dict
     invariants: tuple
     line: int | None
-
-    def margin_names(self):
-        return [inv.name for inv in self.invariants]
+    value_lines: tuple = ()  # a family's mode: (input, label, line) of each of its values
 
 
 @dataclass(frozen=True)
 class Transition:
-    """A transition of δ; its guard is the target's invariant plus an optional extra inequality."""
+    """A transition of δ; its guard is the target's invariant plus an optional extra inequality
+    (``guard``, and ``guard_text`` as written at ``guard_line``); ``line`` is the listing's line."""
     source: str
     target: str
     guard: object = None
     reset: dict = field(default_factory=dict)
     guard_text: str | None = None
+    line: int | None = None
+    guard_line: int | None = None
 
 
 @dataclass(frozen=True)
@@ -164,7 +165,6 @@ class Model:
     t_max: float
     safe_mode: str | None
     max_step: float
-    lines: dict = field(repr=False, compare=False, default_factory=dict)
     input_units: dict = field(compare=False, default_factory=dict)  # input name -> unit ("" if none)
 
     @property
@@ -175,23 +175,37 @@ class Model:
     def parameter_symbols(self):
         return [p.symbol for p in self.parameters]
 
-    def mode(self, name):
+    def mode(self, name: str) -> Mode:
         """Give the mode called ``name``."""
         for m in self.modes:
             if m.name == name:
                 return m
         raise KeyError(name)
 
-    def mode_index(self, name):
+    def mode_index(self, name: str) -> int:
         return self.mode(name).index
 
-    def successors(self, mode):
+    def successors(self, mode: "str | Mode") -> list[Transition]:
         """Give the transitions leaving ``mode`` (name or Mode), the implicit self transition first."""
         name = mode if isinstance(mode, str) else mode.name
         own = [Transition(name, name)]
         return own + [tr for tr in self.transitions if tr.source == name and tr.target != name]
 
-    def parameter_values(self, overrides=None):
+    def rhs(self, mode: "str | Mode") -> tuple:
+        """Give the mode's right-hand side ``f(x, cf(x))``: the plant with its control values put in
+        (SymPy expressions of the states and parameters, in state order)."""
+        inputs = self._controls(mode)
+        return tuple(sp.sympify(f).xreplace(inputs) for f in self.plant)
+
+    def running_cost(self, mode: "str | Mode"):
+        """Give the running cost ``g(x, cf(x))`` of the mode (a SymPy expression)."""
+        return sp.sympify(self.cost).xreplace(self._controls(mode))
+
+    def _controls(self, mode):
+        m = self.mode(mode) if isinstance(mode, str) else mode
+        return {sym: sp.sympify(m.inputs[sym.name]) for sym in self.inputs}
+
+    def parameter_values(self, overrides: dict | None = None) -> list[float]:
         """Give the parameter vector: defaults, replaced by ``overrides`` (a name -> value dict)."""
         overrides = overrides or {}
         return [float(overrides.get(p.name, p.default)) for p in self.parameters]
@@ -204,36 +218,8 @@ class Model:
 # ---------------------------------------------------------------------------------------------
 # loading
 
-class _Reader:
-    """Validation helpers bound to one source file."""
-
-    def __init__(self, src):
-        self.src = src
-
-    def fail(self, keys, message):
-        self.src.fail(keys, message)
-
-    def mapping(self, value, keys, allowed=None, required=()):
-        if not isinstance(value, dict):
-            self.fail(keys, f"expected a mapping, got {_kind(value)}")
-        for key in required:
-            if key not in value:
-                self.fail(keys, f"missing required key {key!r}")
-        if allowed is not None:
-            for key in value:
-                if key not in allowed:
-                    self.fail(keys + (key,), f"unknown key {key!r} (allowed: {', '.join(allowed)})")
-        return value
-
-    def number(self, value, keys, positive=False, nonnegative=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.fail(keys, f"expected a number, got {_kind(value)}")
-        value = float(value)
-        if positive and not value > 0:
-            self.fail(keys, f"expected a positive number, got {value:g}")
-        if nonnegative and value < 0:
-            self.fail(keys, f"expected a number >= 0, got {value:g}")
-        return value
+class _Reader(Reader):
+    """The shared reader, with what only a model file has: durations, identifiers, expressions."""
 
     def seconds(self, value, keys):
         value = self.number(value, keys, positive=True)
@@ -243,7 +229,7 @@ class _Reader:
 
     def text(self, value, keys):
         if not isinstance(value, str):
-            self.fail(keys, f"expected a string, got {_kind(value)}")
+            self.fail(keys, f"expected a string, got {kind(value)}")
         return value
 
     def ident(self, value, keys, what):
@@ -264,29 +250,18 @@ class _Reader:
 
     def inequality(self, value, keys, names):
         if not isinstance(value, str):
-            self.fail(keys, f"expected an inequality such as 'u <= 3', got {_kind(value)}")
+            self.fail(keys, f"expected an inequality such as 'u <= 3', got {kind(value)}")
         try:
             return parse_inequality(value, names)
         except ExprSyntaxError as exc:
             self.fail(keys, str(exc))
 
 
-def _opt(raw, key, default):
-    """Give ``raw[key]``, or ``default`` where the key is missing or left empty (YAML null)."""
-    value = raw.get(key)
-    return default if value is None else value
-
-
-def _kind(value):
-    return {dict: "a mapping", list: "a list", str: "a string", bool: "a boolean", int: "a number",
-            float: "a number", type(None): "nothing"}.get(type(value), type(value).__name__)
-
-
 TOP_KEYS = ("name", "description", "states", "inputs", "parameters", "plant", "body", "clock",
             "invariants", "modes", "transitions", "cost", "safe_mode", "numeric")
 
 
-def load_model(path):
+def load_model(path: str | PathLike[str]) -> Model:
     """Read and validate the model file at ``path``.
 
     Returns
@@ -305,8 +280,8 @@ def load_model(path):
     description = r.text(top.get("description", ""), ("description",))
 
     states = _named_entries(r, top["states"], ("states",), "state")
-    inputs = _named_entries(r, _opt(top, "inputs", {}), ("inputs",), "input")
-    params_raw = _named_entries(r, _opt(top, "parameters", {}), ("parameters",), "parameter",
+    inputs = _named_entries(r, optional(top, "inputs", {}), ("inputs",), "input")
+    params_raw = _named_entries(r, optional(top, "parameters", {}), ("parameters",), "parameter",
                                 with_default=True)
     taken = {}
     for group, entries in (("states", states), ("inputs", inputs), ("parameters", params_raw)):
@@ -320,7 +295,11 @@ def load_model(path):
 
     state_objs = tuple(State(n, u, sp.Symbol(n, real=True)) for n, (u, _) in states.items())
     input_syms = {n: sp.Symbol(n, real=True) for n in inputs}
-    param_objs = tuple(Parameter(n, d, u, sp.Symbol(n, real=True)) for n, (u, d) in params_raw.items())
+    param_objs = tuple(Parameter(n, d, u, sp.Symbol(n, real=True), g) for n, (u, d, g) in params_raw.items())
+    for p in param_objs:
+        if p.from_goal is not None and p.from_goal not in states:
+            r.fail(("parameters", p.name, "from_goal"),
+                   f"{p.from_goal!r} is not a declared state (states: {', '.join(states)})")
     state_names = {s.name: s.symbol for s in state_objs}
     param_names = {p.name: p.symbol for p in param_objs}
     in_state_param = {**state_names, **param_names}
@@ -338,12 +317,12 @@ def load_model(path):
 
     body = _body(r, top.get("body"), state_names)
     t_min, t_max = _clock(r, top.get("clock", {}))
-    numeric = r.mapping(_opt(top, "numeric", {}), ("numeric",), ("max_step",))
+    numeric = r.mapping(optional(top, "numeric", {}), ("numeric",), ("max_step",))
     max_step = r.number(numeric.get("max_step", 1e-3), ("numeric", "max_step"), positive=True)
 
-    shared_raw = _opt(top, "invariants", [])
+    shared_raw = optional(top, "invariants", [])
     if not isinstance(shared_raw, list):
-        r.fail(("invariants",), f"expected a list of invariants, got {_kind(shared_raw)}")
+        r.fail(("invariants",), f"expected a list of invariants, got {kind(shared_raw)}")
     shared = [(item, ("invariants", i), {}) for i, item in enumerate(shared_raw)]
 
     modes_raw = top["modes"]
@@ -357,10 +336,10 @@ def load_model(path):
             specs.extend(_family(r, item, keys))
         else:
             r.mapping(item, keys, ("name", "inputs", "invariants"), required=("name",))
-            inv = _opt(item, "invariants", [])
+            inv = optional(item, "invariants", [])
             if not isinstance(inv, list):
-                r.fail(keys + ("invariants",), f"expected a list, got {_kind(inv)}")
-            ins = r.mapping(_opt(item, "inputs", {}), keys + ("inputs",))
+                r.fail(keys + ("invariants",), f"expected a list, got {kind(inv)}")
+            ins = r.mapping(optional(item, "inputs", {}), keys + ("inputs",))
             specs.append((item["name"], {k: (v, keys + ("inputs", k)) for k, v in ins.items()},
                           [(x, keys + ("invariants", j), {}) for j, x in enumerate(inv)], keys))
     if len(specs) > MAX_MODES:
@@ -387,16 +366,18 @@ def load_model(path):
         invariants = [_invariant(r, raw, kk, in_state_param, subst, mode_names, body)
                       for raw, kk, subst in shared + invs]
         _forced_apart(r, mname, invariants, [kk for _, kk, _ in shared + invs])
-        modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys)))
+        value_lines = tuple((k, kk[-1], src.line(kk)) for k, (_, kk) in ins.items()
+                            if len(kk) > 2 and kk[-3] == "values")
+        modes.append(Mode(mname, index, values, tuple(invariants), src.line(keys), value_lines))
 
-    transitions = _transitions(r, _opt(top, "transitions", []), mode_names, in_state_param,
+    transitions = _transitions(r, optional(top, "transitions", []), mode_names, in_state_param,
                                state_names)
     # Forced transitions belong to δ even if the modeller did not list them.
     listed = {(tr.source, tr.target) for tr in transitions}
     for m in modes:
         for inv in m.invariants:
             if inv.forced and inv.forced != m.name and (m.name, inv.forced) not in listed:
-                transitions.append(Transition(m.name, inv.forced))
+                transitions.append(Transition(m.name, inv.forced, line=inv.line))
                 listed.add((m.name, inv.forced))
 
     cost = r.expr(top["cost"], ("cost",), everything, functions=COST_FUNCTIONS)
@@ -408,26 +389,31 @@ def load_model(path):
                  inputs=tuple(input_syms.values()), parameters=param_objs, plant=tuple(plant),
                  modes=tuple(modes), transitions=tuple(transitions), cost=cost, body=body,
                  t_min=t_min, t_max=t_max, safe_mode=safe_mode, max_step=max_step,
-                 lines=dict(src.lines), input_units={n: u for n, (u, _) in inputs.items()})
+                 input_units={n: u for n, (u, _) in inputs.items()})
 
 
 def _named_entries(r, raw, keys, what, with_default=False):
-    """Read ``{name: {unit:, default:}}`` (or ``{name: number}`` for parameters)."""
+    """Read ``{name: {unit:, description:}}``; parameters also take ``default:`` (or are
+    ``{name: number}``) and ``from_goal:`` (unit, default, state) -- states and inputs (unit, None)."""
     r.mapping(raw, keys)
     out = {}
     for n, spec in raw.items():
         r.ident(n, keys + (n,), what)
         if with_default:
             if isinstance(spec, dict):
-                r.mapping(spec, keys + (n,), ("default", "unit", "description"), required=("default",))
-                unit = r.text(_opt(spec, "unit", ""), keys + (n, "unit"))
-                out[n] = (unit, r.number(spec["default"], keys + (n, "default")))
+                r.mapping(spec, keys + (n,), ("default", "unit", "description", "from_goal"),
+                          required=("default",))
+                unit = r.text(optional(spec, "unit", ""), keys + (n, "unit"))
+                from_goal = spec.get("from_goal")
+                if from_goal is not None:
+                    r.text(from_goal, keys + (n, "from_goal"))
+                out[n] = (unit, r.number(spec["default"], keys + (n, "default")), from_goal)
             else:
-                out[n] = ("", r.number(spec, keys + (n,)))
+                out[n] = ("", r.number(spec, keys + (n,)), None)
         else:
             spec = {} if spec is None else spec
             r.mapping(spec, keys + (n,), ("unit", "description"))
-            out[n] = (r.text(_opt(spec, "unit", ""), keys + (n, "unit")), None)
+            out[n] = (r.text(optional(spec, "unit", ""), keys + (n, "unit")), None)
     if not out and what == "state":
         r.fail(keys, "a model needs at least one state")
     return out
@@ -493,9 +479,9 @@ def _family(r, item, keys):
             invs = []
             if isinstance(spec, dict):
                 r.mapping(spec, lk, ("value", "invariants"), required=("value",))
-                raw_inv = _opt(spec, "invariants", [])
+                raw_inv = optional(spec, "invariants", [])
                 if not isinstance(raw_inv, list):
-                    r.fail(lk + ("invariants",), f"expected a list, got {_kind(raw_inv)}")
+                    r.fail(lk + ("invariants",), f"expected a list, got {kind(raw_inv)}")
                 invs = [(x, lk + ("invariants", j)) for j, x in enumerate(raw_inv)]
                 spec = spec["value"]
             axis.append((label, spec, lk, invs))
@@ -508,10 +494,10 @@ def _family(r, item, keys):
         if len(labelled) > 1 and inp not in placeholders:
             r.fail(keys + ("family",), f"the name template {template!r} has no placeholder {{{inp}}}: "
                                        f"the {len(labelled)} values of {inp!r} would give modes of one name")
-    fixed = r.mapping(_opt(item, "inputs", {}), keys + ("inputs",))
-    common = _opt(item, "invariants", [])
+    fixed = r.mapping(optional(item, "inputs", {}), keys + ("inputs",))
+    common = optional(item, "invariants", [])
     if not isinstance(common, list):
-        r.fail(keys + ("invariants",), f"expected a list, got {_kind(common)}")
+        r.fail(keys + ("invariants",), f"expected a list, got {kind(common)}")
     specs = []
     for combo in itertools.product(*[axis for _, axis in axes]):
         subst = {inp: label for (inp, _), (label, *_rest) in zip(axes, combo)}
@@ -520,7 +506,7 @@ def _family(r, item, keys):
             r.fail(keys + ("family",), "malformed name template")
         ins = {k: (v, keys + ("inputs", k)) for k, v in fixed.items()}
         invs = [(x, keys + ("invariants", j), subst) for j, x in enumerate(common)]
-        for (inp, _), (label, value, lk, own) in zip(axes, combo):
+        for (inp, _), (_label, value, lk, own) in zip(axes, combo):
             if inp in ins:
                 r.fail(lk, f"input {inp!r} is given both as a family value and under 'inputs'")
             ins[inp] = (value, lk)
@@ -578,7 +564,7 @@ def _patterns(r, raw, keys, mode_names):
     for j, pat in enumerate(items):
         kk = keys + (j,) if isinstance(raw, list) else keys
         if not isinstance(pat, str):
-            r.fail(kk, f"expected a mode name or pattern, got {_kind(pat)}")
+            r.fail(kk, f"expected a mode name or pattern, got {kind(pat)}")
         hits = [m for m in mode_names if fnmatch.fnmatchcase(m, pat)]
         if not hits:
             r.fail(kk, f"{pat!r} matches no mode (modes: {', '.join(mode_names)})")
@@ -588,7 +574,7 @@ def _patterns(r, raw, keys, mode_names):
 
 def _transitions(r, raw, mode_names, names, state_names):
     if not isinstance(raw, list):
-        r.fail(("transitions",), f"expected a list of transitions, got {_kind(raw)}")
+        r.fail(("transitions",), f"expected a list of transitions, got {kind(raw)}")
     out, seen = [], set()
     for i, item in enumerate(raw):
         keys = ("transitions", i)
@@ -600,7 +586,7 @@ def _transitions(r, raw, mode_names, names, state_names):
             guard = r.inequality(item["guard"], keys + ("guard",), names)
             guard_text = " ".join(item["guard"].split())
         reset = {}
-        for k, v in r.mapping(_opt(item, "reset", {}), keys + ("reset",)).items():
+        for k, v in r.mapping(optional(item, "reset", {}), keys + ("reset",)).items():
             if k not in state_names:
                 r.fail(keys + ("reset", k), f"{k!r} is not a declared state")
             reset[k] = r.expr(v, keys + ("reset", k), names)
@@ -609,5 +595,6 @@ def _transitions(r, raw, mode_names, names, state_names):
                 if s == t or (s, t) in seen:
                     continue  # self transitions are implicit; the first listing wins
                 seen.add((s, t))
-                out.append(Transition(s, t, guard, reset, guard_text))
+                out.append(Transition(s, t, guard, reset, guard_text, r.src.line(keys),
+                                      r.src.line(keys + ("guard",)) if guard is not None else None))
     return out

@@ -1,6 +1,6 @@
 """Maze files a user already has: micromouse text mazes, axis-aligned boxes and polygons.
 
-One entry point, :func:`load_maze_file`, reads any of them into a :class:`~hybridgen.scenario.Maze`
+One entry point, :func:`load_maze_file`, reads any of them into a :class:`~hybridgen.world.maze.Maze`
 (wall segments in metres) plus the start and goal points the file carries:
 
 ========================  ===============================================  ==================
@@ -15,7 +15,7 @@ kind                      file                                             start
 ========================  ===============================================  ==================
 
 A YAML file may combine ``walls``, ``rectangles`` and ``polygons`` (plus ``bounds`` and
-``description``); one with ``walls`` only is read by :func:`hybridgen.scenario.load_maze`.
+``description``); one with ``walls`` only is read by :func:`hybridgen.world.maze.load_maze`.
 Every problem raises :class:`~hybridgen.errors.ScenarioError` naming the file and the line
 (micromouse files: and the column, in the message).
 """
@@ -27,9 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
-from .scenario import Maze, load_maze, wall_array
-from .source import MAX_FILE_BYTES, read_source
+from hybridgen.errors import ScenarioError
+from hybridgen.geometry import segments_meet
+from hybridgen.inputs.reader import Reader
+from hybridgen.inputs.source import read_bytes, read_source
+from hybridgen.world.maze import Maze, finite, load_maze, read_bounds, wall_array
 
 __all__ = ["DEFAULT_CELL_SIZE", "KINDS", "MicromouseMaze", "load_maze_file", "load_micromouse",
            "load_shapes", "parse_micromouse", "read_micromouse"]
@@ -138,13 +140,7 @@ def load_micromouse(path, cell_size=DEFAULT_CELL_SIZE):
 def read_micromouse(path):
     """Read and validate a micromouse text file into a :class:`MicromouseMaze` (cell units)."""
     path = os.fspath(path)
-    try:
-        with open(path, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ScenarioError(f"cannot read file: {exc.strerror or exc}", file=path) from None
-    if len(raw) > MAX_FILE_BYTES:
-        raise ScenarioError(f"file is larger than {MAX_FILE_BYTES // (1024 * 1024)} MiB", file=path)
+    raw = read_bytes(path, ScenarioError)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -291,12 +287,10 @@ def load_shapes(path, kind=None):
 
 
 def _shapes_from_source(src, kind):
-    data = src.data
-    if not isinstance(data, dict):
-        src.fail((), "expected a mapping with 'rectangles' or 'polygons'")
-    for key in data:
-        if key not in _SHAPE_KEYS:
-            src.fail((key,), f"unknown key {key!r} (allowed: {', '.join(_SHAPE_KEYS)})")
+    r = Reader(src)
+    if not isinstance(src.data, dict):
+        r.fail((), "expected a mapping with 'rectangles' or 'polygons'")
+    data = r.mapping(src.data, (), _SHAPE_KEYS)
     if kind is not None and kind not in data:
         src.fail((), f"missing required key {kind!r}")
     if not any(k in data for k in ("walls", "rectangles", "polygons")):
@@ -311,32 +305,17 @@ def _shapes_from_source(src, kind):
     walls = _dedup(np.vstack(parts) if parts else np.zeros((0, 4)))
     if len(walls) == 0:
         src.fail((), "a maze needs at least one wall, box or polygon")
-    bounds = _bounds(src, data.get("bounds"))
+    bounds = read_bounds(src, data.get("bounds"))
     return Maze(src.path, walls, bounds, str(data.get("description", "")))
 
 
-def _number(v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:  # an integer too large for a float
-        return False
+def _finite_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and finite(v)
 
 
 def _show(value):
     text = repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
-
-
-def _bounds(src, bounds):
-    if bounds is None:
-        return None
-    if not isinstance(bounds, list) or len(bounds) != 4 or not all(_number(v) for v in bounds):
-        src.fail(("bounds",), "expected [xmin, ymin, xmax, ymax] of four finite numbers (m)")
-    if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
-        src.fail(("bounds",), "expected xmin < xmax and ymin < ymax")
-    return tuple(float(v) for v in bounds)
 
 
 def _rectangle_walls(src, raw):
@@ -348,7 +327,7 @@ def _rectangle_walls(src, raw):
         if not isinstance(box, list) or len(box) != 4:
             src.fail(keys, "expected a box [xmin, ymin, xmax, ymax] of four numbers (m)")
         for k, v in enumerate(box):
-            if not _number(v):
+            if not _finite_number(v):
                 src.fail(keys + (k,), f"expected a finite number (m), got {_show(v)}")
         x0, y0, x1, y1 = (float(v) for v in box)
         if not (x0 < x1 and y0 < y1):
@@ -371,7 +350,7 @@ def _polygon_walls(src, raw):
             if not isinstance(p, list) or len(p) != 2:
                 src.fail(keys + (k,), "expected a point [x, y] of two numbers (m)")
             for v in p:
-                if not _number(v):
+                if not _finite_number(v):
                     src.fail(keys + (k,),
                              f"expected a point [x, y] of two finite numbers (m), got {_show(v)}")
             pts.append((float(p[0]), float(p[1])))
@@ -403,24 +382,11 @@ def _self_intersection(pts):
         a, b = d[k], d[(k + 1) % n]
         if a[0] * b[1] - a[1] * b[0] == 0 and a @ b < 0:
             return f"the polygon doubles back on itself at point {(k + 1) % n}"
-
-    def orient(a, b, c):
-        return np.sign((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
-                       - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
-
-    def within(a, b, c):  # c inside the bounding box of segment a-b
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        return np.all((lo <= c) & (c <= hi), axis=-1)
-
     for k in range(n - 2):
         others = np.arange(k + 2, n if k > 0 else n - 1)  # skip edge k's neighbours
         if others.size == 0:
             continue
-        p, q, a, b = P[k], Q[k], P[others], Q[others]
-        d1, d2, d3, d4 = orient(a, b, p), orient(a, b, q), orient(p, q, a), orient(p, q, b)
-        hit = (((d1 * d2 < 0) & (d3 * d4 < 0))
-               | ((d1 == 0) & within(a, b, p)) | ((d2 == 0) & within(a, b, q))
-               | ((d3 == 0) & within(p, q, a)) | ((d4 == 0) & within(p, q, b)))
+        hit = segments_meet(*P[k], *Q[k], *P[others].T, *Q[others].T)
         if hit.any():
             m = int(others[np.argmax(hit)])
             return (f"the polygon crosses itself: edge {k} (point {k} to {k + 1}) meets edge {m} "

@@ -1,9 +1,9 @@
 """Predictors for the reference search that do not use the compiled kernels.
 
-Both offer the interface :func:`~hybridgen.search.reference_search` needs, with the semantics of
-:class:`~hybridgen.kernels.Kernels`: ``flow``, ``margins``, ``time_to_violation``,
+Both offer the interface :func:`~hybridgen.reference.search.reference_search` needs, with the semantics of
+:class:`~hybridgen.kernels.compiled.Kernels`: ``flow``, ``margins``, ``time_to_violation``,
 ``segment_cost`` and ``transition``. They are the alternatives a user has to hybridgen's compiled
-C, measured side by side with it by ``hybridgen bench`` and checked against it by the tests:
+C, measured side by side with it by ``make bench`` and checked against it by the tests:
 
 - :class:`LambdifyPredictor`: hybridgen's own symbolic solution (flows, margins, rate bounds and
   costs) evaluated through ``sympy.lambdify`` and NumPy, with the kernels' certified bisection
@@ -17,7 +17,7 @@ NumPy implementation of the kernels' body-vs-walls clearance.
 
 Each predictor is bound to the walls, parameters, safety, clearance cap and cost-to-go field
 (for running costs that read ``cost_to_go(x, y)``) given when it is built, like an
-:class:`~hybridgen.kernels.Environment`; a ``walls`` array passed to a method replaces the walls
+:class:`~hybridgen.kernels.compiled.Environment`; a ``walls`` array passed to a method replaces the walls
 for that call, and None keeps the predictor's own. States are 1-D arrays in the model's order.
 """
 
@@ -29,8 +29,9 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 from sympy.printing.numpy import SciPyPrinter
 
-from .kernels import DEFAULT_CLEARANCE_CAP
-from .model import TIME
+from hybridgen.geometry import orient, point_segment_distance, pose_corners, segments_meet
+from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP
+from hybridgen.model.system import TIME
 
 __all__ = ["WallGeometry", "LambdifyPredictor", "IvpPredictor"]
 
@@ -40,6 +41,7 @@ TTV_MAX_EVALS = 3000  # state evaluations before giving up (conservatively)
 TTV_STACK = 80       # open intervals
 QUAD_PANEL = 0.5     # s, longest Gauss-Legendre panel
 QUAD_NODES = 8
+TOUCH_EPS = 4 * 2.220446049250313e-16  # a clearance within this times the coordinates' size touches
 
 NUMERIC_RTOL, NUMERIC_ATOL = 1e-10, 1e-12  # solve_ivp for the modes without a closed-form flow
 IVP_MAX_STEP = 0.05  # s: an event shorter than a step can be missed, so steps are kept short
@@ -56,7 +58,9 @@ class WallGeometry:
     where the body is the box ``[back, front] x [right, left]``. A wall that meets the closed box
     (slab clipping of the segment) scores minus its smallest overlap along the separating-axis
     candidates x, y and the wall's normal; any other wall scores its Euclidean distance to the
-    box. The margin is the smallest score, clamped at ``clearance_cap``, minus ``safety`` (m).
+    box. A score within ``TOUCH_EPS`` times the body's radius plus the largest coordinate of pose
+    and wall is rounding and counts as touching (0), as in the kernels. The margin is the
+    smallest score, clamped at ``clearance_cap``, minus ``safety`` (m).
 
     Parameters
     ----------
@@ -65,7 +69,7 @@ class WallGeometry:
     walls : array_like
         n x 4 walls ``x1, y1, x2, y2`` (m).
     clearance_cap, safety : float
-        As for :class:`~hybridgen.kernels.Environment`.
+        As for :class:`~hybridgen.kernels.compiled.Environment`.
     """
 
     def __init__(self, body, walls, clearance_cap=DEFAULT_CLEARANCE_CAP, safety=0.0):
@@ -73,6 +77,7 @@ class WallGeometry:
         self.back, self.front = corners[0, 0], corners[1, 0]
         self.right, self.left = corners[0, 1], corners[2, 1]
         self.corners = corners
+        self.radius = float(np.hypot(corners[:, 0], corners[:, 1]).max())
         self.walls = np.asarray(walls, dtype=float).reshape(-1, 4)
         self.clearance_cap = float(clearance_cap)
         self.safety = float(safety)
@@ -88,13 +93,13 @@ class WallGeometry:
         qx, qy = c * bx + s * by, -s * bx + c * by
         meets = self._meets(px, py, qx, qy)
         score = np.where(meets, -self._depth(px, py, qx, qy), self._distance(px, py, qx, qy))
+        touch = TOUCH_EPS * (self.radius + np.maximum(np.abs(self.walls).max(axis=1), max(abs(x), abs(y))))
+        score = np.where(np.abs(score) <= touch, 0.0, score)  # rounding: touching, never -0
         return min(self.clearance_cap, float(score.min())) - self.safety
 
     def corners_at(self, x, y, theta):
         """The body's four corners in the world at pose ``(x, y, theta)`` (4 x 2)."""
-        c, s = math.cos(theta), math.sin(theta)
-        bx, by = self.corners[:, 0], self.corners[:, 1]
-        return np.c_[x + c * bx - s * by, y + s * bx + c * by]
+        return pose_corners(self.corners, x, y, theta)
 
     def sweep_is_clear(self, pose_a, pose_b, stray):
         """Does the body clear every wall by ``safety`` while it moves from ``pose_a`` to ``pose_b``?
@@ -115,13 +120,12 @@ class WallGeometry:
         hx, hy = hull[:, :1], hull[:, 1:]  # m x 1, broadcast against the walls
         jx, jy = np.roll(hx, -1, axis=0), np.roll(hy, -1, axis=0)
         px, py, qx, qy = self.walls.T
-        op, oq = _orient(hx, hy, jx, jy, px, py), _orient(hx, hy, jx, jy, qx, qy)
-        oa, ob = _orient(px, py, qx, qy, hx, hy), _orient(px, py, qx, qy, jx, jy)
-        meets = ((op * oq <= 0.0) & (oa * ob <= 0.0)).any(axis=0)
-        meets |= (op >= 0.0).all(axis=0) | (oq >= 0.0).all(axis=0)  # an end point inside
-        d = np.minimum.reduce([_point_segment_distance(hx, hy, px, py, qx, qy),
-                               _point_segment_distance(px, py, hx, hy, jx, jy),
-                               _point_segment_distance(qx, qy, hx, hy, jx, jy)]).min(axis=0)
+        meets = segments_meet(hx, hy, jx, jy, px, py, qx, qy).any(axis=0)
+        meets |= (orient(hx, hy, jx, jy, px, py) >= 0.0).all(axis=0)  # an end point inside
+        meets |= (orient(hx, hy, jx, jy, qx, qy) >= 0.0).all(axis=0)
+        d = np.minimum.reduce([point_segment_distance(hx, hy, px, py, qx, qy),
+                               point_segment_distance(px, py, hx, hy, jx, jy),
+                               point_segment_distance(qx, qy, hx, hy, jx, jy)]).min(axis=0)
         return np.where(meets, 0.0, d)
 
     def _meets(self, px, py, qx, qy):
@@ -155,28 +159,9 @@ class WallGeometry:
             dy = np.maximum(np.maximum(self.right - y, y - self.left), 0.0)
             return np.hypot(dx, dy)
 
-        ex, ey = qx - px, qy - py
-        len2 = ex * ex + ey * ey
         cx, cy = self.corners[:, :1], self.corners[:, 1:]  # 4 x 1, broadcast against the walls
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a = np.clip(((cx - px) * ex + (cy - py) * ey) / len2, 0.0, 1.0)
-        a = np.where(len2 > 0.0, a, 0.0)
-        corners = np.hypot(cx - px - a * ex, cy - py - a * ey).min(axis=0)
+        corners = point_segment_distance(cx, cy, px, py, qx, qy).min(axis=0)
         return np.minimum(np.minimum(to_box(px, py), to_box(qx, qy)), corners)
-
-
-def _orient(ax, ay, bx, by, cx, cy):
-    """Signed area test: > 0 where C lies left of the line A -> B."""
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-def _point_segment_distance(cx, cy, px, py, qx, qy):
-    """Distance from the points C to the segments PQ (arrays broadcast)."""
-    ex, ey = qx - px, qy - py
-    len2 = ex * ex + ey * ey
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(len2 > 0.0, np.clip(((cx - px) * ex + (cy - py) * ey) / len2, 0.0, 1.0), 0.0)
-    return np.hypot(cx - px - a * ex, cy - py - a * ey)
 
 
 def _convex_hull(points):
@@ -184,7 +169,7 @@ def _convex_hull(points):
     def chain(points):
         out = []
         for p in points:
-            while len(out) >= 2 and _orient(*out[-2], *out[-1], *p) <= 0.0:
+            while len(out) >= 2 and orient(*out[-2], *out[-1], *p) <= 0.0:
                 out.pop()
             out.append(p)
         return out
@@ -248,7 +233,7 @@ def _lambdify(args, exprs, functions):
 def _cost_to_go(field):
     """The running costs' ``cost_to_go(x, y)``: the kernels' bilinear interpolation of ``field``.
 
-    ``field`` is ``(values, (x0, y0), step)`` as for :class:`~hybridgen.kernels.Environment`
+    ``field`` is ``(values, (x0, y0), step)`` as for :class:`~hybridgen.kernels.compiled.Environment`
     (values[i, j] at ``(x0 + i step, y0 + j step)``), clamped to the grid; None gives 0.
     """
     if field is None:
@@ -357,7 +342,7 @@ class _Predictor:
 class LambdifyPredictor(_Predictor):
     """hybridgen's symbolic solution through ``sympy.lambdify`` + NumPy, without the C.
 
-    Flows, scalar margins, rate bounds and costs are the :class:`~hybridgen.solve.ModeSolution`
+    Flows, scalar margins, rate bounds and costs are the :class:`~hybridgen.solve.cascade.ModeSolution`
     expressions, lambdified; the body-vs-walls margin is :class:`WallGeometry`;
     ``time_to_violation`` is the kernels' certified bisection (Lipschitz and swept-hull tests,
     bounds lambdified from the solution's rates and sweep acceleration), written in Python, so
@@ -375,10 +360,10 @@ class LambdifyPredictor(_Predictor):
     params : dict or sequence, optional
         Parameter values (defaults of the model where missing).
     safety, clearance_cap : float
-        As for :class:`~hybridgen.kernels.Environment` (m).
+        As for :class:`~hybridgen.kernels.compiled.Environment` (m).
     field : tuple, optional
         The cost-to-go grid ``(values, (x0, y0), step)`` of ``cost_to_go(x, y)``, as for
-        :class:`~hybridgen.kernels.Environment`.
+        :class:`~hybridgen.kernels.compiled.Environment`.
     """
 
     def __init__(self, model, solution, walls=None, params=None, safety=0.0,
@@ -524,9 +509,9 @@ class IvpPredictor(_Predictor):
     params : dict or sequence, optional
         Parameter values (defaults of the model where missing).
     safety, clearance_cap : float
-        As for :class:`~hybridgen.kernels.Environment` (m).
+        As for :class:`~hybridgen.kernels.compiled.Environment` (m).
     field : tuple, optional
-        The cost-to-go grid of ``cost_to_go(x, y)``, as for :class:`~hybridgen.kernels.Environment`.
+        The cost-to-go grid of ``cost_to_go(x, y)``, as for :class:`~hybridgen.kernels.compiled.Environment`.
     method : str
         The solve_ivp method.
     rtol, atol : float
@@ -539,10 +524,7 @@ class IvpPredictor(_Predictor):
         self.method, self.rtol, self.atol = method, rtol, atol
         self._rhs = {}
         for mode in model.modes:
-            inputs = {sym: sp.sympify(mode.inputs[sym.name]) for sym in model.inputs}
-            rhs = [sp.sympify(f).xreplace(inputs) for f in model.plant]
-            cost = sp.sympify(model.cost).xreplace(inputs)
-            self._rhs[mode.name] = self._augmented_rhs(rhs, cost)
+            self._rhs[mode.name] = self._augmented_rhs(list(model.rhs(mode)), model.running_cost(mode))
         self._last = None  # (mode, x0 bytes, dense solution, end time) of the last time_to_violation
 
     def _solve(self, name, x0, t_end, events=None):

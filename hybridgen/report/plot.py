@@ -4,14 +4,14 @@ Figures are drawn on :class:`matplotlib.figure.Figure` objects, never through py
 importing hybridgen leaves the user's backend (``MPLBACKEND``, a notebook's inline figures) alone.
 """
 
-import math
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
-from .record import RunRecord
+from hybridgen.geometry import pose_corners
+from hybridgen.simulate.record import RunRecord
 
 __all__ = ["plot_run", "as_record", "body_corners", "draw_walls", "maze_figure", "maze_spans"]
 
@@ -24,9 +24,7 @@ def as_record(run):
 def body_corners(model, state):
     """Give the body's corners (4 x 2, m) at ``state``."""
     index = {s.name: i for i, s in enumerate(model.states)}
-    x, y, th = (state[index[n]] for n in model.body.pose)
-    c, s = math.cos(th), math.sin(th)
-    return np.array([(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in model.body.corners])
+    return pose_corners(model.body.corners, *(state[index[n]] for n in model.body.pose))
 
 
 def draw_walls(ax, walls, seen=None, unseen_label="wall never seen"):
@@ -125,7 +123,8 @@ def plot_run(run, out_dir=None):
     forced = [d.time for d in record.decisions if d.forced and d.from_mode != d.to_mode]
     for k, ft in enumerate(forced):
         for ax in axes:
-            ax.axvline(ft, color="tab:red", ls=":", lw=1, label="forced transition" if k == 0 and ax is axes[1] else None)
+            label = "forced transition" if k == 0 and ax is axes[1] else None
+            ax.axvline(ft, color="tab:red", ls=":", lw=1, label=label)
     axes[1].set_ylabel("heading (rad)" if model.body is not None else "state")
     axes[1].set_xlabel("t (s)")
     axes[1].legend(fontsize=8, loc="upper right")

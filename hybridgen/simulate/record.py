@@ -24,6 +24,7 @@ directory and after the folder is copied elsewhere:
 import csv
 import datetime
 import json
+import os
 import shlex
 import sys
 from dataclasses import dataclass, field
@@ -33,9 +34,9 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from .errors import RecordError
-from .kernels import Trace
-from .supervisor import Decision
+from hybridgen.errors import RecordError
+from hybridgen.kernels.compiled import Trace
+from hybridgen.supervisor import Decision
 
 __all__ = ["RunRecord", "Sample", "RecordWriter", "column", "trajectory_header"]
 
@@ -69,7 +70,7 @@ def run_metadata(kernels, scenario, command=None):
 
     ``command`` defaults to this process's command line (``sys.argv``).
     """
-    from . import __version__
+    from hybridgen import __version__
 
     build = getattr(kernels, "build", None)
     return {"scenario": str(Path(scenario.path).resolve()), "hybridgen_version": __version__,
@@ -134,7 +135,7 @@ class RunRecord:
             out["search_ms"] = _stats([d.search_ms for d in self.decisions])
         return out
 
-    def to_dataframe(self, table="trajectory"):
+    def to_dataframe(self, table: str = "trajectory"):
         """Give the trajectory (or the decisions) as a pandas DataFrame.
 
         Parameters
@@ -172,7 +173,7 @@ class RunRecord:
         return df
 
     @classmethod
-    def load(cls, run_dir):
+    def load(cls, run_dir: "str | os.PathLike[str]") -> "RunRecord":
         """Read the run folder ``run_dir`` written by :func:`~hybridgen.run_scenario`.
 
         Works from any working directory and on a copy of the folder: the scenario, model and
@@ -183,7 +184,7 @@ class RunRecord:
         RecordError
             Naming the file that is missing or not what hybridgen writes.
         """
-        from .scenario import load_scenario
+        from hybridgen.simulate.scenario import load_scenario
 
         folder = Path(run_dir)
         summary = _read_json(folder / "summary.json", "not a run folder (no readable summary.json)")
@@ -237,7 +238,7 @@ class RecordWriter:
     """
 
     def __init__(self, out_dir, scenario):
-        from .build import write_generated
+        from hybridgen.compiler.build import write_generated
 
         self.dir = Path(out_dir)
         self.model = scenario.model

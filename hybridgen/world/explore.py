@@ -3,7 +3,8 @@
 The paper's supervisor minimises the distance to its goal and sees walls only within its horizon,
 so in a serpentine or a dead end it stalls in a local minimum. An :class:`Explorer` keeps every
 wall the car has seen (walls within ``range`` metres and in line of sight of a body corner or its
-centre) and computes the cost-to-go: the shortest-path distance to the goal over those walls, with
+centre; a sight line that touches another wall, at its end, at a post or along it, is blocked)
+and computes the cost-to-go: the shortest-path distance to the goal over those walls, with
 unknown space assumed open (Dijkstra on a grid, recomputed when new walls appear). The grid goes to
 the kernels as run-time data, where a model's running cost reads it as ``cost_to_go(x, y)``; the
 trace search itself is unchanged.
@@ -15,32 +16,16 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet
+
 __all__ = ["Explorer"]
 
 _NEIGHBOURS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
-def _segments_cross(p, q, walls):
-    """For one segment PQ and walls (n x 4): True where the wall properly crosses PQ."""
-    ax, ay, bx, by = walls[:, 0], walls[:, 1], walls[:, 2], walls[:, 3]
-
-    def orient(x1, y1, x2, y2, x3, y3):
-        return (x2 - x1) * (y3 - y1) - (y2 - y1) * (x3 - x1)
-
-    d1 = orient(ax, ay, bx, by, p[0], p[1])
-    d2 = orient(ax, ay, bx, by, q[0], q[1])
-    d3 = orient(p[0], p[1], q[0], q[1], ax, ay)
-    d4 = orient(p[0], p[1], q[0], q[1], bx, by)
-    return (d1 * d2 < 0) & (d3 * d4 < 0)
-
-
 def _point_segment_distance(px, py, walls):
     """Distances from points (arrays) to every wall: shape (points, walls)."""
-    ax, ay = walls[None, :, 0], walls[None, :, 1]
-    ex, ey = walls[None, :, 2] - ax, walls[None, :, 3] - ay
-    len2 = np.maximum(ex * ex + ey * ey, 1e-300)
-    s = np.clip(((px[:, None] - ax) * ex + (py[:, None] - ay) * ey) / len2, 0.0, 1.0)
-    return np.hypot(px[:, None] - ax - s * ex, py[:, None] - ay - s * ey)
+    return point_segment_distance(px[:, None], py[:, None], *(walls[None, :, k] for k in range(4)))
 
 
 class Explorer:
@@ -84,7 +69,6 @@ class Explorer:
             self.seen[:] = True
             self._block(self.walls)
         self._field = None
-        self.updates = 0
 
     @property
     def known_walls(self):
@@ -97,10 +81,8 @@ class Explorer:
         if self.range is None or not len(self.walls):
             return False
         x, y, th = pose
-        c, s = math.cos(th), math.sin(th)
-        eyes = [(x + c * cx - s * cy, y + s * cx + c * cy) for cx, cy in self.body.corners]
         mid = self.body.length / 2 - self.body.rear_offset
-        eyes.append((x + c * mid, y + s * mid))
+        eyes = [tuple(e) for e in pose_corners(list(self.body.corners) + [(mid, 0.0)], x, y, th)]
         near = np.nonzero(_point_segment_distance(np.array([x]), np.array([y]), self.walls)[0]
                           <= self.range + self.body.radius)[0]
         fresh = [i for i in near if not self.seen[i]]
@@ -118,7 +100,8 @@ class Explorer:
                 for pt in points:
                     if math.hypot(pt[0] - ex, pt[1] - ey) > self.range:
                         continue
-                    if not _segments_cross((ex, ey), pt, others).any():
+                    # touching blocks: a ray through a wall's end, a post or along a wall is stopped
+                    if not segments_meet(ex, ey, pt[0], pt[1], *others.T).any():
                         visible = True
                         break
                 if visible:
@@ -189,6 +172,5 @@ class Explorer:
             dist = dijkstra(graph, directed=True, indices=self._open_near(self._cell(*self.goal)))
             finite = np.isfinite(dist)
             dist[~finite] = (dist[finite].max() if finite.any() else 0.0) + 1.0
-            self.updates += 1
             self._field = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
         return self._field
