@@ -613,8 +613,10 @@ def _bench_explore(s, out, command):
     machine = _machine()
     date = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     started = time.perf_counter()
-    rows = run_sweep(sweep, out, workers=2, progress=False).rows
+    with _LoadWatch() as load:
+        rows = run_sweep(sweep, out, workers=2, progress=False).rows
     machine["load_average_end"] = list(os.getloadavg())
+    machine["load_average_max"] = load.max
     cells = sorted({yaml.safe_load(Path(p).read_text())["maze"]["cell_size"] for p in kept if p in shared})
     return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2, "cell_sizes": cells,
             "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png"), "command": command,
@@ -696,12 +698,39 @@ def _table(header, rows):
     return "\n".join(lines) + "\n"
 
 
-def _machine_text(m):
-    """The machine, its load and the versions, as one sentence."""
+def _machine_text(m, own_load=1):
+    """The machine, its load and the versions, as one sentence; ``own_load`` is what the measurement
+    itself keeps busy (cores)."""
+    peak = f", at most {m['load_average_max']:.2f} in between" if "load_average_max" in m else ""
     return (f"{m['cpu']}, {m['cores']} cores, 1-minute load average {m['load_average'][0]:.2f} at the "
-            f"start and {m['load_average_end'][0]:.2f} at the end (above 1, other processes shared the machine "
-            f"and the timings are noisier); Python {m['python']}, {m['cc']}; NumPy {m['numpy']}, "
-            f"SciPy {m['scipy']}, SymPy {m['sympy']}, cffi {m['cffi']}; {m['platform']}.")
+            f"start and {m['load_average_end'][0]:.2f} at the end{peak} (above {own_load}, other processes "
+            f"shared the machine and the timings are noisier); Python {m['python']}, {m['cc']}; "
+            f"NumPy {m['numpy']}, SciPy {m['scipy']}, SymPy {m['sympy']}, cffi {m['cffi']}; {m['platform']}.")
+
+
+class _LoadWatch:
+    """Samples the 1-minute load average every ``every_s`` seconds while it is entered; ``max`` is the
+    largest sample."""
+
+    def __init__(self, every_s=15.0):
+        import threading
+
+        self.every_s, self.max = every_s, os.getloadavg()[0]
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+
+    def _watch(self):
+        while not self._stop.wait(self.every_s):
+            self.max = max(self.max, os.getloadavg()[0])
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        self.max = max(self.max, os.getloadavg()[0])
 
 
 def _markdown(r, md_dir):
@@ -916,7 +945,8 @@ def _explore_markdown(e, figure):
         rows.append((maze, car, cost, *cells(group).values()))
     md = ["\n## 5. Exploration of unseen mazes: the paper's cost against the exploration cost\n"]
     if "command" in e:
-        md.append(f"Measured by `{e['command']}` on {e['date']}. **Machine:** {_machine_text(e['machine'])}\n")
+        md.append(f"Measured by `{e['command']}` on {e['date']}. **Machine:** "
+                  f"{_machine_text(e['machine'], own_load=e['workers'])}\n")
     md += [f"`hybridgen sweep {e['sweep']}` run afresh by the benchmark ({len(e['rows'])} runs on "
           f"{e['workers']} local workers, {e['wall_s']:.0f} s wall time; latencies are measured with both "
           "cores busy). Every run senses walls within 2.5 m in line of sight and keeps a memory of them; "

@@ -44,9 +44,10 @@ def test_quick_benchmark_writes_the_report(tmp_path):
         f"{again['explore']['date']}; sections 1 to 4 are those of the run above.\n\n", "") == before
     assert "Measured by `python bench/benchmarks.py --quick --explore-only` on" in text
     assert "**Machine:**" in text.split("## 5.")[1]
-    assert "| perception (ms) | search (ms) |" in text
+    assert "| perception (ms) | search (ms) |" in text and "in between (above 2, other processes" in text
     saved = json.loads(js.read_text())
     assert saved["kernels"] == results["kernels"] and saved["explore"]["command"].endswith("--explore-only")
+    assert saved["explore"]["machine"]["load_average_max"] >= saved["explore"]["machine"]["load_average"][0]
     assert all(float(r["perception_median_ms"]) > 0 for r in saved["explore"]["rows"])
 
 
