@@ -102,7 +102,7 @@ class RunRecord:
     trace_paths: list = field(default_factory=list)
     new_walls: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)         # see run_metadata
-    folder: Path | None = None                       # where the record was read from
+    folder: Path | None = None                       # the run folder; None for a run held in memory
 
     def summary(self):
         """Give the summary.json content.

@@ -9,6 +9,7 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 from os import PathLike
+from pathlib import Path
 
 import numpy as np
 
@@ -278,7 +279,8 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
     -------
     RunRecord
     """
-    record = RunRecord(scenario, meta=run_metadata(kernels, scenario, command))
+    record = RunRecord(scenario, meta=run_metadata(kernels, scenario, command),
+                       folder=None if out_dir is None else Path(out_dir))
     writer = RecordWriter(out_dir, scenario) if out_dir is not None else None
     controller = Controller(kernels, horizon=scenario.horizon, t_min=scenario.t_min, t_max=scenario.t_max,
                             t_run=scenario.t_run, safety=scenario.safety, reference=reference)
