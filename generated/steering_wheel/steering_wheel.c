@@ -19,6 +19,13 @@
 typedef steering_wheel_env hg_env;
 typedef steering_wheel_search_opts hg_search_opts;
 typedef steering_wheel_trace hg_trace;
+typedef steering_wheel_candidate hg_candidate;
+typedef steering_wheel_frame hg_frame;
+typedef steering_wheel_interval hg_interval;
+typedef steering_wheel_workspace hg_workspace;
+typedef steering_wheel_controller_opts hg_controller_opts;
+typedef steering_wheel_command hg_command;
+typedef steering_wheel_controller hg_controller;
 #define N_STATES STEERING_WHEEL_N_STATES
 #define N_PARAMS STEERING_WHEEL_N_PARAMS
 #define N_MODES STEERING_WHEEL_N_MODES
@@ -311,9 +318,22 @@ int steering_wheel_transition(int from, int to, const double *x, const steering_
 }
 
 int steering_wheel_search(int mode, int forced, const double *x0, const steering_wheel_env *env,
-                      const steering_wheel_search_opts *opts, steering_wheel_trace *best)
+                      const steering_wheel_search_opts *opts, steering_wheel_workspace *ws, steering_wheel_trace *best)
 {
-    return hg_search(mode, forced, x0, env, opts, best);
+    return hg_search(mode, forced, x0, env, opts, ws, best);
+}
+
+int steering_wheel_search_begin(steering_wheel_workspace *ws, int mode, int forced, const double *x0,
+                            const steering_wheel_env *env, const steering_wheel_search_opts *opts, const int *hint,
+                            int n_hint)
+{
+    return hg_search_begin(ws, mode, forced, x0, env, opts, hint, n_hint);
+}
+
+int steering_wheel_search_resume(steering_wheel_workspace *ws, const steering_wheel_env *env,
+                             const steering_wheel_search_opts *opts, steering_wheel_trace *best)
+{
+    return hg_search_resume(ws, env, opts, best);
 }
 
 int steering_wheel_flow_batch(int mode, int n, const double *x0, const double *t, const steering_wheel_env *env,
@@ -337,4 +357,35 @@ int steering_wheel_segment_cost_batch(int mode, int n, const double *x0, const d
                                   const steering_wheel_env *env, double *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
+}
+
+int steering_wheel_controller_init(steering_wheel_controller *ctrl, const steering_wheel_env *env,
+                               const steering_wheel_controller_opts *opts, steering_wheel_workspace *ws)
+{
+    return hg_controller_init(ctrl, env, opts, ws);
+}
+
+int steering_wheel_controller_step(steering_wheel_controller *ctrl, double now, int mode, const double *x,
+                               steering_wheel_command *cmd)
+{
+    return hg_controller_step(ctrl, now, mode, x, cmd);
+}
+
+int steering_wheel_controller_decide(steering_wheel_controller *ctrl, double now, int mode, const double *x,
+                                 steering_wheel_command *cmd)
+{
+    return hg_controller_decide(ctrl, now, mode, x, cmd);
+}
+
+int steering_wheel_controller_commit(steering_wheel_controller *ctrl, double now, const steering_wheel_command *cmd)
+{
+    return hg_controller_commit(ctrl, now, cmd);
+}
+
+int steering_wheel_controller_forced(const steering_wheel_controller *ctrl, double now, int mode)
+{
+    if (ctrl == NULL) {
+        return HG_ERR_NULL;
+    }
+    return hg_controller_forced(ctrl, now, mode);
 }

@@ -19,6 +19,13 @@
 typedef tracked_car_env hg_env;
 typedef tracked_car_search_opts hg_search_opts;
 typedef tracked_car_trace hg_trace;
+typedef tracked_car_candidate hg_candidate;
+typedef tracked_car_frame hg_frame;
+typedef tracked_car_interval hg_interval;
+typedef tracked_car_workspace hg_workspace;
+typedef tracked_car_controller_opts hg_controller_opts;
+typedef tracked_car_command hg_command;
+typedef tracked_car_controller hg_controller;
 #define N_STATES TRACKED_CAR_N_STATES
 #define N_PARAMS TRACKED_CAR_N_PARAMS
 #define N_MODES TRACKED_CAR_N_MODES
@@ -882,9 +889,22 @@ int tracked_car_transition(int from, int to, const double *x, const tracked_car_
 }
 
 int tracked_car_search(int mode, int forced, const double *x0, const tracked_car_env *env,
-                      const tracked_car_search_opts *opts, tracked_car_trace *best)
+                      const tracked_car_search_opts *opts, tracked_car_workspace *ws, tracked_car_trace *best)
 {
-    return hg_search(mode, forced, x0, env, opts, best);
+    return hg_search(mode, forced, x0, env, opts, ws, best);
+}
+
+int tracked_car_search_begin(tracked_car_workspace *ws, int mode, int forced, const double *x0,
+                            const tracked_car_env *env, const tracked_car_search_opts *opts, const int *hint,
+                            int n_hint)
+{
+    return hg_search_begin(ws, mode, forced, x0, env, opts, hint, n_hint);
+}
+
+int tracked_car_search_resume(tracked_car_workspace *ws, const tracked_car_env *env,
+                             const tracked_car_search_opts *opts, tracked_car_trace *best)
+{
+    return hg_search_resume(ws, env, opts, best);
 }
 
 int tracked_car_flow_batch(int mode, int n, const double *x0, const double *t, const tracked_car_env *env,
@@ -908,4 +928,35 @@ int tracked_car_segment_cost_batch(int mode, int n, const double *x0, const doub
                                   const tracked_car_env *env, double *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
+}
+
+int tracked_car_controller_init(tracked_car_controller *ctrl, const tracked_car_env *env,
+                               const tracked_car_controller_opts *opts, tracked_car_workspace *ws)
+{
+    return hg_controller_init(ctrl, env, opts, ws);
+}
+
+int tracked_car_controller_step(tracked_car_controller *ctrl, double now, int mode, const double *x,
+                               tracked_car_command *cmd)
+{
+    return hg_controller_step(ctrl, now, mode, x, cmd);
+}
+
+int tracked_car_controller_decide(tracked_car_controller *ctrl, double now, int mode, const double *x,
+                                 tracked_car_command *cmd)
+{
+    return hg_controller_decide(ctrl, now, mode, x, cmd);
+}
+
+int tracked_car_controller_commit(tracked_car_controller *ctrl, double now, const tracked_car_command *cmd)
+{
+    return hg_controller_commit(ctrl, now, cmd);
+}
+
+int tracked_car_controller_forced(const tracked_car_controller *ctrl, double now, int mode)
+{
+    if (ctrl == NULL) {
+        return HG_ERR_NULL;
+    }
+    return hg_controller_forced(ctrl, now, mode);
 }

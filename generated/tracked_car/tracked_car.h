@@ -18,14 +18,21 @@ extern "C" {
 #define TRACKED_CAR_N_MODES 7
 #define TRACKED_CAR_MAX_MARGINS 1
 #define TRACKED_CAR_MAX_SEGMENTS 64
+#define TRACKED_CAR_TTV_STACK 80
 
 #define TRACKED_CAR_OK 0
 #define TRACKED_CAR_UNRESOLVED 1
 #define TRACKED_CAR_TRUNCATED 2
+#define TRACKED_CAR_PENDING 3
 #define TRACKED_CAR_ERR_MODE -1
 #define TRACKED_CAR_ERR_NULL -2
 #define TRACKED_CAR_ERR_NONFINITE -3
 #define TRACKED_CAR_ERR_ARG -4
+#define TRACKED_CAR_CMD_DECIDED 0
+#define TRACKED_CAR_CMD_FALLBACK 1
+#define TRACKED_CAR_CMD_SAFE 2
+#define TRACKED_CAR_CMD_BLOCKED 3
+#define TRACKED_CAR_SAFE_MODE 6  /* the model's safe mode, or -1 */
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
@@ -50,13 +57,18 @@ typedef struct {
     double field_h;          /* grid step (m) */
 } tracked_car_env;
 
-/* Options of the trace search (the paper's Definition 4.2). */
+/* Options of the trace search (the paper's Definition 4.2) and the budget of one call. A call
+ * stops early when it has evaluated max_evals states or when deadline seconds have passed on
+ * clock (both 0 / NULL: no limit); the search can then be resumed where it stopped. */
 typedef struct {
     double horizon;          /* H (s) */
     double t_min;            /* minimal dwell (s) */
     double t_max;            /* maximal dwell (s) */
-    long max_nodes;          /* search budget: dwell segments evaluated */
+    long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
     int bound;               /* 1: branch and bound on the running cost; 0: explore every trace */
+    long max_evals;          /* states one call may evaluate (flow + margins), or 0 */
+    double deadline;         /* seconds one call may take on clock, or 0 */
+    double (*clock)(void);   /* a monotonic clock (s), or NULL */
 } tracked_car_search_opts;
 
 /* The least-cost restricted H-predictive trace and what the search did to find it. */
@@ -72,6 +84,83 @@ typedef struct {
     long nodes;                                  /* dwell segments evaluated */
 } tracked_car_trace;
 
+/* The search's own memory, owned by the caller (no recursion: the depth-first search keeps its
+ * path here, and the event location its open intervals). Its fields are the search's: read only
+ * the ones documented. */
+typedef struct {
+    int q;                                       /* mode of the successor */
+    double lower;                                /* running cost after its shortest dwell (bound) */
+    double xr[TRACKED_CAR_N_STATES];                  /* state after the transition's action */
+} tracked_car_candidate;
+
+typedef struct {
+    int prev;                                    /* mode the segments at this depth come from */
+    int forced;                                  /* the only successor allowed, or -1 */
+    int n;                                       /* successors listed (-1: not yet listed) */
+    int next;                                    /* the next successor to try */
+    double elapsed;                              /* time since the trace began (s) */
+    double cost;                                 /* running cost so far */
+    double x[TRACKED_CAR_N_STATES];
+    tracked_car_candidate cand[TRACKED_CAR_N_MODES + 1];
+} tracked_car_frame;
+
+typedef struct {
+    double a, b;                                 /* s */
+    double xa[TRACKED_CAR_N_STATES], xb[TRACKED_CAR_N_STATES];
+    double ma[TRACKED_CAR_MAX_MARGINS], mb[TRACKED_CAR_MAX_MARGINS], la[TRACKED_CAR_MAX_MARGINS], lb[TRACKED_CAR_MAX_MARGINS];
+} tracked_car_interval;
+
+typedef struct {
+    tracked_car_frame frames[TRACKED_CAR_MAX_SEGMENTS];
+    tracked_car_interval intervals[TRACKED_CAR_TTV_STACK];
+    int depth;                                   /* frames in use: 0 when the search is over */
+    int modes[TRACKED_CAR_MAX_SEGMENTS];              /* the path being explored */
+    double dwells[TRACKED_CAR_MAX_SEGMENTS];
+    int forced_first;
+    int hint[TRACKED_CAR_MAX_SEGMENTS];               /* modes tried first at each depth */
+    int n_hint;
+    int ttv_top;                                 /* open intervals of a segment left by the last call */
+    long ttv_evals;                              /* its bisections so far */
+    long evals;                                  /* states evaluated in the current call */
+    int expired;                                 /* the current call's budget is used up */
+    double stop_at;                              /* clock reading at which the call stops (s) */
+    tracked_car_trace best;                       /* the least-cost complete trace so far */
+} tracked_car_workspace;
+
+/* A controller's options: the search's (with the budget of one step) and the computing time. */
+typedef struct {
+    tracked_car_search_opts search;
+    double t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
+    int safe_mode;                               /* mode to stop in when no trace is left, or -1 */
+} tracked_car_controller_opts;
+
+/* What one step commands: after t_run more in from_mode, to_mode until dwell s after the step. */
+typedef struct {
+    int status;                                  /* TRACKED_CAR_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
+    int from_mode;
+    int to_mode;                                 /* -1 when BLOCKED */
+    double dwell;                                /* s from the step */
+    int forced;                                  /* 1: from_mode's last dwell forced to_mode's choice */
+    int forced_next;                             /* the mode forced after this dwell, or -1 */
+    int truncated;                               /* 1: the step's budget ran out before the search ended */
+    tracked_car_trace trace;                      /* the trace followed from the switch on (cost NAN: FALLBACK) */
+} tracked_car_command;
+
+/* A controller: what it carries from step to step. env may be replaced between steps (walls
+ * seen); the counters are the caller's to read. */
+typedef struct {
+    const tracked_car_env *env;
+    const tracked_car_controller_opts *opts;
+    tracked_car_workspace *ws;
+    int last_to;                                 /* the last command's mode, or -1 */
+    double last_now;                             /* when it was commanded (s) */
+    double last_dwell;                           /* s */
+    int last_forced_next;
+    double plan_start;                           /* when the plan's first segment began (s) */
+    tracked_car_trace plan;                       /* the last trace committed */
+    long steps, truncated, fallbacks, safe_stops;
+} tracked_car_controller;
+
 int tracked_car_n_margins(int mode);
 int tracked_car_flow(int mode, const double *x0, double t, const tracked_car_env *env, double *x);
 int tracked_car_margins(int mode, const double *x, const tracked_car_env *env, double *m);
@@ -80,7 +169,20 @@ int tracked_car_time_to_violation(int mode, const double *x0, double t_cap, cons
 int tracked_car_segment_cost(int mode, const double *x0, double t, const tracked_car_env *env, double *J);
 int tracked_car_transition(int from, int to, const double *x, const tracked_car_env *env, double *x_out);
 int tracked_car_search(int mode, int forced, const double *x0, const tracked_car_env *env,
-                      const tracked_car_search_opts *opts, tracked_car_trace *best);
+                      const tracked_car_search_opts *opts, tracked_car_workspace *ws, tracked_car_trace *best);
+int tracked_car_search_begin(tracked_car_workspace *ws, int mode, int forced, const double *x0,
+                            const tracked_car_env *env, const tracked_car_search_opts *opts, const int *hint,
+                            int n_hint);
+int tracked_car_search_resume(tracked_car_workspace *ws, const tracked_car_env *env,
+                             const tracked_car_search_opts *opts, tracked_car_trace *best);
+int tracked_car_controller_init(tracked_car_controller *ctrl, const tracked_car_env *env,
+                               const tracked_car_controller_opts *opts, tracked_car_workspace *ws);
+int tracked_car_controller_step(tracked_car_controller *ctrl, double now, int mode, const double *x,
+                               tracked_car_command *cmd);
+int tracked_car_controller_decide(tracked_car_controller *ctrl, double now, int mode, const double *x,
+                                 tracked_car_command *cmd);
+int tracked_car_controller_commit(tracked_car_controller *ctrl, double now, const tracked_car_command *cmd);
+int tracked_car_controller_forced(const tracked_car_controller *ctrl, double now, int mode);
 int tracked_car_flow_batch(int mode, int n, const double *x0, const double *t, const tracked_car_env *env,
                           double *x);
 int tracked_car_margins_batch(int mode, int n, const double *x, const tracked_car_env *env, double *m);

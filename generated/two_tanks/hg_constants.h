@@ -9,10 +9,16 @@
 #define HG_OK 0
 #define HG_UNRESOLVED 1
 #define HG_TRUNCATED 2
+#define HG_PENDING 3
 #define HG_ERR_MODE -1
 #define HG_ERR_NULL -2
 #define HG_ERR_NONFINITE -3
 #define HG_ERR_ARG -4
+/* What a controller step commands. */
+#define HG_CMD_DECIDED 0
+#define HG_CMD_FALLBACK 1
+#define HG_CMD_SAFE 2
+#define HG_CMD_BLOCKED 3
 
 #define MAX_SEGMENTS 64  /* longest trace the search returns (dwell segments) */
 #define MAX_HORIZON_DWELLS 63  /* horizon / t_min may be at most this */

@@ -19,6 +19,13 @@
 typedef two_tanks_env hg_env;
 typedef two_tanks_search_opts hg_search_opts;
 typedef two_tanks_trace hg_trace;
+typedef two_tanks_candidate hg_candidate;
+typedef two_tanks_frame hg_frame;
+typedef two_tanks_interval hg_interval;
+typedef two_tanks_workspace hg_workspace;
+typedef two_tanks_controller_opts hg_controller_opts;
+typedef two_tanks_command hg_command;
+typedef two_tanks_controller hg_controller;
 #define N_STATES TWO_TANKS_N_STATES
 #define N_PARAMS TWO_TANKS_N_PARAMS
 #define N_MODES TWO_TANKS_N_MODES
@@ -289,9 +296,22 @@ int two_tanks_transition(int from, int to, const double *x, const two_tanks_env 
 }
 
 int two_tanks_search(int mode, int forced, const double *x0, const two_tanks_env *env,
-                      const two_tanks_search_opts *opts, two_tanks_trace *best)
+                      const two_tanks_search_opts *opts, two_tanks_workspace *ws, two_tanks_trace *best)
 {
-    return hg_search(mode, forced, x0, env, opts, best);
+    return hg_search(mode, forced, x0, env, opts, ws, best);
+}
+
+int two_tanks_search_begin(two_tanks_workspace *ws, int mode, int forced, const double *x0,
+                            const two_tanks_env *env, const two_tanks_search_opts *opts, const int *hint,
+                            int n_hint)
+{
+    return hg_search_begin(ws, mode, forced, x0, env, opts, hint, n_hint);
+}
+
+int two_tanks_search_resume(two_tanks_workspace *ws, const two_tanks_env *env,
+                             const two_tanks_search_opts *opts, two_tanks_trace *best)
+{
+    return hg_search_resume(ws, env, opts, best);
 }
 
 int two_tanks_flow_batch(int mode, int n, const double *x0, const double *t, const two_tanks_env *env,
@@ -315,4 +335,35 @@ int two_tanks_segment_cost_batch(int mode, int n, const double *x0, const double
                                   const two_tanks_env *env, double *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
+}
+
+int two_tanks_controller_init(two_tanks_controller *ctrl, const two_tanks_env *env,
+                               const two_tanks_controller_opts *opts, two_tanks_workspace *ws)
+{
+    return hg_controller_init(ctrl, env, opts, ws);
+}
+
+int two_tanks_controller_step(two_tanks_controller *ctrl, double now, int mode, const double *x,
+                               two_tanks_command *cmd)
+{
+    return hg_controller_step(ctrl, now, mode, x, cmd);
+}
+
+int two_tanks_controller_decide(two_tanks_controller *ctrl, double now, int mode, const double *x,
+                                 two_tanks_command *cmd)
+{
+    return hg_controller_decide(ctrl, now, mode, x, cmd);
+}
+
+int two_tanks_controller_commit(two_tanks_controller *ctrl, double now, const two_tanks_command *cmd)
+{
+    return hg_controller_commit(ctrl, now, cmd);
+}
+
+int two_tanks_controller_forced(const two_tanks_controller *ctrl, double now, int mode)
+{
+    if (ctrl == NULL) {
+        return HG_ERR_NULL;
+    }
+    return hg_controller_forced(ctrl, now, mode);
 }

@@ -384,6 +384,47 @@ static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_e
 #endif /* HG_WITH_RK4 */
 
 /* ==========================================================================================
+ * The budget of one call. Every state the event location evaluates (flow, margins, rates) is
+ * counted; a call stops when it has evaluated max_evals of them or, every HG_CLOCK_EVERY
+ * evaluations and at every dwell segment, when its clock reads past the deadline. A NULL
+ * workspace is a call without budget. */
+#define HG_CLOCK_EVERY 16
+
+static void hg_budget_start(hg_workspace *ws, const hg_search_opts *opts)
+{
+    ws->evals = 0;
+    ws->expired = 0;
+    ws->stop_at = (opts->clock != NULL && opts->deadline > 0.0) ? opts->clock() + opts->deadline : INFINITY;
+}
+
+/* Ask for n more state evaluations (n = 0: at a dwell segment); 1 when the call's budget is used
+ * up, and then until the next call. The first evaluation of a call is always granted, so that a
+ * search resumed call after call always gets on. */
+static int hg_budget_spent(hg_workspace *ws, const hg_search_opts *opts, int n)
+{
+    if (ws == NULL || opts == NULL) {
+        return 0;
+    }
+    if (ws->expired) {
+        return 1;
+    }
+    if (ws->evals > 0) {
+        if (opts->max_evals > 0 && ws->evals + n > opts->max_evals) {
+            ws->expired = 1;
+        } else if (opts->clock != NULL && ws->stop_at < INFINITY
+                   && (n == 0 || ws->evals / HG_CLOCK_EVERY != (ws->evals + n) / HG_CLOCK_EVERY)
+                   && opts->clock() >= ws->stop_at) {
+            ws->expired = 1;
+        }
+        if (ws->expired) {
+            return 1;
+        }
+    }
+    ws->evals += n;
+    return 0;
+}
+
+/* ==========================================================================================
  * Earliest violation along a dwell. An interval [a, b] is free of violations of margin k when
  * m_k(a) + m_k(b) >= L_k (b - a), with L_k = max(rate_k(a), rate_k(b)) bounding |dm_k/dt| on
  * [a, b] (exact when the rate is monotone or convex in t along the flow, as for constant and
@@ -391,13 +432,9 @@ static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_e
  * its pose at a to its pose at b, stays inside the convex hull of the two bodies widened by the
  * interpolation error (b - a)^2 / 8 * max|acceleration| and that region clears every wall.
  * Uncertified intervals are bisected, leftmost first, so the first violation is never skipped;
- * it is bracketed to TTV_TOL and its left end returned. */
-typedef struct {
-    double a, b;
-    double xa[N_STATES], xb[N_STATES];
-    double ma[MAX_MARGINS], mb[MAX_MARGINS], la[MAX_MARGINS], lb[MAX_MARGINS];
-} hg_interval;
-
+ * it is bracketed to TTV_TOL and its left end returned. The open intervals live in stack
+ * (TTV_STACK of them); with a workspace, every evaluation is charged to its call's budget, and
+ * PENDING means the budget ran out before the answer (t_hit and which are then meaningless). */
 static void hg_evaluate(int mode, const double *x0, double t, const hg_env *env, double *x, double *m,
                         double *l)
 {
@@ -406,182 +443,215 @@ static void hg_evaluate(int mode, const double *x0, double t, const hg_env *env,
     rates_any(mode, x, env->params, l);
 }
 
-static int hg_first_violation(int mode, const double *x0, double t_cap, double t_block,
-                              const hg_env *env, double *t_hit, int *which)
+static int hg_first_violation(int mode, const double *x0, double t_cap, double t_block, const hg_env *env,
+                              hg_interval *stack, hg_workspace *ws, const hg_search_opts *opts,
+                              double *t_hit, int *which)
 {
     const int nm = N_MARGINS[mode];
-    hg_interval stack[TTV_STACK];
     int top = 0, k;
     long evals = 0;
-    for (k = 0; k < MAX_MARGINS; ++k) {
-        stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
-    }
-    for (k = 0; k < N_STATES; ++k) {
-        stack[0].xa[k] = x0[k];
-    }
     *t_hit = t_cap;
     *which = -1;
-    if (nm == 0) {
-        return HG_OK;
-    }
-    stack[0].a = 0.0;
-    stack[0].b = t_cap;
-    margins_any(mode, x0, env, stack[0].ma);
-    rates_any(mode, x0, env->params, stack[0].la);
-    for (k = 0; k < nm; ++k) {
-        if (!(stack[0].ma[k] >= 0.0)) {
-            *t_hit = 0.0;
-            *which = k;
+    if (ws != NULL && ws->ttv_top > 0) {  /* resume where the last call's budget ran out */
+        top = ws->ttv_top;
+        evals = ws->ttv_evals;
+        ws->ttv_top = 0;
+    } else {
+        for (k = 0; k < MAX_MARGINS; ++k) {
+            stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
+        }
+        for (k = 0; k < N_STATES; ++k) {
+            stack[0].xa[k] = x0[k];
+        }
+        if (nm == 0) {
             return HG_OK;
         }
-    }
-    if (!(t_cap > 0.0)) {
-        return HG_OK;
-    }
-    hg_evaluate(mode, x0, t_cap, env, stack[0].xb, stack[0].mb, stack[0].lb);
-    top = 1;
-    while (top > 0) {
-        const hg_interval iv = stack[--top];
-        const double w = iv.b - iv.a;
-        int certified = 1, negative = -1;
-#if HG_WITH_BODY
-        int swept = -1;  /* the sweep test, computed at most once per interval */
-#endif
+        stack[0].a = 0.0;
+        stack[0].b = t_cap;
+        margins_any(mode, x0, env, stack[0].ma);
+        rates_any(mode, x0, env->params, stack[0].la);
         for (k = 0; k < nm; ++k) {
-            if (!(iv.mb[k] >= 0.0)) {
-                certified = 0;
-                if (negative < 0) {
-                    negative = k;
-                }
-            } else if (iv.ma[k] + iv.mb[k] < fmax(iv.la[k], iv.lb[k]) * w) {
-#if HG_WITH_BODY
-                /* The Lipschitz test is blind to motion along a wall; the sweep test is not. */
-                if (COLLISION[mode][k]) {
-                    if (swept < 0) {
-                        const double stray = 0.125 * w * w * fmax(accel_any(mode, iv.xa, env->params),
-                                                                  accel_any(mode, iv.xb, env->params));
-                        swept = hg_sweep_is_clear(iv.xa, iv.xb, stray, env);
-                    }
-                    if (swept) {
-                        continue;
-                    }
-                }
-#endif
-                certified = 0;
+            if (!(stack[0].ma[k] >= 0.0)) {
+                *t_hit = 0.0;
+                *which = k;
+                return HG_OK;
             }
         }
-        if (certified) {
-            continue;
-        }
-        if (negative >= 0 && iv.b < t_block) {
-            *t_hit = iv.a;  /* a violation before t_block: its exact time is not needed */
-            *which = negative;
+        if (!(t_cap > 0.0)) {
             return HG_OK;
         }
-        if (w <= TTV_TOL) {
-            if (negative >= 0) {
-                *t_hit = iv.a;
+        if (hg_budget_spent(ws, opts, 2)) {  /* nothing done yet: the segment starts again */
+            return HG_PENDING;
+        }
+        hg_evaluate(mode, x0, t_cap, env, stack[0].xb, stack[0].mb, stack[0].lb);
+        top = 1;
+    }
+    while (top > 0) {
+        if (hg_budget_spent(ws, opts, 1)) {  /* the open intervals stay in the stack */
+            ws->ttv_top = top;
+            ws->ttv_evals = evals;
+            return HG_PENDING;
+        }
+        {
+            const hg_interval iv = stack[--top];
+            const double w = iv.b - iv.a;
+            int certified = 1, negative = -1;
+#if HG_WITH_BODY
+            int swept = -1;  /* the sweep test, computed at most once per interval */
+#endif
+            for (k = 0; k < nm; ++k) {
+                if (!(iv.mb[k] >= 0.0)) {
+                    certified = 0;
+                    if (negative < 0) {
+                        negative = k;
+                    }
+                } else if (iv.ma[k] + iv.mb[k] < fmax(iv.la[k], iv.lb[k]) * w) {
+#if HG_WITH_BODY
+                    /* The Lipschitz test is blind to motion along a wall; the sweep test is not. */
+                    if (COLLISION[mode][k]) {
+                        if (swept < 0) {
+                            const double stray = 0.125 * w * w * fmax(accel_any(mode, iv.xa, env->params),
+                                                                      accel_any(mode, iv.xb, env->params));
+                            swept = hg_sweep_is_clear(iv.xa, iv.xb, stray, env);
+                        }
+                        if (swept) {
+                            continue;
+                        }
+                    }
+#endif
+                    certified = 0;
+                }
+            }
+            if (certified) {
+                continue;
+            }
+            if (negative >= 0 && iv.b < t_block) {
+                *t_hit = iv.a;  /* a violation before t_block: its exact time is not needed */
                 *which = negative;
                 return HG_OK;
             }
-            continue;  /* a dip shallower than L * TTV_TOL / 2 touches but does not cross */
-        }
-        if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
-            int worst = 0;
-            for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
-                if (iv.ma[k] < iv.ma[worst]) {
-                    worst = k;
+            if (w <= TTV_TOL) {
+                if (negative >= 0) {
+                    *t_hit = iv.a;
+                    *which = negative;
+                    return HG_OK;
                 }
+                continue;  /* a dip shallower than L * TTV_TOL / 2 touches but does not cross */
             }
-            *t_hit = iv.a;
-            *which = worst;
-            return HG_UNRESOLVED;
-        }
-        {
-            hg_interval *right = &stack[top], *left = &stack[top + 1];
-            const double c = iv.a + 0.5 * w;
-            right->a = c;
-            right->b = iv.b;
-            left->a = iv.a;
-            left->b = c;
-            hg_evaluate(mode, x0, c, env, right->xa, right->ma, right->la);
-            for (k = 0; k < N_STATES; ++k) {
-                right->xb[k] = iv.xb[k];
-                left->xa[k] = iv.xa[k];
-                left->xb[k] = right->xa[k];
+            if (++evals > TTV_MAX_EVALS || top + 2 > TTV_STACK) {
+                int worst = 0;
+                for (k = 1; k < nm && k < MAX_MARGINS; ++k) {
+                    if (iv.ma[k] < iv.ma[worst]) {
+                        worst = k;
+                    }
+                }
+                *t_hit = iv.a;
+                *which = worst;
+                return HG_UNRESOLVED;
             }
-            for (k = 0; k < MAX_MARGINS; ++k) {
-                right->mb[k] = iv.mb[k];
-                right->lb[k] = iv.lb[k];
-                left->ma[k] = iv.ma[k];
-                left->la[k] = iv.la[k];
-                left->mb[k] = right->ma[k];
-                left->lb[k] = right->la[k];
+            {
+                hg_interval *right = &stack[top], *left = &stack[top + 1];
+                const double c = iv.a + 0.5 * w;
+                right->a = c;
+                right->b = iv.b;
+                left->a = iv.a;
+                left->b = c;
+                hg_evaluate(mode, x0, c, env, right->xa, right->ma, right->la);
+                for (k = 0; k < N_STATES; ++k) {
+                    right->xb[k] = iv.xb[k];
+                    left->xa[k] = iv.xa[k];
+                    left->xb[k] = right->xa[k];
+                }
+                for (k = 0; k < MAX_MARGINS; ++k) {
+                    right->mb[k] = iv.mb[k];
+                    right->lb[k] = iv.lb[k];
+                    left->ma[k] = iv.ma[k];
+                    left->la[k] = iv.la[k];
+                    left->mb[k] = right->ma[k];
+                    left->lb[k] = right->la[k];
+                }
+                top += 2;
             }
-            top += 2;
         }
     }
     return HG_OK;
 }
 
 /* ==========================================================================================
- * Restricted H-predictive traces (Definition 4.2), depth first: each dwell is the longest time
- * the invariant holds, clipped to [t_min, t_max] and to the horizon; a branch whose invariant
- * fails before t_min is cut as blocked; a dwell ended by an invariant with a forced transition
- * continues in the forced mode only. With opts->bound, successors are tried cheapest first and
- * a branch whose running cost (or its lower bound after the shortest possible dwell) already
- * reaches the best complete trace is cut; the cost is a sum of nonnegative segment costs, so
- * the chosen trace is the same as without the bound, up to ties. */
-typedef struct {
-    const hg_env *env;
-    const hg_search_opts *opts;
-    hg_trace *best;
-    int modes[MAX_SEGMENTS];
-    double dwells[MAX_SEGMENTS];
-    int forced_first;
-} hg_search_state;
-
-typedef struct {
-    int q;
-    double lower;             /* running cost after the shortest dwell q can have: a lower bound */
-    double xr[N_STATES];      /* state after the transition's action */
-} hg_candidate;
-
-static void hg_expand(hg_search_state *st, int prev, int forced, const double *x, double elapsed,
-                      double cost, int depth)
+ * Restricted H-predictive traces (Definition 4.2), depth first with an explicit stack of frames
+ * in the workspace (one per depth, at most MAX_SEGMENTS): each dwell is the longest time the
+ * invariant holds, clipped to [t_min, t_max] and to the horizon; a branch whose invariant fails
+ * before t_min is cut as blocked; a dwell ended by an invariant with a forced transition
+ * continues in the forced mode only. With opts->bound, successors are tried cheapest first (the
+ * hint's mode before them while the path follows the hint) and a branch whose running cost (or
+ * its lower bound after the shortest possible dwell) already reaches the best complete trace is
+ * cut; the cost is a sum of nonnegative segment costs, so the chosen trace is the same as
+ * without the bound, up to ties. A complete trace is known early (the cheapest successor is
+ * followed to the horizon first), so a search stopped by its budget is anytime: it gives the best
+ * complete trace found so far, and can be resumed. */
+static void hg_frame_enter(hg_workspace *ws, int prev, int forced, const double *x, double elapsed, double cost)
 {
-    const hg_search_opts *o = st->opts;
-    const double *p = st->env->params;
-    const double cap = fmin(o->t_max, o->horizon - elapsed);
+    hg_frame *f = &ws->frames[ws->depth++];
+    int k;
+    f->prev = prev;
+    f->forced = forced;
+    f->n = -1;
+    f->next = 0;
+    f->elapsed = elapsed;
+    f->cost = cost;
+    for (k = 0; k < N_STATES; ++k) {
+        f->x[k] = x[k];
+    }
+}
+
+/* 1 when the path to depth d (ws->modes[0..d-1]) is the hint's. */
+static int hg_on_hint(const hg_workspace *ws, int d)
+{
+    int k;
+    if (d >= ws->n_hint) {
+        return 0;
+    }
+    for (k = 0; k < d; ++k) {
+        if (ws->modes[k] != ws->hint[k]) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The successors of frame f at depth d, with their lower bounds, in the order they are tried. */
+static void hg_frame_list(hg_workspace *ws, hg_frame *f, int d, const hg_env *env, const hg_search_opts *o)
+{
+    const double cap = fmin(o->t_max, o->horizon - f->elapsed);
     const double shortest = fmin(o->t_min, cap);
-    hg_candidate cand[N_MODES + 1];
+    hg_trace *best = &ws->best;
     int list[N_MODES + 1];
     int n = 0, nc = 0, i, k;
-    if (forced >= 0) {
-        list[n++] = forced;
+    if (f->forced >= 0) {
+        list[n++] = f->forced;
     } else {
-        for (i = 0; SUCCESSORS[prev][i] >= 0; ++i) {
-            list[n++] = SUCCESSORS[prev][i];
+        for (i = 0; SUCCESSORS[f->prev][i] >= 0; ++i) {
+            list[n++] = SUCCESSORS[f->prev][i];
         }
     }
     for (i = 0; i < n; ++i) {
-        hg_candidate *c = &cand[nc];
+        hg_candidate *c = &f->cand[nc];
         c->q = list[i];
-        if (c->q != prev) {
-            if (!transition_any(prev, c->q, x, p, c->xr)) {
+        if (c->q != f->prev) {
+            if (!transition_any(f->prev, c->q, f->x, env->params, c->xr)) {
                 continue;
             }
         } else {
             for (k = 0; k < N_STATES; ++k) {
-                c->xr[k] = x[k];
+                c->xr[k] = f->x[k];
             }
         }
-        c->lower = cost;
+        c->lower = f->cost;
         if (o->bound) {
             /* g >= 0, so no dwell of q can cost less than its shortest one */
-            c->lower += segment_cost_any(c->q, c->xr, shortest, st->env);
-            if (st->best->n_segments > 0 && c->lower >= st->best->cost) {
-                st->best->pruned += 1;
+            c->lower += segment_cost_any(c->q, c->xr, shortest, env);
+            if (best->n_segments > 0 && c->lower >= best->cost) {
+                best->pruned += 1;
                 continue;
             }
         }
@@ -589,62 +659,103 @@ static void hg_expand(hg_search_state *st, int prev, int forced, const double *x
     }
     if (o->bound) {  /* cheapest first: a good trace early makes the bound bite */
         for (i = 1; i < nc; ++i) {
-            const hg_candidate tmp = cand[i];
-            for (k = i - 1; k >= 0 && cand[k].lower > tmp.lower; --k) {
-                cand[k + 1] = cand[k];
+            const hg_candidate tmp = f->cand[i];
+            for (k = i - 1; k >= 0 && f->cand[k].lower > tmp.lower; --k) {
+                f->cand[k + 1] = f->cand[k];
             }
-            cand[k + 1] = tmp;
+            f->cand[k + 1] = tmp;
         }
     }
-    for (i = 0; i < nc; ++i) {
-        const hg_candidate *c = &cand[i];
-        const int q = c->q;
-        double t_hit, dwell, total;
-        int which, status, next_forced = -1;
-        if (st->best->nodes >= o->max_nodes) {
-            return;
+    if (hg_on_hint(ws, d)) {  /* the hint's mode first: its trace becomes the first bound */
+        for (i = 0; i < nc && f->cand[i].q != ws->hint[d]; ++i) {
         }
-        if (o->bound && st->best->n_segments > 0 && c->lower >= st->best->cost) {
-            st->best->pruned += 1;
+        if (i < nc) {
+            const hg_candidate tmp = f->cand[i];
+            for (k = i; k > 0; --k) {
+                f->cand[k] = f->cand[k - 1];
+            }
+            f->cand[0] = tmp;
+        }
+    }
+    f->n = nc;
+}
+
+/* Go on with the search until it is over (OK), its node budget is spent (TRUNCATED) or the call's
+ * budget is (PENDING: call again to resume). */
+static int hg_search_run(hg_workspace *ws, const hg_env *env, const hg_search_opts *o)
+{
+    hg_trace *best = &ws->best;
+    while (ws->depth > 0) {
+        const int d = ws->depth - 1;
+        hg_frame *f = &ws->frames[d];
+        const double cap = fmin(o->t_max, o->horizon - f->elapsed);
+        const double shortest = fmin(o->t_min, cap);
+        const hg_candidate *c;
+        double t_hit, dwell, total;
+        int which, status, next_forced = -1, q;
+        if (f->n < 0) {
+            hg_frame_list(ws, f, d, env, o);
+        }
+        if (f->next >= f->n) {
+            ws->depth -= 1;
             continue;
         }
-        st->best->nodes += 1;
-        status = hg_first_violation(q, c->xr, cap, shortest - DWELL_EPS, st->env, &t_hit, &which);
+        c = &f->cand[f->next];
+        q = c->q;
+        if (o->bound && best->n_segments > 0 && c->lower >= best->cost) {
+            best->pruned += 1;
+            f->next += 1;
+            continue;
+        }
+        if (best->nodes >= o->max_nodes) {
+            return HG_TRUNCATED;
+        }
+        if (ws->ttv_top == 0 && hg_budget_spent(ws, o, 0)) {
+            return HG_PENDING;
+        }
+        status = hg_first_violation(q, c->xr, cap, shortest - DWELL_EPS, env, ws->intervals, ws, o, &t_hit, &which);
+        if (status == HG_PENDING) {
+            return HG_PENDING;  /* this segment is evaluated again when the search resumes */
+        }
+        best->nodes += 1;
+        f->next += 1;
         if (which >= 0 && t_hit < shortest - DWELL_EPS) {
-            st->best->blocked += 1;
+            best->blocked += 1;
             continue;
         }
         dwell = (which >= 0) ? t_hit : cap;
         if (which >= 0 && status == HG_OK) {
             next_forced = FORCED[q][which];
         }
-        total = cost + segment_cost_any(q, c->xr, dwell, st->env);
-        if (o->bound && st->best->n_segments > 0 && total >= st->best->cost) {
-            st->best->pruned += 1;
+        total = f->cost + segment_cost_any(q, c->xr, dwell, env);
+        if (o->bound && best->n_segments > 0 && total >= best->cost) {
+            best->pruned += 1;
             continue;
         }
-        st->modes[depth] = q;
-        st->dwells[depth] = dwell;
-        if (depth == 0) {
-            st->forced_first = next_forced;
+        ws->modes[d] = q;
+        ws->dwells[d] = dwell;
+        if (d == 0) {
+            ws->forced_first = next_forced;
         }
-        if (elapsed + dwell >= o->horizon - DWELL_EPS) {
-            st->best->explored += 1;
-            if (st->best->n_segments == 0 || total < st->best->cost) {
-                st->best->n_segments = depth + 1;
-                st->best->cost = total;
-                st->best->forced_next = st->forced_first;
-                for (k = 0; k <= depth; ++k) {
-                    st->best->modes[k] = st->modes[k];
-                    st->best->dwells[k] = st->dwells[k];
+        if (f->elapsed + dwell >= o->horizon - DWELL_EPS) {
+            best->explored += 1;
+            if (best->n_segments == 0 || total < best->cost) {
+                int k;
+                best->n_segments = d + 1;
+                best->cost = total;
+                best->forced_next = ws->forced_first;
+                for (k = 0; k <= d; ++k) {
+                    best->modes[k] = ws->modes[k];
+                    best->dwells[k] = ws->dwells[k];
                 }
             }
-        } else if (depth + 1 < MAX_SEGMENTS) {
+        } else if (d + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
-            flow_any(q, c->xr, dwell, st->env, xn);
-            hg_expand(st, q, next_forced, xn, elapsed + dwell, total, depth + 1);
+            flow_any(q, c->xr, dwell, env, xn);
+            hg_frame_enter(ws, q, next_forced, xn, f->elapsed + dwell, total);
         }
     }
+    return HG_OK;
 }
 
 /* ==========================================================================================
@@ -766,7 +877,10 @@ static int hg_time_to_violation(int mode, const double *x0, double t_cap, const 
     if (t_hit == NULL || which == NULL) {
         return HG_ERR_NULL;
     }
-    return hg_first_violation(mode, x0, t_cap, 0.0, env, t_hit, which);
+    {
+        hg_interval stack[TTV_STACK];
+        return hg_first_violation(mode, x0, t_cap, 0.0, env, stack, NULL, NULL, t_hit, which);
+    }
 }
 
 /* J = ∫_0^t g(x(s), cf(x(s))) ds along the flow of mode from x0. */
@@ -806,39 +920,103 @@ static int hg_transition(int from, int to, const double *x, const hg_env *env, d
     return 0;
 }
 
-/* The least-cost restricted H-predictive trace from mode at x0 (forced >= 0: the first mode must
- * be that one). best->n_segments = 0 when every trace is blocked. Returns TRUNCATED when the node
- * budget ran out (best is then the best trace found so far). */
-static int hg_search(int mode, int forced, const double *x0, const hg_env *env,
-                     const hg_search_opts *opts, hg_trace *best)
+static int hg_check_opts(const hg_search_opts *opts)
 {
-    hg_search_state st;
-    const int status = hg_check_call(mode, x0, 0.0, env);
-    if (status != HG_OK) {
-        return status;
-    }
-    if (opts == NULL || best == NULL) {
+    if (opts == NULL) {
         return HG_ERR_NULL;
     }
-    if (forced < -1 || forced >= N_MODES || !(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min)
-        || !(opts->horizon > 0.0) || !isfinite(opts->horizon) || !isfinite(opts->t_max)
+    if (!(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min) || !(opts->horizon > 0.0)
+        || !isfinite(opts->horizon) || !isfinite(opts->t_max)
         || opts->horizon / opts->t_min > (double)MAX_HORIZON_DWELLS || opts->max_nodes <= 0
+        || opts->max_evals < 0 || !(opts->deadline >= 0.0) || !isfinite(opts->deadline)
         || hg_check_time(opts->t_max) != HG_OK) {  /* every dwell is at most t_max */
         return HG_ERR_ARG;
     }
-    best->n_segments = 0;
-    best->forced_next = -1;
-    best->cost = INFINITY;
-    best->explored = 0;
-    best->blocked = 0;
-    best->pruned = 0;
-    best->nodes = 0;
-    st.env = env;
-    st.opts = opts;
-    st.best = best;
-    st.forced_first = -1;
-    hg_expand(&st, mode, forced, x0, 0.0, 0.0, 0);
-    return (best->nodes >= opts->max_nodes) ? HG_TRUNCATED : HG_OK;
+    return HG_OK;
+}
+
+/* Start a search for the least-cost restricted H-predictive trace from mode at x0 (forced >= 0:
+ * the first mode must be that one) in ws; hint (n_hint modes, or NULL) is a trace tried first,
+ * e.g. the rest of the previous decision's. Nothing is evaluated until hg_search_resume. */
+static int hg_search_begin(hg_workspace *ws, int mode, int forced, const double *x0, const hg_env *env,
+                           const hg_search_opts *opts, const int *hint, int n_hint)
+{
+    int status = hg_check_call(mode, x0, 0.0, env), k;
+    if (status == HG_OK) {
+        status = hg_check_opts(opts);
+    }
+    if (status != HG_OK) {
+        return status;
+    }
+    if (ws == NULL || (hint == NULL && n_hint > 0)) {
+        return HG_ERR_NULL;
+    }
+    if (forced < -1 || forced >= N_MODES || n_hint < 0) {
+        return HG_ERR_ARG;
+    }
+    ws->n_hint = 0;
+    for (k = 0; k < n_hint && k < MAX_SEGMENTS; ++k) {
+        if (hint[k] < 0 || hint[k] >= N_MODES) {
+            return HG_ERR_MODE;
+        }
+        ws->hint[ws->n_hint++] = hint[k];
+    }
+    ws->best.n_segments = 0;
+    ws->best.forced_next = -1;
+    ws->best.cost = INFINITY;
+    ws->best.explored = 0;
+    ws->best.blocked = 0;
+    ws->best.pruned = 0;
+    ws->best.nodes = 0;
+    ws->forced_first = -1;
+    ws->depth = 0;
+    ws->ttv_top = 0;
+    ws->ttv_evals = 0;
+    hg_frame_enter(ws, mode, forced, x0, 0.0, 0.0);
+    return HG_OK;
+}
+
+/* Go on with the search of ws within opts' budget for this call; best = the best complete trace
+ * so far (n_segments = 0: none, or every trace is blocked when the search is over). Returns OK when
+ * the search is over, PENDING when the call's budget ran out first (call again to go on: env and
+ * opts must be those it began with), TRUNCATED when the node budget did (the search is over). */
+static int hg_search_resume(hg_workspace *ws, const hg_env *env, const hg_search_opts *opts, hg_trace *best)
+{
+    int status = hg_check_env(env);
+    if (status == HG_OK) {
+        status = hg_check_opts(opts);
+    }
+    if (status != HG_OK) {
+        return status;
+    }
+    if (ws == NULL || best == NULL) {
+        return HG_ERR_NULL;
+    }
+    if (ws->depth < 0 || ws->depth > MAX_SEGMENTS) {
+        return HG_ERR_ARG;
+    }
+    hg_budget_start(ws, opts);
+    status = hg_search_run(ws, env, opts);
+    if (status == HG_TRUNCATED) {
+        ws->depth = 0;
+    }
+    *best = ws->best;
+    return status;
+}
+
+/* The least-cost restricted H-predictive trace from mode at x0, in one call: begin, then resume
+ * once. Returns TRUNCATED when a budget ran out (best is then the best trace found so far). */
+static int hg_search(int mode, int forced, const double *x0, const hg_env *env, const hg_search_opts *opts,
+                     hg_workspace *ws, hg_trace *best)
+{
+    int status = hg_search_begin(ws, mode, forced, x0, env, opts, NULL, 0);
+    if (status == HG_OK) {
+        if (best == NULL) {
+            return HG_ERR_NULL;
+        }
+        status = hg_search_resume(ws, env, opts, best);
+    }
+    return (status == HG_PENDING) ? HG_TRUNCATED : status;
 }
 
 /* Batched forms: n calls with rows of x0 (n x N_STATES) and per-row times; stop at the first error. */
@@ -890,4 +1068,209 @@ static int hg_segment_cost_batch(int mode, int n, const double *x0, const double
         status = hg_segment_cost(mode, x0 + (size_t)i * N_STATES, t[i], env, J + i);
     }
     return status;
+}
+
+/* ==========================================================================================
+ * The controller step: the supervisor of Definition 4.3 as it runs on a board. At each step the
+ * plant is in mode at x at time now; the step predicts the state t_run ahead (the switch happens
+ * after the computation), carries the forced transition of the last dwell if it ran to its end,
+ * searches within the step's budget with the rest of the last trace tried first, and commands
+ * the first segment of the best complete trace (DECIDED). When the budget ran out before any
+ * complete trace, it follows the rest of the last trace, its next segment certified again from
+ * the predicted state (FALLBACK: that trace was certified collision-free, so recursive
+ * feasibility holds while it lasts); when nothing of it is left, the safe mode for t_min (SAFE);
+ * when every trace is blocked, BLOCKED. A command's dwell counts from now: the plant runs t_run
+ * more in mode, then to_mode for the rest. */
+static void hg_trace_clear(hg_trace *t)
+{
+    t->n_segments = 0;
+    t->forced_next = -1;
+    t->cost = INFINITY;
+    t->explored = t->blocked = t->pruned = t->nodes = 0;
+}
+
+static int hg_controller_init(hg_controller *ctrl, const hg_env *env, const hg_controller_opts *opts,
+                              hg_workspace *ws)
+{
+    int status;
+    if (ctrl == NULL || env == NULL || opts == NULL || ws == NULL) {
+        return HG_ERR_NULL;
+    }
+    status = hg_check_env(env);
+    if (status == HG_OK) {
+        status = hg_check_opts(&opts->search);
+    }
+    if (status != HG_OK) {
+        return status;
+    }
+    if (!(opts->t_run >= 0.0) || !(opts->t_run <= opts->search.t_min) || opts->safe_mode < -1
+        || opts->safe_mode >= N_MODES) {
+        return HG_ERR_ARG;
+    }
+    ctrl->env = env;
+    ctrl->opts = opts;
+    ctrl->ws = ws;
+    ctrl->last_to = -1;
+    ctrl->last_now = 0.0;
+    ctrl->last_dwell = 0.0;
+    ctrl->last_forced_next = -1;
+    ctrl->plan_start = 0.0;
+    hg_trace_clear(&ctrl->plan);
+    ctrl->steps = ctrl->truncated = ctrl->fallbacks = ctrl->safe_stops = 0;
+    return HG_OK;
+}
+
+/* The mode forced on a step at now in mode: the last command's forced successor when its dwell
+ * ran to its end in the mode it commanded, else -1. */
+static int hg_controller_forced(const hg_controller *ctrl, double now, int mode)
+{
+    if (ctrl->last_to < 0 || mode != ctrl->last_to || ctrl->last_forced_next < 0) {
+        return -1;
+    }
+    return (now >= ctrl->last_now + ctrl->last_dwell - 1e-9) ? ctrl->last_forced_next : -1;
+}
+
+/* The rest of the plan from its time s (s after its start), as a trace in rest (first segment cut). */
+static void hg_plan_rest(const hg_trace *plan, double s, hg_trace *rest)
+{
+    double begin = 0.0;
+    int k;
+    hg_trace_clear(rest);
+    for (k = 0; k < plan->n_segments; ++k) {
+        const double end = begin + plan->dwells[k];
+        if (end > s + DWELL_EPS) {
+            rest->modes[rest->n_segments] = plan->modes[k];
+            rest->dwells[rest->n_segments] = end - fmax(begin, s);
+            rest->n_segments += 1;
+        }
+        begin = end;
+    }
+    rest->forced_next = (rest->n_segments > 0) ? plan->forced_next : -1;
+}
+
+/* Decide without committing: cmd for the plant in mode at x at time now (s). */
+static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const double *x, hg_command *cmd)
+{
+    const hg_controller_opts *o;
+    double xs[N_STATES];
+    int status, forced, k;
+    if (ctrl == NULL || cmd == NULL) {
+        return HG_ERR_NULL;
+    }
+    o = ctrl->opts;
+    status = hg_check_call(mode, x, o->t_run, ctrl->env);
+    if (status == HG_OK && !isfinite(now)) {
+        status = HG_ERR_NONFINITE;
+    }
+    if (status != HG_OK) {
+        return status;
+    }
+    forced = hg_controller_forced(ctrl, now, mode);
+    cmd->from_mode = mode;
+    cmd->forced = forced >= 0;
+    cmd->truncated = 0;
+    if (o->t_run > 0.0) {
+        flow_any(mode, x, o->t_run, ctrl->env, xs);
+    } else {
+        for (k = 0; k < N_STATES; ++k) {
+            xs[k] = x[k];
+        }
+    }
+    {
+        hg_trace rest;
+        hg_plan_rest(&ctrl->plan, now + o->t_run - ctrl->plan_start, &rest);
+        status = hg_search_begin(ctrl->ws, mode, forced, xs, ctrl->env, &o->search, rest.modes, rest.n_segments);
+        if (status == HG_OK) {
+            status = hg_search_resume(ctrl->ws, ctrl->env, &o->search, &cmd->trace);
+        }
+        if (status < 0) {
+            return status;
+        }
+        cmd->truncated = status != HG_OK;
+        if (cmd->trace.n_segments > 0) {
+            cmd->status = HG_CMD_DECIDED;
+            cmd->to_mode = cmd->trace.modes[0];
+            cmd->dwell = cmd->trace.dwells[0];
+            cmd->forced_next = cmd->trace.forced_next;
+            return HG_OK;
+        }
+        if (!cmd->truncated) {
+            cmd->status = HG_CMD_BLOCKED;
+            cmd->to_mode = -1;
+            cmd->dwell = 0.0;
+            cmd->forced_next = -1;
+            return HG_OK;
+        }
+        /* No complete trace within the budget: the rest of the last one, its next segment
+         * certified from the predicted state (the walls may be new). */
+        if (rest.n_segments > 0 && (forced < 0 || rest.modes[0] == forced)) {
+            const int q = rest.modes[0];
+            double xr[N_STATES], t_hit;
+            int which, enabled = 1;
+            if (q != mode) {
+                enabled = transition_any(mode, q, xs, ctrl->env->params, xr);
+            } else {
+                for (k = 0; k < N_STATES; ++k) {
+                    xr[k] = xs[k];
+                }
+            }
+            if (enabled && hg_first_violation(q, xr, rest.dwells[0], 0.0, ctrl->env, ctrl->ws->intervals, NULL,
+                                              NULL, &t_hit, &which) >= 0 && t_hit > DWELL_EPS) {
+                cmd->status = HG_CMD_FALLBACK;
+                cmd->to_mode = q;
+                cmd->dwell = o->t_run + t_hit;
+                cmd->forced_next = (which >= 0) ? FORCED[q][which] : (rest.n_segments == 1 ? rest.forced_next : -1);
+                cmd->trace = rest;
+                cmd->trace.dwells[0] = t_hit;
+                cmd->trace.cost = NAN;
+                if (which >= 0) {
+                    cmd->trace.n_segments = 1;  /* the rest after a cut is no longer certified */
+                }
+                return HG_OK;
+            }
+        }
+        hg_trace_clear(&cmd->trace);
+        cmd->forced_next = -1;
+        if (o->safe_mode >= 0) {
+            cmd->status = HG_CMD_SAFE;
+            cmd->to_mode = o->safe_mode;
+            cmd->dwell = o->t_run + o->search.t_min;
+        } else {
+            cmd->status = HG_CMD_BLOCKED;
+            cmd->to_mode = -1;
+            cmd->dwell = 0.0;
+        }
+    }
+    return HG_OK;
+}
+
+/* Commit cmd, decided (or chosen by the caller) at now: the next step carries its forced
+ * successor, and its trace is the plan a later step falls back on. */
+static int hg_controller_commit(hg_controller *ctrl, double now, const hg_command *cmd)
+{
+    if (ctrl == NULL || cmd == NULL) {
+        return HG_ERR_NULL;
+    }
+    if (!isfinite(now) || cmd->to_mode < -1 || cmd->to_mode >= N_MODES || cmd->trace.n_segments < 0
+        || cmd->trace.n_segments > MAX_SEGMENTS || !(cmd->dwell >= 0.0)) {
+        return HG_ERR_ARG;
+    }
+    ctrl->steps += 1;
+    ctrl->truncated += cmd->truncated != 0;
+    ctrl->fallbacks += cmd->status == HG_CMD_FALLBACK;
+    ctrl->safe_stops += cmd->status == HG_CMD_SAFE;
+    ctrl->last_to = cmd->to_mode;
+    ctrl->last_now = now;
+    ctrl->last_dwell = cmd->dwell;
+    ctrl->last_forced_next = cmd->forced_next;
+    ctrl->plan = cmd->trace;
+    ctrl->plan_start = now + ctrl->opts->t_run;
+    return HG_OK;
+}
+
+/* decide, then commit: one control move. */
+static int hg_controller_step(hg_controller *ctrl, double now, int mode, const double *x, hg_command *cmd)
+{
+    const int status = hg_controller_decide(ctrl, now, mode, x, cmd);
+    return (status == HG_OK) ? hg_controller_commit(ctrl, now, cmd) : status;
 }

@@ -19,6 +19,13 @@
 typedef wheeled_car_env hg_env;
 typedef wheeled_car_search_opts hg_search_opts;
 typedef wheeled_car_trace hg_trace;
+typedef wheeled_car_candidate hg_candidate;
+typedef wheeled_car_frame hg_frame;
+typedef wheeled_car_interval hg_interval;
+typedef wheeled_car_workspace hg_workspace;
+typedef wheeled_car_controller_opts hg_controller_opts;
+typedef wheeled_car_command hg_command;
+typedef wheeled_car_controller hg_controller;
 #define N_STATES WHEELED_CAR_N_STATES
 #define N_PARAMS WHEELED_CAR_N_PARAMS
 #define N_MODES WHEELED_CAR_N_MODES
@@ -1215,9 +1222,22 @@ int wheeled_car_transition(int from, int to, const double *x, const wheeled_car_
 }
 
 int wheeled_car_search(int mode, int forced, const double *x0, const wheeled_car_env *env,
-                      const wheeled_car_search_opts *opts, wheeled_car_trace *best)
+                      const wheeled_car_search_opts *opts, wheeled_car_workspace *ws, wheeled_car_trace *best)
 {
-    return hg_search(mode, forced, x0, env, opts, best);
+    return hg_search(mode, forced, x0, env, opts, ws, best);
+}
+
+int wheeled_car_search_begin(wheeled_car_workspace *ws, int mode, int forced, const double *x0,
+                            const wheeled_car_env *env, const wheeled_car_search_opts *opts, const int *hint,
+                            int n_hint)
+{
+    return hg_search_begin(ws, mode, forced, x0, env, opts, hint, n_hint);
+}
+
+int wheeled_car_search_resume(wheeled_car_workspace *ws, const wheeled_car_env *env,
+                             const wheeled_car_search_opts *opts, wheeled_car_trace *best)
+{
+    return hg_search_resume(ws, env, opts, best);
 }
 
 int wheeled_car_flow_batch(int mode, int n, const double *x0, const double *t, const wheeled_car_env *env,
@@ -1241,4 +1261,35 @@ int wheeled_car_segment_cost_batch(int mode, int n, const double *x0, const doub
                                   const wheeled_car_env *env, double *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
+}
+
+int wheeled_car_controller_init(wheeled_car_controller *ctrl, const wheeled_car_env *env,
+                               const wheeled_car_controller_opts *opts, wheeled_car_workspace *ws)
+{
+    return hg_controller_init(ctrl, env, opts, ws);
+}
+
+int wheeled_car_controller_step(wheeled_car_controller *ctrl, double now, int mode, const double *x,
+                               wheeled_car_command *cmd)
+{
+    return hg_controller_step(ctrl, now, mode, x, cmd);
+}
+
+int wheeled_car_controller_decide(wheeled_car_controller *ctrl, double now, int mode, const double *x,
+                                 wheeled_car_command *cmd)
+{
+    return hg_controller_decide(ctrl, now, mode, x, cmd);
+}
+
+int wheeled_car_controller_commit(wheeled_car_controller *ctrl, double now, const wheeled_car_command *cmd)
+{
+    return hg_controller_commit(ctrl, now, cmd);
+}
+
+int wheeled_car_controller_forced(const wheeled_car_controller *ctrl, double now, int mode)
+{
+    if (ctrl == NULL) {
+        return HG_ERR_NULL;
+    }
+    return hg_controller_forced(ctrl, now, mode);
 }

@@ -11,13 +11,17 @@ import numpy as np
 
 from hybridgen.model.system import MAX_SECONDS
 
-__all__ = ["STATUS", "MAX_SEGMENTS", "MAX_HORIZON_DWELLS", "T_LIMIT", "RK4_MAX_STEPS", "DWELL_EPS",
+__all__ = ["STATUS", "COMMAND", "MAX_SEGMENTS", "MAX_HORIZON_DWELLS", "T_LIMIT", "RK4_MAX_STEPS", "DWELL_EPS",
            "TTV_TOL", "TTV_MAX_EVALS", "TTV_STACK", "QUAD_PANEL", "QUAD_NODES", "TOUCH_EPS",
            "gauss_legendre", "c_literals"]
 
 # What every kernel returns: <NAME>_<code> in the model's header, HG_<code> in the runtime.
-STATUS = {"OK": 0, "UNRESOLVED": 1, "TRUNCATED": 2,
+STATUS = {"OK": 0, "UNRESOLVED": 1, "TRUNCATED": 2, "PENDING": 3,
           "ERR_MODE": -1, "ERR_NULL": -2, "ERR_NONFINITE": -3, "ERR_ARG": -4}
+
+# What a controller step commands (<NAME>_CMD_<code>, HG_CMD_<code>): the first segment of a trace
+# found in its budget, the rest of the last trace, the safe mode, or nothing (every trace blocked).
+COMMAND = {"DECIDED": 0, "FALLBACK": 1, "SAFE": 2, "BLOCKED": 3}
 
 MAX_SEGMENTS = 64              # longest trace the search returns (dwell segments)
 MAX_HORIZON_DWELLS = MAX_SEGMENTS - 1  # horizon / t_min may be at most this (one segment to spare)

@@ -22,7 +22,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
 from hybridgen import __version__
-from hybridgen.codegen.constants import MAX_SEGMENTS, STATUS, c_literals, gauss_legendre
+from hybridgen.codegen.constants import COMMAND, MAX_SEGMENTS, STATUS, c_literals, gauss_legendre
 from hybridgen.model.system import TIME
 from hybridgen.resources import TEMPLATE_DIR
 
@@ -289,7 +289,8 @@ def emit_model(solution):
         "modes": modes, "successors": successors, "successor_lines": successor_lines, "special": special,
         "geometry": geometry,
         "max_step": repr(model.max_step), "math_header": MATH_HEADER, "runtime_header": RUNTIME_HEADER,
-        "runtime_source": RUNTIME_SOURCE, "status": STATUS, "c": c_literals(),
+        "runtime_source": RUNTIME_SOURCE, "status": STATUS, "command": COMMAND,
+        "safe_mode": -1 if model.safe_mode is None else model.mode_index(model.safe_mode), "c": c_literals(),
         "quadrature": [(repr(float(x)), repr(float(w))) for x, w in zip(nodes, weights)],
         "wrap": wrap_comment,
         "uses_field": any(f.func.__name__ == "cost_to_go" for ms in solution.modes

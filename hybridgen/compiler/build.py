@@ -33,6 +33,19 @@ __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_s
 
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 MODULE_FLAGS = ["-O2", "-std=c99"]
+# The host's monotonic clock, compiled into the cffi module only (the emitted C takes a clock as
+# an argument, so it needs no POSIX): the search deadline of a Python run reads it.
+HOST_CLOCK = '''#define _POSIX_C_SOURCE 199309L
+#include <time.h>
+/* seconds on CLOCK_MONOTONIC */
+static double hybridgen_monotonic(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+'''
+HOST_CLOCK_CDEF = "\ndouble hybridgen_monotonic(void);\n"
 # What else the cffi (distutils) build reads from the environment: part of the cache key.
 BUILD_ENV = ("CC", "CFLAGS", "CPPFLAGS", "LDFLAGS", "LDSHARED")
 _PACKAGE_DIR = PACKAGE_DIR
@@ -259,10 +272,11 @@ def _build_into(model, final, module_name, timings, say):
         say("compiling C (strict check, then the cffi module)")
         _strict_check(src, model.name)
         ffi = cffi.FFI()
-        ffi.cdef(code.cdef)
+        ffi.cdef(code.cdef + HOST_CLOCK_CDEF)
         # <name>.c includes the fixed hg_runtime.c (all static), so it is the one source to compile:
         # a second entry would define the runtime twice. build_key hashes both through TEMPLATE_DIR.
-        ffi.set_source(module_name, f'#include "{model.name}.h"', sources=[str(src / f"{model.name}.c")],
+        ffi.set_source(module_name, HOST_CLOCK + f'#include "{model.name}.h"\n',
+                       sources=[str(src / f"{model.name}.c")],
                        include_dirs=[str(src)], extra_compile_args=MODULE_FLAGS, libraries=["m"])
         log = work / "compile.log"
         try:

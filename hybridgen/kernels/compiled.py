@@ -14,7 +14,7 @@ from hybridgen.errors import HybridgenError
 if TYPE_CHECKING:  # SymPy is imported only where a model must be read
     from hybridgen.model.system import Model
 
-__all__ = ["Kernels", "Environment", "KernelError", "Trace", "compile_model"]
+__all__ = ["Kernels", "Environment", "KernelError", "Trace", "Search", "compile_model"]
 
 DEFAULT_CLEARANCE_CAP = 2.0  # m
 GRID_MIN_WALLS = 64  # below this a brute-force scan beats the grid's cell walk (BENCHMARKS.md, section 3)
@@ -149,10 +149,11 @@ class Kernels:
         self.max_margins = getattr(self.lib, f"{model.name.upper()}_MAX_MARGINS")
         self._fn = {op: getattr(self.lib, f"{model.name}_{op}") for op in (
             "flow_batch", "margins_batch", "time_to_violation_batch", "segment_cost_batch",
-            "search", "n_margins", "transition")}
+            "n_margins", "transition")}
         self._errors = {getattr(self.lib, f"{model.name.upper()}_{k}"): k for k in (
             "ERR_MODE", "ERR_NULL", "ERR_NONFINITE", "ERR_ARG")}
         self._default_env = None
+        self._workspace = None  # the one-shot searches' (a Search of its own keeps its own)
 
     # ---- arguments -------------------------------------------------------------------------
     def mode_index(self, mode: str | int) -> int:
@@ -265,21 +266,30 @@ class Kernels:
 
     def search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
                horizon: float, t_min: float, t_max: float, forced: str | int | None = None, bound: bool = True,
-               max_nodes: int = 2_000_000) -> "Trace | None":
+               max_nodes: int = 2_000_000, deadline: float | None = None, max_evals: int | None = None,
+               hint: "tuple | None" = None) -> "Trace | None":
         """Give the least-cost restricted H-predictive :class:`Trace` from ``mode`` at ``x0``, or None.
 
         The search runs in C (depth first, branch and bound on the running cost when ``bound``).
-        None means every trace is blocked.
+        None means every trace is blocked, or (``truncated`` searches) that no complete trace was
+        found within the budget: ``deadline`` seconds on the monotonic clock, ``max_evals`` state
+        evaluations. ``hint`` is a mode sequence tried first (it only decides between ties).
         """
-        env = self._env(walls)
-        x0, _ = self._states(x0)
-        opts = self.ffi.new(f"{self.model.name}_search_opts *")
-        opts.horizon, opts.t_min, opts.t_max = horizon, t_min, t_max
-        opts.max_nodes, opts.bound = max_nodes, int(bool(bound))
-        best = self.ffi.new(f"{self.model.name}_trace *")
-        forced_index = -1 if forced is None else self.mode_index(forced)
-        status = self._check(self._fn["search"](self.mode_index(mode), forced_index, self._ptr(x0[0]),
-                                                env.c, opts, best), "search")
+        if self._workspace is None:
+            self._workspace = self.ffi.new(f"{self.model.name}_workspace *")
+        search = Search(self, mode, x0, self._env(walls), horizon=horizon, t_min=t_min, t_max=t_max, forced=forced,
+                        bound=bound, max_nodes=max_nodes, hint=hint, workspace=self._workspace)
+        search.resume(deadline=deadline, max_evals=max_evals)
+        return search.trace
+
+    def begin_search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
+                     horizon: float, t_min: float, t_max: float, forced: str | int | None = None,
+                     bound: bool = True, max_nodes: int = 2_000_000, hint: "tuple | None" = None) -> "Search":
+        """Give a :class:`Search` from ``mode`` at ``x0``: run it in budgeted calls with ``resume``."""
+        return Search(self, mode, x0, self._env(walls), horizon=horizon, t_min=t_min, t_max=t_max, forced=forced,
+                      bound=bound, max_nodes=max_nodes, hint=hint)
+
+    def _trace(self, best, truncated):
         if best.n_segments == 0:
             return None
         names = [m.name for m in self.model.modes]
@@ -288,7 +298,59 @@ class Kernels:
                      dwells=tuple(best.dwells[i] for i in range(n)), cost=best.cost,
                      forced_next=None if best.forced_next < 0 else names[best.forced_next],
                      explored=best.explored, blocked=best.blocked, pruned=best.pruned, nodes=best.nodes,
-                     truncated=status == getattr(self.lib, f"{self.model.name.upper()}_TRUNCATED"))
+                     truncated=truncated)
+
+
+class Search:
+    """A trace search in C that runs in budgeted calls (see ``<name>_search_resume``).
+
+    Each :meth:`resume` goes on from where the last one stopped, for at most ``deadline`` seconds
+    of the host's monotonic clock and ``max_evals`` state evaluations; :attr:`done` tells whether
+    the search is over, :attr:`trace` gives the best complete trace so far (None: none yet, or
+    every trace blocked once it is over), :attr:`evaluations` the states evaluated so far.
+    """
+
+    def __init__(self, kernels, mode, x0, env, *, horizon, t_min, t_max, forced, bound, max_nodes, hint,
+                 workspace=None):
+        ffi, lib, name = kernels.ffi, kernels.lib, kernels.model.name
+        self.kernels, self.env = kernels, env  # the environment's arrays must outlive the search
+        x0, _ = kernels._states(x0)
+        self.opts = ffi.new(f"{name}_search_opts *")
+        self.opts.horizon, self.opts.t_min, self.opts.t_max = horizon, t_min, t_max
+        self.opts.max_nodes, self.opts.bound = max_nodes, int(bool(bound))
+        self.opts.clock = ffi.addressof(lib, "hybridgen_monotonic")
+        self.ws = ffi.new(f"{name}_workspace *") if workspace is None else workspace
+        self.best = ffi.new(f"{name}_trace *")
+        modes = [kernels.mode_index(q) for q in (hint or ())]
+        hint_c = ffi.new("int[]", modes) if modes else ffi.NULL
+        forced_index = -1 if forced is None else kernels.mode_index(forced)
+        kernels._check(getattr(lib, f"{name}_search_begin")(self.ws, kernels.mode_index(mode), forced_index,
+                                                            kernels._ptr(x0[0]), env.c, self.opts, hint_c,
+                                                            len(modes)), "search")
+        self._resume = getattr(lib, f"{name}_search_resume")
+        self._codes = {getattr(lib, f"{name.upper()}_{k}"): k for k in ("OK", "PENDING", "TRUNCATED")}
+        self.status = "PENDING"
+        self.evaluations = 0  # states evaluated over all calls
+
+    @property
+    def done(self) -> bool:
+        """True when the search is over (every trace explored or pruned, or its node budget spent)."""
+        return self.status != "PENDING"
+
+    @property
+    def trace(self) -> "Trace | None":
+        """The best complete :class:`Trace` so far (``truncated`` unless the search ran to its end)."""
+        return self.kernels._trace(self.best, truncated=self.status != "OK")
+
+    def resume(self, *, deadline: float | None = None, max_evals: int | None = None) -> bool:
+        """Go on for at most ``deadline`` s and ``max_evals`` evaluations; give :attr:`done`."""
+        if not self.done:
+            self.opts.deadline = 0.0 if deadline is None else max(float(deadline), 1e-9)
+            self.opts.max_evals = 0 if max_evals is None else max(int(max_evals), 1)
+            status = self.kernels._check(self._resume(self.ws, self.env.c, self.opts, self.best), "search")
+            self.status = self._codes[status]
+            self.evaluations += self.ws.evals
+        return self.done
 
 
 def compile_model(model_or_path: "Model | str | PathLike[str]", generated_dir: str | PathLike[str] | None = None,

@@ -56,6 +56,12 @@
 typedef F(_env) env_t;
 typedef F(_search_opts) opts_t;
 typedef F(_trace) trace_t;
+typedef F(_workspace) ws_t;
+typedef F(_controller) ctrl_t;
+typedef F(_controller_opts) ctrl_opts_t;
+typedef F(_command) cmd_t;
+
+static ws_t the_ws;  /* the searches' workspace (static: it is large) */
 
 #define NS K(_N_STATES)
 #define NP K(_N_PARAMS)
@@ -410,7 +416,7 @@ static int call_fn(int fn, int mode, const double *x, double t, const env_t *env
     } else if (fn == FN_SEARCH) {
         const opts_t o = default_opts();
         trace_t *best = (trace_t *)xmalloc(sizeof(trace_t));
-        rc = F(_search)(mode, -1, x, env, &o, best);
+        rc = F(_search)(mode, -1, x, env, &o, &the_ws, best);
         free(best);
     } else {
         /* batch: x may be NULL (then all rows are NULL pointers too: the kernels must say so) */
@@ -795,7 +801,8 @@ static void check_trace(const trace_t *b, int rc, const opts_t *o, int mode, int
     CHECK(b->forced_next >= -1 && b->forced_next < NM, "forced_next %d", b->forced_next);
     CHECK(b->nodes >= 0 && b->nodes <= o->max_nodes, "nodes %ld (budget %ld)", b->nodes, o->max_nodes);
     CHECK(b->explored >= 0 && b->blocked >= 0 && b->pruned >= 0, "negative counters");
-    CHECK((rc == TRUNCATED) == (b->nodes >= o->max_nodes), "TRUNCATED (%d) but nodes %ld of %ld", rc, b->nodes,
+    /* TRUNCATED only when the node budget is spent (a search whose last node is the budget's is OK) */
+    CHECK(rc != TRUNCATED || b->nodes >= o->max_nodes, "TRUNCATED (%d) but nodes %ld of %ld", rc, b->nodes,
           o->max_nodes);
     if (b->n_segments > 0 && b->n_segments <= MSEG) {
         for (i = 0; i < b->n_segments; ++i) {
@@ -825,14 +832,14 @@ static void test_valid_search(void)
             int rc1, rc2, rc3;
             forced = (r == 2) ? (q + 1) % NM : -1;
             o.max_nodes = 5000;
-            rc1 = F(_search)(q, forced, x0, &brute.env, &o, b1);
+            rc1 = F(_search)(q, forced, x0, &brute.env, &o, &the_ws, b1);
             check_trace(b1, rc1, &o, q, forced);
-            rc2 = F(_search)(q, forced, x0, &grid.env, &o, b2);
+            rc2 = F(_search)(q, forced, x0, &grid.env, &o, &the_ws, b2);
             check_trace(b2, rc2, &o, q, forced);
             CHECK(rc1 == rc2 && b1->n_segments == b2->n_segments && same(b1->cost, b2->cost)
                   && b1->nodes == b2->nodes, "search(mode %d): brute force and grid differ", q);
             o.bound = 0;
-            rc3 = F(_search)(q, forced, x0, &brute.env, &o, b3);
+            rc3 = F(_search)(q, forced, x0, &brute.env, &o, &the_ws, b3);
             check_trace(b3, rc3, &o, q, forced);
             if (rc1 == OK && rc3 == OK) {
                 CHECK(close_to(b1->cost, b3->cost, 1e-9),
@@ -841,14 +848,14 @@ static void test_valid_search(void)
             /* a budget of one node: TRUNCATED (or OK when that node ends everything) */
             o.bound = 1;
             o.max_nodes = 1;
-            rc3 = F(_search)(q, forced, x0, &brute.env, &o, b3);
+            rc3 = F(_search)(q, forced, x0, &brute.env, &o, &the_ws, b3);
             check_trace(b3, rc3, &o, q, forced);
             /* the longest trace the options allow: horizon / t_min = MAX_SEGMENTS - 1 */
             o.t_min = 0.01;
             o.t_max = 0.01;
             o.horizon = 0.01 * (MSEG - 1);
             o.max_nodes = 300;
-            rc3 = F(_search)(q, forced, x0, &brute.env, &o, b3);
+            rc3 = F(_search)(q, forced, x0, &brute.env, &o, &the_ws, b3);
             check_trace(b3, rc3, &o, q, forced);
             free(x0);
             free(b1);
@@ -858,6 +865,82 @@ static void test_valid_search(void)
     }
     free_world(&brute);
     free_world(&grid);
+}
+
+/* The controller step: with no budget it commands the search's first segment; with a budget of
+ * one evaluation it follows the rest of the committed trace (FALLBACK) or goes to the safe mode;
+ * the counters count; bad arguments are refused. */
+static void test_controller(void)
+{
+    world w = make_world(20, 1);
+    int q, r;
+    for (q = 0; q < NM; ++q) {
+        for (r = 0; r < 3; ++r) {
+            double *x = random_state();
+            ctrl_opts_t co;
+            ctrl_t *c = (ctrl_t *)xmalloc(sizeof(ctrl_t));
+            cmd_t *cmd = (cmd_t *)xmalloc(sizeof(cmd_t));
+            trace_t *best = (trace_t *)xmalloc(sizeof(trace_t));
+            ws_t *ws = (ws_t *)xmalloc(sizeof(ws_t));
+            int rc, step;
+            double now = 0.0;
+            memset(&co, 0, sizeof co);
+            co.search = default_opts();
+            co.search.max_nodes = 5000;
+            co.t_run = (r == 1) ? 0.05 : 0.0;
+            co.safe_mode = K(_SAFE_MODE);
+            CHECK(F(_controller_init)(c, &w.env, &co, ws) == OK, "controller_init(mode %d)", q);
+            rc = F(_controller_step)(c, now, q, x, cmd);
+            CHECK(rc == OK, "controller_step(mode %d) = %d", q, rc);
+            if (co.t_run == 0.0) {  /* the same as the search from x */
+                int rs = F(_search)(q, -1, x, &w.env, &co.search, &the_ws, best);
+                CHECK(rs == OK || rs == TRUNCATED, "search(mode %d)", q);
+                CHECK((cmd->status == K(_CMD_DECIDED)) == (best->n_segments > 0), "step %d vs %d segments",
+                      cmd->status, best->n_segments);
+                if (best->n_segments > 0) {
+                    CHECK(cmd->to_mode == best->modes[0] && same(cmd->dwell, best->dwells[0])
+                              && same(cmd->trace.cost, best->cost),
+                          "step(mode %d): %d for %.17g, search %d for %.17g", q, cmd->to_mode, cmd->dwell,
+                          best->modes[0], best->dwells[0]);
+                }
+            }
+            co.search.max_evals = 1;
+            for (step = 0; step < 8 && cmd->status != K(_CMD_BLOCKED); ++step) {
+                const int mode = cmd->to_mode;
+                double *xn = dalloc(NS);
+                CHECK(F(_flow)(mode, x, cmd->dwell, &w.env, xn) == OK, "flow");
+                now += cmd->dwell;
+                memcpy(x, xn, sizeof(double) * NS);
+                free(xn);
+                rc = F(_controller_step)(c, now, mode, x, cmd);
+                CHECK(rc == OK, "controller_step(budget 1) = %d", rc);
+                CHECK(cmd->status != K(_CMD_DECIDED) || cmd->trace.n_segments > 0, "a decided step has its trace");
+                CHECK(cmd->status == K(_CMD_DECIDED) || cmd->status == K(_CMD_BLOCKED) || cmd->truncated,
+                      "only a truncated search falls back (status %d)", cmd->status);
+                if (cmd->status == K(_CMD_FALLBACK)) {
+                    CHECK(cmd->trace.n_segments > 0 && cmd->dwell > 0.0, "a fallback has the rest of a trace");
+                } else if (cmd->status == K(_CMD_SAFE)) {
+                    CHECK(cmd->to_mode == K(_SAFE_MODE) && cmd->trace.n_segments == 0, "the safe mode");
+                }
+            }
+            CHECK(c->steps == step + 1 && c->truncated <= c->steps && c->fallbacks + c->safe_stops <= c->truncated,
+                  "counters: %ld steps, %ld truncated, %ld fallbacks, %ld safe", c->steps, c->truncated,
+                  c->fallbacks, c->safe_stops);
+            EXPECT(F(_controller_step)(c, now, q, NULL, cmd), E_NULL, "controller_step(x NULL)");
+            EXPECT(F(_controller_step)(c, now, q, x, NULL), E_NULL, "controller_step(cmd NULL)");
+            EXPECT(F(_controller_step)(c, NAN, q, x, cmd), E_NONFINITE, "controller_step(now NaN)");
+            EXPECT(F(_controller_step)(c, now, NM, x, cmd), E_MODE, "controller_step(mode NM)");
+            EXPECT(F(_controller_init)(c, &w.env, &co, NULL), E_NULL, "controller_init(ws NULL)");
+            co.t_run = 2.0 * co.search.t_min;
+            EXPECT(F(_controller_init)(c, &w.env, &co, ws), E_ARG, "controller_init(t_run > t_min)");
+            free(x);
+            free(c);
+            free(cmd);
+            free(best);
+            free(ws);
+        }
+    }
+    free_world(&w);
 }
 
 static void test_batch(void)
@@ -988,10 +1071,11 @@ static void test_null_pointers(void)
         EXPECT(F(_segment_cost)(q, x, 0.5, &w.env, NULL), E_NULL, "segment_cost(J NULL)");
         EXPECT(F(_transition)(q, q, x, &w.env, NULL), E_NULL, "transition(x_out NULL)");
         EXPECT(F(_transition)(q, (q + 1) % NM, x, &w.env, NULL), E_NULL, "transition(x_out NULL, other mode)");
-        EXPECT(F(_search)(q, -1, x, &w.env, NULL, best), E_NULL, "search(opts NULL)");
-        EXPECT(F(_search)(q, -1, x, &w.env, &o, NULL), E_NULL, "search(best NULL)");
-        EXPECT(F(_search)(q, -1, x, &w.env, NULL, NULL), E_NULL, "search(opts, best NULL)");
-        EXPECT(F(_search)(q, -1, NULL, NULL, NULL, NULL), E_NULL, "search(everything NULL)");
+        EXPECT(F(_search)(q, -1, x, &w.env, NULL, &the_ws, best), E_NULL, "search(opts NULL)");
+        EXPECT(F(_search)(q, -1, x, &w.env, &o, &the_ws, NULL), E_NULL, "search(best NULL)");
+        EXPECT(F(_search)(q, -1, x, &w.env, NULL, &the_ws, NULL), E_NULL, "search(opts, best NULL)");
+        EXPECT(F(_search)(q, -1, x, &w.env, &o, NULL, best), E_NULL, "search(workspace NULL)");
+        EXPECT(F(_search)(q, -1, NULL, NULL, NULL, &the_ws, NULL), E_NULL, "search(everything NULL)");
         EXPECT(F(_flow)(q, NULL, 0.5, NULL, NULL), E_NULL, "flow(everything NULL)");
     }
     free(x);
@@ -1378,7 +1462,7 @@ static void test_nonfinite_state(void)
             opts_t o = default_opts();
             x[NS - 1] = NAN;
             EXPECT(F(_transition)(q, (q + 1) % NM, x, &w.env, out), E_NONFINITE, "transition(%d -> other, NaN)", q);
-            EXPECT(F(_search)(q, (q + 1) % NM, x, &w.env, &o, b), E_NONFINITE, "search(forced, NaN)");
+            EXPECT(F(_search)(q, (q + 1) % NM, x, &w.env, &o, &the_ws, b), E_NONFINITE, "search(forced, NaN)");
             free(x);
             free(out);
             free(b);
@@ -1471,7 +1555,7 @@ static void test_bad_modes(void)
         trace_t *b = (trace_t *)xmalloc(sizeof(trace_t));
         for (q = 0; q < NM; ++q) {
             for (k = 0; k < 4; ++k) {
-                EXPECT2(F(_search)(q, forced[k], x, &w.env, &o, b), E_ARG, E_MODE, "search(mode %d, forced %d)", q,
+                EXPECT2(F(_search)(q, forced[k], x, &w.env, &o, &the_ws, b), E_ARG, E_MODE, "search(mode %d, forced %d)", q,
                         forced[k]);
             }
         }
@@ -1516,7 +1600,7 @@ static void test_bad_search_opts(void)
             case 20: what = "t_min -inf"; o.t_min = -INFINITY; break;
             default: what = "all NaN"; o.t_min = o.t_max = o.horizon = NAN; break;
             }
-            EXPECT(F(_search)(q, -1, x, &w.env, &o, b), E_ARG, "search(mode %d, %s)", q, what);
+            EXPECT(F(_search)(q, -1, x, &w.env, &o, &the_ws, b), E_ARG, "search(mode %d, %s)", q, what);
             free(b);
         }
     }
@@ -1542,7 +1626,7 @@ static void test_huge_search_times(void)
             case 1: what = "t_min = t_max = 1e7, horizon 1e8"; o.t_min = o.t_max = 1e7; o.horizon = 1e8; break;
             default: what = "t_max DBL_MAX, horizon 1e300"; o.t_min = 1e299; o.t_max = DBL_MAX; o.horizon = 1e300; break;
             }
-            EXPECT(F(_search)(q, -1, x, &w.env, &o, b), E_ARG, "search(mode %d, %s)", q, what);
+            EXPECT(F(_search)(q, -1, x, &w.env, &o, &the_ws, b), E_ARG, "search(mode %d, %s)", q, what);
             free(b);
         }
     }
@@ -1565,6 +1649,7 @@ static const group_t GROUPS[] = {
     {"valid_segment_cost", test_valid_segment_cost},
     {"valid_transition", test_valid_transition},
     {"valid_search", test_valid_search},
+    {"controller", test_controller},
     {"batch", test_batch},
     {"null_pointers", test_null_pointers},
     {"bad_env", test_bad_env},

@@ -46,6 +46,9 @@ typedef struct {
     double t_max;
     long max_nodes;
     int bound;
+    long max_evals;
+    double deadline;
+    double (*clock)(void);
 } hg_search_opts;
 
 #define N_STATES 3
@@ -74,6 +77,69 @@ typedef struct {
     long pruned;
     long nodes;
 } hg_trace;
+
+typedef struct {
+    int q;
+    double lower;
+    double xr[N_STATES];
+} hg_candidate;
+
+typedef struct {
+    int prev, forced, n, next;
+    double elapsed, cost;
+    double x[N_STATES];
+    hg_candidate cand[N_MODES + 1];
+} hg_frame;
+
+typedef struct {
+    double a, b;
+    double xa[N_STATES], xb[N_STATES];
+    double ma[MAX_MARGINS], mb[MAX_MARGINS], la[MAX_MARGINS], lb[MAX_MARGINS];
+} hg_interval;
+
+typedef struct {
+    hg_frame frames[MAX_SEGMENTS];
+    hg_interval intervals[TTV_STACK];
+    int depth;
+    int modes[MAX_SEGMENTS];
+    double dwells[MAX_SEGMENTS];
+    int forced_first;
+    int hint[MAX_SEGMENTS];
+    int n_hint;
+    int ttv_top;
+    long ttv_evals;
+    long evals;
+    int expired;
+    double stop_at;
+    hg_trace best;
+} hg_workspace;
+
+typedef struct {
+    hg_search_opts search;
+    double t_run;
+    int safe_mode;
+} hg_controller_opts;
+
+typedef struct {
+    int status, from_mode, to_mode;
+    double dwell;
+    int forced, forced_next, truncated;
+    hg_trace trace;
+} hg_command;
+
+typedef struct {
+    const hg_env *env;
+    const hg_controller_opts *opts;
+    hg_workspace *ws;
+    int last_to;
+    double last_now, last_dwell;
+    int last_forced_next;
+    double plan_start;
+    hg_trace plan;
+    long steps, truncated, fallbacks, safe_stops;
+} hg_controller;
+
+static hg_workspace workspace;  /* the tests' one workspace (a test program may have globals) */
 
 static const double X_BACK = -0.1, X_FRONT = 0.3, Y_RIGHT = -0.1, Y_LEFT = 0.1;
 static const double BODY_RADIUS = 0.31622776601683794;  /* |(0.3, 0.1)| */
@@ -405,7 +471,7 @@ static void test_first_violation_against_scan(void)
         if (!(m[0] >= 0.0 && m[1] >= 0.0)) {
             continue;
         }
-        status = hg_first_violation(mode, x0, t_cap, 0.0, &env, &t_hit, &which);
+        status = hg_first_violation(mode, x0, t_cap, 0.0, &env, workspace.intervals, NULL, NULL, &t_hit, &which);
         CHECK(status == HG_OK, "trial %d: status %d", trial, status);
         for (i = 0; i * step <= t_cap; ++i) {  /* the first sampled violation */
             flow_any(mode, x0, i * step, &env, x);
@@ -447,7 +513,7 @@ static void test_first_violation_against_scan(void)
         const double x0[3] = {2.5, 0.0, 0.0};
         double t_hit;
         int which;
-        CHECK(hg_first_violation(0, x0, 1.0, 0.0, &env, &t_hit, &which) == HG_OK && t_hit == 0.0 && which == 1,
+        CHECK(hg_first_violation(0, x0, 1.0, 0.0, &env, workspace.intervals, NULL, NULL, &t_hit, &which) == HG_OK && t_hit == 0.0 && which == 1,
               "a state that violates at once: t_hit %g, which %d", t_hit, which);
     }
 }
@@ -515,7 +581,7 @@ static void test_search_against_enumeration(void)
     int trial;
     for (trial = 0; trial < 40; ++trial) {
         const double x0[3] = {uniform(-0.5, 0.8), uniform(-0.5, 0.8), uniform(-3.0, 3.0)};
-        hg_search_opts o;
+        hg_search_opts o = {0.0, 0.0, 0.0, 0, 0, 0, 0.0, NULL};
         hg_trace bounded, full;
         enumeration ref;
         int modes[MAX_SEGMENTS], sb, sf, k, mode = trial % N_MODES;
@@ -527,9 +593,9 @@ static void test_search_against_enumeration(void)
         ref.n = 0;
         ref.cost = INFINITY;
         ref.complete = 0;
-        sb = hg_search(mode, -1, x0, &env, &o, &bounded);
+        sb = hg_search(mode, -1, x0, &env, &o, &workspace, &bounded);
         o.bound = 0;
-        sf = hg_search(mode, -1, x0, &env, &o, &full);
+        sf = hg_search(mode, -1, x0, &env, &o, &workspace, &full);
         enumerate(&env, &o, mode, -1, x0, 0.0, 0.0, 0, modes, &ref);
         CHECK(sb == HG_OK && sf == HG_OK, "trial %d: statuses %d %d", trial, sb, sf);
         CHECK(full.explored == ref.complete, "trial %d: %ld traces explored, %ld by enumeration", trial,
@@ -550,17 +616,141 @@ static void test_search_against_enumeration(void)
     }
     {  /* the budget: TRUNCATED, with the best trace found so far */
         const double x0[3] = {0.0, 0.0, 0.0};
-        hg_search_opts o;
+        hg_search_opts o = {0.0, 0.0, 0.0, 0, 0, 0, 0.0, NULL};
         hg_trace t;
         o.horizon = 1.5;
         o.t_min = 0.4;
         o.t_max = 0.8;
         o.max_nodes = 3;
         o.bound = 0;
-        CHECK(hg_search(0, -1, x0, &env, &o, &t) == HG_TRUNCATED && t.nodes == 3, "a budget of 3 nodes: %ld", t.nodes);
+        CHECK(hg_search(0, -1, x0, &env, &o, &workspace, &t) == HG_TRUNCATED && t.nodes == 3, "a budget of 3 nodes: %ld", t.nodes);
         o.horizon = o.t_min * (MAX_HORIZON_DWELLS + 1);
-        CHECK(hg_search(0, -1, x0, &env, &o, &t) == HG_ERR_ARG, "a horizon of more than MAX_HORIZON_DWELLS dwells");
+        CHECK(hg_search(0, -1, x0, &env, &o, &workspace, &t) == HG_ERR_ARG, "a horizon of more than MAX_HORIZON_DWELLS dwells");
     }
+}
+
+/* A clock that advances 1 ms at every reading: the deadline is then a count of readings. */
+static double fake_now = 0.0;
+static double fake_clock(void)
+{
+    fake_now += 1e-3;
+    return fake_now;
+}
+
+/* Budgeted calls: a search resumed call after call (a few evaluations each, or a deadline) ends
+ * with the one-shot search's trace; a hint decides only between ties; the workspace holds the
+ * whole state (a second workspace in between does not disturb it). */
+static void test_search_in_slices(void)
+{
+    const double walls[8] = {1.7, -1.0, 1.7, 2.5, -1.0, 1.6, 1.0, 1.6};
+    hg_env env = plain_env(walls, 2);
+    static hg_workspace other;
+    int trial;
+    for (trial = 0; trial < 30; ++trial) {
+        const double x0[3] = {uniform(-0.5, 0.8), uniform(-0.5, 0.8), uniform(-3.0, 3.0)};
+        hg_search_opts o = {1.5, 0.4, 0.8, 1000000, 1, 0, 0.0, NULL};
+        hg_trace whole, sliced, hinted;
+        int mode = trial % N_MODES, calls = 0, status, k, hint[MAX_SEGMENTS];
+        CHECK(hg_search(mode, -1, x0, &env, &o, &other, &whole) == HG_OK, "trial %d: the one-shot search", trial);
+        o.max_evals = 1 + trial % 7;
+        if (trial % 2) {  /* or a deadline of 3 clock readings */
+            o.max_evals = 0;
+            o.clock = fake_clock;
+            o.deadline = 2.5e-3;
+        }
+        CHECK(hg_search_begin(&workspace, mode, -1, x0, &env, &o, NULL, 0) == HG_OK, "trial %d: begin", trial);
+        do {
+            status = hg_search_resume(&workspace, &env, &o, &sliced);
+            ++calls;
+            if (calls == 2) {  /* another search in between, in its own workspace */
+                hg_search_opts plain = {1.5, 0.4, 0.8, 1000000, 1, 0, 0.0, NULL};
+                hg_trace t;
+                hg_search((mode + 1) % N_MODES, -1, x0, &env, &plain, &other, &t);
+            }
+        } while (status == HG_PENDING && calls < 100000);
+        CHECK(status == HG_OK && calls > 1, "trial %d: %d calls end in status %d", trial, calls, status);
+        CHECK(sliced.n_segments == whole.n_segments && sliced.cost == whole.cost && sliced.nodes == whole.nodes,
+              "trial %d: in slices %d segments, cost %.17g, %ld nodes; at once %d, %.17g, %ld", trial,
+              sliced.n_segments, sliced.cost, sliced.nodes, whole.n_segments, whole.cost, whole.nodes);
+        for (k = 0; k < whole.n_segments && k < sliced.n_segments; ++k) {
+            CHECK(sliced.modes[k] == whole.modes[k] && sliced.dwells[k] == whole.dwells[k],
+                  "trial %d: segment %d differs", trial, k);
+        }
+        for (k = 0; k < MAX_SEGMENTS; ++k) {  /* any hint: the same least cost */
+            hint[k] = (k * 7 + trial) % N_MODES;
+        }
+        o.max_evals = 0;
+        o.clock = NULL;
+        o.deadline = 0.0;
+        CHECK(hg_search_begin(&workspace, mode, -1, x0, &env, &o, hint, MAX_SEGMENTS) == HG_OK
+                  && hg_search_resume(&workspace, &env, &o, &hinted) == HG_OK, "trial %d: hinted search", trial);
+        CHECK(hinted.n_segments > 0 ? fabs(hinted.cost - whole.cost) <= 1e-12 * whole.cost : whole.n_segments == 0,
+              "trial %d: a hint changed the cost: %.17g vs %.17g", trial, hinted.cost, whole.cost);
+        if (whole.n_segments > 0) {  /* the best trace as the hint: found first, never more nodes */
+            CHECK(hg_search_begin(&workspace, mode, -1, x0, &env, &o, whole.modes, whole.n_segments) == HG_OK
+                      && hg_search_resume(&workspace, &env, &o, &hinted) == HG_OK, "trial %d: hinted", trial);
+            CHECK(hinted.cost == whole.cost && hinted.nodes <= whole.nodes,
+                  "trial %d: hinted by the answer: cost %.17g (%.17g), %ld nodes (%ld)", trial, hinted.cost,
+                  whole.cost, hinted.nodes, whole.nodes);
+        }
+    }
+    {  /* a budget too small for any complete trace: PENDING with no trace; bad budgets refused */
+        const double x0[3] = {0.0, 0.0, 0.0};
+        hg_search_opts o = {1.5, 0.4, 0.8, 1000000, 1, 1, 0.0, NULL};
+        hg_trace t;
+        CHECK(hg_search_begin(&workspace, 0, -1, x0, &env, &o, NULL, 0) == HG_OK
+                  && hg_search_resume(&workspace, &env, &o, &t) == HG_PENDING && t.n_segments == 0,
+              "one evaluation: PENDING and no trace (%d segments)", t.n_segments);
+        CHECK(hg_search(0, -1, x0, &env, &o, &workspace, &t) == HG_TRUNCATED, "one-shot with one evaluation");
+        o.max_evals = -1;
+        CHECK(hg_search(0, -1, x0, &env, &o, &workspace, &t) == HG_ERR_ARG, "a negative evaluation budget");
+        o.max_evals = 0;
+        o.deadline = NAN;
+        CHECK(hg_search(0, -1, x0, &env, &o, &workspace, &t) == HG_ERR_ARG, "a NaN deadline");
+        o.deadline = 0.0;
+        CHECK(hg_search_begin(&workspace, 0, -1, x0, &env, &o, NULL, 2) == HG_ERR_NULL, "a NULL hint of 2 modes");
+    }
+}
+
+/* The controller step on the mock model: a full step commands the search's first segment, then
+ * with one evaluation per step it follows the rest of that trace (FALLBACK) and, when that is used
+ * up, the safe mode (stop); every commanded pose stays clear of the walls (dense sampling). */
+static void test_controller_fallback(void)
+{
+    const double walls[8] = {1.7, -1.0, 1.7, 2.5, -1.0, 1.6, 1.0, 1.6};
+    hg_env env = plain_env(walls, 2);
+    hg_controller_opts co = {{1.5, 0.4, 0.8, 1000000, 1, 0, 0.0, NULL}, 0.0, 2};
+    hg_controller c;
+    hg_command cmd;
+    double x[3] = {0.0, 0.0, 0.3}, now = 0.0, xn[3];
+    int step, fallbacks = 0, safe = 0, k;
+    CHECK(hg_controller_init(&c, &env, &co, &workspace) == HG_OK, "controller_init");
+    CHECK(hg_controller_step(&c, now, 0, x, &cmd) == HG_OK && cmd.status == HG_CMD_DECIDED && !cmd.truncated
+              && cmd.trace.n_segments > 1, "a full step decides (%d, %d segments)", cmd.status, cmd.trace.n_segments);
+    co.search.max_evals = 1;
+    for (step = 0; step < 10; ++step) {
+        const int mode = cmd.to_mode;
+        for (k = 1; k <= 50; ++k) {  /* the commanded dwell, sampled */
+            double m[MAX_MARGINS];
+            flow_any(mode, x, cmd.dwell * k / 50.0, &env, xn);
+            margins_any(mode, xn, &env, m);
+            CHECK(m[0] >= 0.0, "step %d: the body crosses a wall at %.3f s of its dwell", step, cmd.dwell * k / 50.0);
+        }
+        flow_any(mode, x, cmd.dwell, &env, xn);
+        x[0] = xn[0];
+        x[1] = xn[1];
+        x[2] = xn[2];
+        now += cmd.dwell;
+        CHECK(hg_controller_step(&c, now, mode, x, &cmd) == HG_OK, "step %d", step);
+        CHECK(cmd.truncated, "step %d: one evaluation cannot finish a search", step);
+        fallbacks += cmd.status == HG_CMD_FALLBACK;
+        safe += cmd.status == HG_CMD_SAFE;
+        CHECK(cmd.status != HG_CMD_SAFE || (cmd.to_mode == 2 && safe == step + 1 - fallbacks),
+              "step %d: the safe mode comes last", step);
+    }
+    CHECK(fallbacks > 0 && safe > 0, "%d fallbacks, %d safe stops", fallbacks, safe);
+    CHECK(c.steps == 11 && c.fallbacks == fallbacks && c.safe_stops == safe && c.truncated == 10, "the counters");
+    CHECK(hg_controller_forced(&c, now, 2) == -1, "nothing forced after a safe stop");
 }
 
 /* ---------------------------------------------------------------------------------------------
@@ -632,6 +822,8 @@ int main(void)
     test_sweep_is_clear_is_sound();
     test_first_violation_against_scan();
     test_search_against_enumeration();
+    test_search_in_slices();
+    test_controller_fallback();
     test_rk4_field_and_checks();
     printf("runtime: %ld passed, %ld failed\n", n_pass, n_fail);
     return n_fail > 0;
