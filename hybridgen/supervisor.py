@@ -1,11 +1,14 @@
 """The supervisor of Definition 4.3 and the controller policy around it.
 
-:class:`Supervisor` decides one switch from the least-cost restricted H-predictive trace.
-:class:`Controller` is what runs at every control move: it keeps the environment the supervisor
-plans in (the walls known, the parameters, the cost-to-go field, the safety margin), the forced
-transition the last dwell ended on, and the policy for when the plain decision is not enough --
-a wider look when the car makes no progress, no idling at the start of such a look, and a
-reduced margin when a disturbance pushed the plant inside its own.
+:class:`Supervisor` decides one switch from the least-cost restricted H-predictive trace, through
+the emitted C controller step (``<name>_controller_decide``/``_commit``): the state predicted
+t_run ahead, the forced transition the last dwell ended on, a search bounded by a deadline with
+the rest of the last trace tried first, and when no complete trace is found in time the rest of
+the last trace (certified again), then the safe mode. :class:`Controller` is what runs at every
+control move: it keeps the environment the supervisor plans in (the walls known, the parameters,
+the cost-to-go field, the safety margin) and the policy for when the plain decision is not enough
+-- a wider look when the car makes no progress (resumable over several decisions), no idling at
+the start of such a look, and a reduced margin when a disturbance pushed the plant inside its own.
 """
 
 import time
@@ -14,26 +17,34 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hybridgen.kernels.compiled import Trace
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
-           "STALL_NODES"]
+           "STALL_NODES", "STATUSES"]
 
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
 # up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
 SEARCH_CLEARANCE_CAP = 0.5  # m
 STALL_S, STALL_PROGRESS = 3.0, 0.2  # s, m: less progress than this along the cost-to-go is a stall
 STALL_NODES = 50_000  # budget of the widened search (its best trace so far is used)
+STATUSES = ("decided", "fallback", "safe", "blocked")  # what a decision did (<NAME>_CMD_* in the C)
 
 
 @dataclass(frozen=True)
 class Decision:
     """One control move: at ``time`` (s), after ``t_run`` more in ``from_mode``, switch to ``to_mode``
-    for ``dwell`` seconds. ``trace`` is None when every trace was blocked; ``forced`` marks a
-    forced transition (the previous dwell ended on an invariant with a forced target).
+    until ``dwell`` seconds after ``time``. ``trace`` is the trace followed from the switch on (None
+    for the safe mode and when every trace was blocked); ``forced`` marks a forced transition (the
+    previous dwell ended on an invariant with a forced target).
+
+    ``status`` is one of :data:`STATUSES`: "decided" (the first segment of the least-cost trace
+    found), "fallback" (no complete trace within the deadline: the rest of the last trace, its next
+    segment certified again), "safe" (nothing of it left: the safe mode for t_min) or "blocked"
+    (every trace blocked). ``truncated`` says the deadline cut the search short.
 
     ``latency_ms`` is the time from state in to command out. :meth:`Supervisor.decide` gives the
-    time of its own search; a closed-loop run replaces it with everything the controller did for
+    time of its own step; a closed-loop run replaces it with everything the controller did for
     the decision, of which ``perception_ms`` went to sensing, the cost-to-go update and the
     rebuilt wall grid before the search started."""
     time: float
@@ -45,6 +56,9 @@ class Decision:
     latency_ms: float
     forced: bool = False
     perception_ms: float = 0.0
+    status: str = "decided"
+    truncated: bool = False
+    forced_next: str | None = None
 
     @property
     def search_ms(self):
@@ -55,50 +69,154 @@ class Decision:
 class Supervisor:
     """Chooses switches of a controlled hybrid system by receding-horizon trace search.
 
+    Each decision is the emitted C controller step's (``generated/<name>/hg_runtime.c``, "The
+    controller step"); :meth:`decide` gives it and :meth:`commit` makes it the one the next
+    decision continues from (its forced successor, the trace a fallback follows).
+
     Parameters
     ----------
     kernels : Kernels
         The compiled model.
     environment : Environment
-        Walls and parameter values.
+        Walls and parameter values; may be replaced between decisions.
     horizon, t_min, t_max : float
         H and the dwell bounds (s).
     t_run : float
         Time the supervisor is given to compute (s): the current mode runs on for ``t_run``.
+    deadline : float, optional
+        Seconds of computation one decision may take (None: no limit).
+    max_evals : int, optional
+        States one decision may evaluate (None: no limit): a budget that does not depend on the
+        machine, as a board without a clock uses it.
     reference : bool
-        Use the plain-Python reference search instead of the compiled one.
+        Use the plain-Python reference search instead of the compiled one (no deadline, no
+        fallback: the independent check of the search).
     """
 
     def __init__(self, kernels, environment, *, horizon: float, t_min: float, t_max: float, t_run: float = 0.0,
-                 reference: bool = False, max_nodes: int = 2_000_000):
+                 reference: bool = False, max_nodes: int = 2_000_000, deadline: float | None = None,
+                 max_evals: int | None = None):
         self.kernels = kernels
-        self.environment = environment
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
         self.reference = reference
         self.max_nodes = max_nodes
+        self.deadline = deadline
+        ffi, lib, name = kernels.ffi, kernels.lib, kernels.model.name
+        self._opts = ffi.new(f"{name}_controller_opts *")
+        o = self._opts.search
+        o.horizon, o.t_min, o.t_max, o.max_nodes, o.bound = horizon, t_min, t_max, max_nodes, 1
+        o.clock = ffi.addressof(lib, "hybridgen_monotonic")
+        o.max_evals = 0 if max_evals is None else max(1, int(max_evals))
+        self._opts.t_run = t_run
+        safe = kernels.model.safe_mode
+        self._opts.safe_mode = -1 if safe is None else kernels.mode_index(safe)
+        self._ws = ffi.new(f"{name}_workspace *")
+        self._ctrl = ffi.new(f"{name}_controller *")
+        self._cmd = ffi.new(f"{name}_command *")
+        self._fn = {op: getattr(lib, f"{name}_controller_{op}") for op in ("init", "decide", "commit", "forced")}
+        self._codes = {getattr(lib, f"{name.upper()}_CMD_{k.upper()}"): k for k in STATUSES}
+        self._environment = environment
+        kernels._check(self._fn["init"](self._ctrl, environment.c, self._opts, self._ws), "controller_init")
+        self._last_reference = None  # (time, mode, dwell, forced_next) of the last committed reference decision
 
-    def search(self, mode: str, x: np.ndarray, forced: str | None = None):
+    @property
+    def environment(self):
+        """The Environment the supervisor plans in."""
+        return self._environment
+
+    @environment.setter
+    def environment(self, environment):
+        self._environment = environment  # keeps its arrays alive for the C side
+        self._ctrl.env = environment.c
+
+    def forced(self, now: float, mode: str) -> str | None:
+        """The mode forced on a decision at ``now`` in ``mode`` (the last dwell ran to its end on an
+        invariant with a forced target), or None."""
+        if self.reference:
+            last = self._last_reference
+            done = last is not None and last[1] == mode and now >= last[0] + last[2] - 1e-9
+            return last[3] if done else None
+        q = self._fn["forced"](self._ctrl, now, self.kernels.mode_index(mode))
+        return None if q < 0 else self.kernels.model.modes[q].name
+
+    def search(self, mode: str, x: np.ndarray, forced: str | None = None, **options):
         """Give the least-cost restricted H-predictive trace from ``mode`` at ``x``, or None."""
         if self.reference:
             return reference_search(self.kernels.model, self.kernels, mode, x, self.environment,
                                     horizon=self.horizon, t_min=self.t_min, t_max=self.t_max,
                                     forced=forced)
         return self.kernels.search(mode, x, self.environment, horizon=self.horizon, t_min=self.t_min,
-                                   t_max=self.t_max, forced=forced, max_nodes=self.max_nodes)
+                                   t_max=self.t_max, forced=forced, max_nodes=self.max_nodes, **options)
 
-    def decide(self, now: float, mode: str, x: np.ndarray, forced: str | None = None) -> Decision:
+    def decide(self, now: float, mode: str, x: np.ndarray, *, budget: float | None = None) -> Decision:
         """Give the :class:`Decision` at time ``now`` for the plant in ``mode`` at state ``x``.
 
-        The search starts from the state predicted ``t_run`` ahead in the current mode.
+        The search starts from the state predicted ``t_run`` ahead in the current mode, and may
+        take ``budget`` seconds (default: the deadline). Nothing changes until :meth:`commit`.
         """
         start = time.perf_counter()
+        if self.reference:
+            return self._decide_reference(now, mode, x, start)
+        budget = self.deadline if budget is None else budget
+        self._opts.search.deadline = 0.0 if budget is None else max(float(budget), 1e-9)
+        x, _ = self.kernels._states(x)
+        cmd = self._cmd
+        self.kernels._check(self._fn["decide"](self._ctrl, now, self.kernels.mode_index(mode), self.kernels._ptr(x[0]),
+                                               cmd), "controller_decide")
+        latency = (time.perf_counter() - start) * 1e3
+        names = [m.name for m in self.kernels.model.modes]
+        status = self._codes[cmd.status]
+        trace = self.kernels._trace(cmd.trace, truncated=bool(cmd.truncated))
+        return Decision(now, mode, None if cmd.to_mode < 0 else names[cmd.to_mode], cmd.dwell,
+                        cmd.trace.cost if trace is not None else float("nan"), trace, latency, bool(cmd.forced),
+                        status=status, truncated=bool(cmd.truncated),
+                        forced_next=None if cmd.forced_next < 0 else names[cmd.forced_next])
+
+    def _decide_reference(self, now, mode, x, start):
+        forced = self.forced(now, mode)
         x_switch = self.kernels.flow(mode, x, self.t_run, self.environment) if self.t_run > 0 else x
         trace = self.search(mode, x_switch, forced)
         latency = (time.perf_counter() - start) * 1e3
         if trace is None:
-            return Decision(now, mode, None, 0.0, float("nan"), None, latency, forced is not None)
+            return Decision(now, mode, None, 0.0, float("nan"), None, latency, forced is not None, status="blocked")
         to_mode, dwell = trace.first
-        return Decision(now, mode, to_mode, dwell, trace.cost, trace, latency, forced is not None)
+        return Decision(now, mode, to_mode, dwell, trace.cost, trace, latency, forced is not None,
+                        forced_next=trace.forced_next)
+
+    def adopt(self, decision: Decision, trace) -> Decision:
+        """Give ``decision`` changed to follow ``trace`` (a search of the caller's own) from its switch."""
+        to_mode, dwell = trace.first
+        return replace(decision, to_mode=to_mode, dwell=dwell, cost=trace.cost, trace=trace, status="decided",
+                       truncated=trace.truncated, forced_next=trace.forced_next)
+
+    def commit(self, decision: Decision) -> None:
+        """Make ``decision`` the one applied: the next decision carries its forced successor, and a
+        fallback follows its trace."""
+        if self.reference:
+            self._last_reference = (decision.time, decision.to_mode, decision.dwell, decision.forced_next)
+            return
+        cmd, kernels = self._cmd, self.kernels
+        cmd.status = {v: k for k, v in self._codes.items()}[decision.status]
+        cmd.from_mode = kernels.mode_index(decision.from_mode)
+        cmd.to_mode = -1 if decision.to_mode is None else kernels.mode_index(decision.to_mode)
+        cmd.dwell = decision.dwell
+        cmd.forced = int(decision.forced)
+        cmd.forced_next = -1 if decision.forced_next is None else kernels.mode_index(decision.forced_next)
+        cmd.truncated = int(decision.truncated)
+        trace = decision.trace
+        cmd.trace.n_segments = 0 if trace is None else len(trace.modes)
+        if trace is not None:
+            for i, (q, d) in enumerate(zip(trace.modes, trace.dwells)):
+                cmd.trace.modes[i], cmd.trace.dwells[i] = kernels.mode_index(q), d
+            cmd.trace.forced_next = -1 if trace.forced_next is None else kernels.mode_index(trace.forced_next)
+            cmd.trace.cost = trace.cost
+        kernels._check(self._fn["commit"](self._ctrl, decision.time, cmd), "controller_commit")
+
+    @property
+    def counts(self) -> dict:
+        """Decisions committed, and how many were truncated, fallbacks and safe stops."""
+        c = self._ctrl
+        return {"decisions": c.steps, "truncated": c.truncated, "fallback": c.fallbacks, "safe": c.safe_stops}
 
 
 class Controller:
@@ -112,20 +230,24 @@ class Controller:
         H, the dwell bounds and the computing time (s), as for :class:`Supervisor`.
     safety : float
         Clearance kept from every wall (m).
+    deadline : float, optional
+        Seconds from state in to command out (None: no limit); what perception used before the
+        decision is taken from the search's share.
     reference : bool
         Decide with the plain-Python reference search.
     """
 
     def __init__(self, kernels, *, horizon: float, t_min: float, t_max: float, t_run: float = 0.0,
-                 safety: float = 0.0, reference: bool = False):
+                 safety: float = 0.0, deadline: float | None = None, reference: bool = False):
         self.kernels = kernels
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
         self.safety = safety
+        self.deadline = deadline
         self.reference = reference
         self.walls, self.parameters, self.field = None, {}, None
-        self.forced = None      # the mode the last dwell's invariant forces next, or None
         self.relaxed = 0        # decisions planned with a reduced margin
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
+        self._stall = None      # (mode, state, forced) and the stall Search going on from there
         self.supervisor = None
 
     @property
@@ -143,51 +265,112 @@ class Controller:
             self.field = field
         if safety is not None:
             self.safety = safety
-        self.supervisor = self._supervisor(self.safety)
+        env = self._environment(self.safety)
+        if self.supervisor is None:
+            self.supervisor = Supervisor(self.kernels, env, horizon=self.horizon, t_min=self.t_min, t_max=self.t_max,
+                                         t_run=self.t_run, reference=self.reference, deadline=self.deadline)
+        else:
+            self.supervisor.environment = env
+        self._stall = None
 
-    def _supervisor(self, safety, **options):
-        env = self.kernels.environment(self.walls, self.parameters, safety=safety,
-                                       clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * self.safety), field=self.field)
-        settings = dict(horizon=self.horizon, t_min=self.t_min, t_max=self.t_max, t_run=self.t_run,
-                        reference=self.reference)
-        return Supervisor(self.kernels, env, **{**settings, **options})
+    def _environment(self, safety):
+        return self.kernels.environment(self.walls, self.parameters, safety=safety,
+                                        clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * self.safety), field=self.field)
 
     def decide(self, now: float, mode: str, x: np.ndarray, *, progress: float | None = None,
-               clearance: Callable[[], float] | None = None) -> Decision:
-        """Give the :class:`Decision` for the plant in ``mode`` at ``x`` at time ``now`` (s).
+               clearance: Callable[[], float] | None = None, started: float | None = None) -> Decision:
+        """Give the :class:`Decision` for the plant in ``mode`` at ``x`` at time ``now`` (s), committed.
 
         ``progress`` is the cost-to-go at the pose (m) of an exploring run: when it has not fallen
         by STALL_PROGRESS over STALL_S, the decision looks twice as far ahead. ``clearance`` is a
         callable giving the body's true clearance (m): when every trace is blocked inside the
         safety margin, the decision is planned once with the margin the plant still has.
+        ``started`` is when the state came in (``time.perf_counter()``): the deadline counts from it.
         """
-        decision = self.supervisor.decide(now, mode, x, self.forced)
-        if progress is not None and decision.trace is not None and self._stalled(now, progress):
+        started = time.perf_counter() if started is None else started
+        sup = self.supervisor
+        decision = sup.decide(now, mode, x, budget=self._left(started))
+        if progress is not None and decision.status == "decided" and self._stalled(now, progress):
             # No progress along the cost-to-go: look twice as far ahead (with coarser dwells, so
             # the trace set stays small) to find the way out.
-            far = Supervisor(self.kernels, self.environment, horizon=2 * self.horizon, t_min=2 * self.t_min,
-                             t_max=self.t_max, t_run=self.t_run, max_nodes=STALL_NODES)
-            wide = self._without_idling(far, mode, x, far.decide(now, mode, x, self.forced))
-            if wide.trace is not None:
-                decision = wide
-        if decision.trace is None and self.safety > 0 and clearance is not None:
+            forced = sup.forced(now, mode)
+            wide = self._stall_trace(now, mode, x, forced, started)
+            if wide is not None:
+                decision = sup.adopt(decision, wide)
+            elif self._stall is not None and forced is None:
+                decision = self._wait(decision, mode, x)
+        if decision.status == "blocked" and self.safety > 0 and clearance is not None:
             # A disturbance pushed the plant inside its safety margin: plan once with the margin
             # it still has (never closer to a wall than it is now), but never with less than half
             # the configured margin: the rest absorbs what the model misses.
             left = clearance()
             if 0.9 * left >= 0.5 * self.safety:
-                decision = self._supervisor(0.9 * min(self.safety, left)).decide(now, mode, x, self.forced)
-                self.relaxed += decision.trace is not None
+                planned = sup.environment
+                sup.environment = self._environment(0.9 * min(self.safety, left))
+                try:
+                    decision = sup.decide(now, mode, x, budget=self._left(started))
+                finally:
+                    sup.environment = planned
+                self.relaxed += decision.status == "decided"
+        sup.commit(decision)
         return decision
 
-    def finished(self, decision: Decision, completed: bool) -> None:
-        """Note that ``decision``'s dwell ended: ``completed`` when it ran to its end, so that the
-        trace's forced successor (if any) is the next decision's forced transition."""
-        self.forced = decision.trace.forced_next if completed and decision.trace is not None else None
+    def _left(self, started):
+        """Seconds of the deadline left (None: no deadline)."""
+        return None if self.deadline is None else self.deadline - (time.perf_counter() - started)
 
-    def fall_back(self) -> None:
-        """Note that no trace exists: the plant goes to the safe mode with no forced transition."""
-        self.forced = None
+    def _stall_trace(self, now, mode, x, forced, started):
+        """The stall search's trace from ``mode`` at ``x``, or None when it has none (yet).
+
+        The search at 2H (2 t_min dwells) runs within what is left of the deadline; when that is not
+        enough, it is resumed at the next decisions from the same state (a stalled car waits in
+        place), and given up when the state moves on.
+        """
+        x_switch = self.kernels.flow(mode, x, self.t_run, self.environment) if self.t_run > 0 else np.asarray(x)
+        key = (mode, tuple(np.asarray(x_switch, dtype=float)), forced)
+        if self._stall is None or self._stall[0] != key:
+            search = self.kernels.begin_search(mode, x_switch, self.environment, horizon=2 * self.horizon,
+                                               t_min=2 * self.t_min, t_max=self.t_max, forced=forced,
+                                               max_nodes=STALL_NODES)
+            self._stall = (key, search)
+        search = self._stall[1]
+        search.resume(deadline=self._left(started))
+        if not search.done:
+            return None
+        self._stall = None
+        trace = search.trace
+        if trace is None:
+            return None
+        return self._without_idling(mode, x_switch, trace, forced, started)
+
+    def _wait(self, decision, mode, x):
+        """``decision``, or waiting t_min in ``mode`` when the mode keeps the plant in place (and its
+        invariant holds for that long), so that the stall search goes on from the same state."""
+        env, t = self.environment, self.t_run + self.t_min
+        if not np.allclose(self.kernels.flow(mode, x, t, env), x, rtol=0.0, atol=1e-12):
+            return decision
+        t_hit, which = self.kernels.time_to_violation(mode, x, t, env)
+        if which >= 0:
+            return decision
+        wait = Trace((mode,), (self.t_min,), float("nan"), None, 0, 0, 0, 0, truncated=True)
+        return replace(decision, to_mode=mode, dwell=t, cost=float("nan"), trace=wait, status="decided",
+                       truncated=True, forced_next=None)
+
+    def _without_idling(self, mode, x, trace, forced, started):
+        """``trace`` of a stall search, its idle start dropped.
+
+        When the least-cost trace begins by waiting in a mode that does not move (a stopped car
+        turning its wheels waits as cheaply now as later), the receding horizon would put the move
+        off at every decision; search again with the trace's next mode as the first move.
+        """
+        if len(trace.modes) < 2 or trace.modes[0] != mode or forced is not None:
+            return trace
+        if not np.allclose(self.kernels.flow(mode, x, trace.dwells[0], self.environment), x, rtol=0.0, atol=1e-12):
+            return trace
+        move = self.kernels.search(mode, x, self.environment, horizon=2 * self.horizon, t_min=2 * self.t_min,
+                                   t_max=self.t_max, forced=trace.modes[1], max_nodes=STALL_NODES,
+                                   deadline=self._left(started))
+        return trace if move is None else move
 
     def _stalled(self, now, value):
         log = self._progress
@@ -195,21 +378,3 @@ class Controller:
         while log and log[0][0] < now - STALL_S:
             log.pop(0)
         return log[-1][0] - log[0][0] >= 0.9 * STALL_S and min(v for _, v in log) > log[0][1] - STALL_PROGRESS
-
-    @staticmethod
-    def _without_idling(sup, mode, x, decision):
-        """``decision`` of a stall search, its idle start dropped.
-
-        When the least-cost trace begins by waiting in a mode that does not move (a stopped car
-        turning its wheels waits as cheaply now as later), the receding horizon would put the move
-        off at every decision; search again with the trace's next mode as the first move.
-        """
-        trace = decision.trace
-        if trace is None or len(trace.modes) < 2 or trace.modes[0] != mode or decision.forced:
-            return decision
-        if not np.allclose(sup.kernels.flow(mode, x, trace.dwells[0], sup.environment), x, rtol=0.0, atol=1e-12):
-            return decision
-        move = sup.decide(decision.time, mode, x, forced=trace.modes[1])
-        if move.trace is None:
-            return decision
-        return replace(move, forced=False)

@@ -29,8 +29,9 @@ from hybridgen.simulate.scenario import Scenario, load_scenario
 __all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides", "COLUMNS"]
 
 COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
-           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "perception_median_ms",
-           "search_median_ms", "blocked_stops", "relaxed_decisions", "wall_s"]
+           "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "latency_max_ms",
+           "perception_median_ms", "search_median_ms", "truncated_decisions", "fallback_decisions", "safe_stops",
+           "blocked_stops", "relaxed_decisions", "wall_s"]
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 # What a sweep may override: these scenario key paths, and NAME under these groups.
 OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
@@ -155,6 +156,9 @@ def _run_one(task):
         "collision": summary["collision"], "min_clearance": summary["min_clearance"],
         "decisions": summary["decisions"], "latency_median_ms": summary["decision_latency_ms"]["median"],
         "latency_p99_ms": summary["decision_latency_ms"]["p99"],
+        "latency_max_ms": summary["decision_latency_ms"]["max"],
+        "truncated_decisions": summary["truncated_decisions"], "fallback_decisions": summary["fallback_decisions"],
+        "safe_stops": summary["safe_stops"],
         "perception_median_ms": summary.get("perception_ms", {}).get("median"),
         "search_median_ms": summary.get("search_ms", {}).get("median"), "blocked_stops": summary["blocked_stops"],
         "relaxed_decisions": summary["relaxed_decisions"], "wall_s": round(time.perf_counter() - start, 4),
@@ -310,23 +314,28 @@ def _groups(rows):
 def summary_table(rows):
     """Give a Markdown table: per scenario and parameters (seeds pooled), success and clearance."""
     lines = ["| scenario | parameters | runs | reached | collisions | smallest clearance (m) | "
-             "median time to goal (s) | median latency (ms) |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+             "median time to goal (s) | median latency (ms) | max latency (ms) | truncated | fallback |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for (scenario, params), group in sorted(_groups(rows).items()):
         reached = [r for r in group if r["reached"] == "True"]
         clear = [float(r["min_clearance"]) for r in group if r["min_clearance"] not in ("", "None")]
         times = [float(r["time_to_goal"]) for r in reached if r["time_to_goal"] not in ("", "None")]
         lat = [float(r["latency_median_ms"]) for r in group]
+        decisions = sum(int(r["decisions"]) for r in group)
+        share = {k: sum(int(r[k]) for r in group) / max(1, decisions) for k in ("truncated_decisions",
+                                                                                "fallback_decisions")}
         lines.append(
             f"| {scenario} | {params if params != '{}' else '-'} | {len(group)} | "
             f"{len(reached) / len(group):.0%} | {sum(r['collision'] == 'True' for r in group)} | "
             f"{min(clear) if clear else float('nan'):.4f} | "
-            f"{np.median(times) if times else float('nan'):.2f} | {np.median(lat):.3f} |")
+            f"{np.median(times) if times else float('nan'):.2f} | {np.median(lat):.3f} | "
+            f"{max(float(r['latency_max_ms']) for r in group):.3f} | {share['truncated_decisions']:.1%} | "
+            f"{share['fallback_decisions']:.1%} |")
     return "\n".join(lines) + "\n"
 
 
 _ALIASES = {"controller.horizon": "H", "controller.t_min": "t_min", "controller.t_max": "t_max",
-            "controller.t_run": "t_run", "limits.time": "limit"}
+            "controller.t_run": "t_run", "controller.deadline": "deadline", "limits.time": "limit"}
 
 
 def _short_labels(groups):

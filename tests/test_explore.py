@@ -220,15 +220,22 @@ def test_at_one_metre_cells_the_car_drives_off_its_start(tmp_path, kernels, car)
 
 
 def test_the_search_gets_only_the_walls_seen_so_far(monkeypatch, tmp_path, kernels):
-    """Every supervisor of an exploring run is handed the remembered walls, a growing subset."""
+    """The supervisor of an exploring run is handed the remembered walls, a growing subset."""
     import hybridgen.supervisor as supervisor
 
     handed = []
 
-    class Recording(supervisor.Supervisor):
+    base = supervisor.Supervisor
+
+    class Recording(base):  # the environment it starts with, and each one it is given
         def __init__(self, kernels, environment, **kw):
             handed.append(environment.walls.copy())
             super().__init__(kernels, environment, **kw)
+
+        @base.environment.setter
+        def environment(self, environment):
+            handed.append(environment.walls.copy())
+            base.environment.fset(self, environment)
 
     monkeypatch.setattr(supervisor, "Supervisor", Recording)
     scenario = load_scenario(SCENARIOS / "explore_serpentine_tracked.yaml")

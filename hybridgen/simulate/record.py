@@ -9,7 +9,8 @@ directory and after the folder is copied elsewhere:
     name alone where the model gives no unit).
 ``decisions.csv``
     One row per decision: time, modes, dwell, J, traces explored and blocked, ``latency_ms``
-    (state in to command out), forced, ``perception_ms`` and ``search_ms`` (its two parts).
+    (state in to command out), forced, ``perception_ms`` and ``search_ms`` (its two parts), the
+    decision's ``status`` (decided, fallback, safe, blocked) and whether the deadline ``truncated`` it.
 ``traces.jsonl``
     One JSON line per decision: the chosen trace (modes, dwells, counts), the body's predicted
     ``path`` along it (x, y in m) and the walls first seen for this decision (indices into the maze).
@@ -41,7 +42,7 @@ from hybridgen.supervisor import Decision
 __all__ = ["RunRecord", "Sample", "RecordWriter", "column", "trajectory_header"]
 
 DECISION_COLUMNS = ["time", "from_mode", "to_mode", "dwell", "J", "traces_explored", "traces_blocked",
-                    "latency_ms", "forced", "perception_ms", "search_ms"]
+                    "latency_ms", "forced", "perception_ms", "search_ms", "status", "truncated"]
 PATH_DECIMALS = 4  # predicted paths are kept to 0.1 mm
 META_KEYS = ("scenario", "hybridgen_version", "build_key", "date", "seeds", "command")  # see run_metadata
 
@@ -107,9 +108,12 @@ class RunRecord:
     def summary(self):
         """Give the summary.json content.
 
-        ``decision_latency_ms`` is state in to command out (median and p99 over the decisions);
-        a run that senses its walls also gives its parts, ``perception_ms`` (sensing, the
-        cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
+        ``decision_latency_ms`` is state in to command out (median, p99 and max over the
+        decisions); a run that senses its walls also gives its parts, ``perception_ms`` (sensing,
+        the cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
+        ``deadline_s`` is the controller's deadline (None: none); ``truncated_decisions`` counts the
+        decisions the deadline cut short, ``fallback_decisions`` those that followed the rest of
+        the last trace and ``safe_stops`` those that went to the safe mode for want of time.
         """
         costs = [d.cost for d in self.decisions if d.trace is not None and d.cost > 0]
         ratios = [b / a for a, b in zip(costs, costs[1:])]
@@ -124,6 +128,10 @@ class RunRecord:
             "blocked_stops": self.blocked_stops,
             "relaxed_decisions": self.relaxed,
             "decision_latency_ms": _stats([d.latency_ms for d in self.decisions]),
+            "deadline_s": self.scenario.deadline,
+            "truncated_decisions": sum(d.truncated for d in self.decisions),
+            "fallback_decisions": sum(d.status == "fallback" for d in self.decisions),
+            "safe_stops": sum(d.status == "safe" for d in self.decisions),
             "j_ratio_max": max(ratios) if ratios else None,
             "j_decreasing_share": (sum(r < 1 for r in ratios) / len(ratios)) if ratios else None,
             "simulated_time": self.samples[-1].t if self.samples else 0.0,
@@ -217,15 +225,17 @@ def senses(scenario):
 
 
 def _stats(values_ms):
-    """Median and p99 of per-decision times (ms); zeros for a run without decisions."""
+    """Median, p99 and max of per-decision times (ms); zeros for a run without decisions."""
     values = np.array(values_ms, dtype=float) if len(values_ms) else np.zeros(1)
-    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
+    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99)),
+            "max": float(values.max())}
 
 
 def _decision_row(d):
     tr = d.trace
     return [d.time, d.from_mode, d.to_mode or "", d.dwell, d.cost, tr.explored if tr else 0,
-            tr.blocked if tr else 0, d.latency_ms, int(d.forced), d.perception_ms, d.search_ms]
+            tr.blocked if tr else 0, d.latency_ms, int(d.forced), d.perception_ms, d.search_ms, d.status,
+            int(d.truncated)]
 
 
 # ---- writing -----------------------------------------------------------------------------------
@@ -262,7 +272,8 @@ class RecordWriter:
         self.dw.writerow(row)
         tr = d.trace
         trace = None if tr is None else {
-            "modes": list(tr.modes), "dwells": [float(v) for v in tr.dwells], "cost": float(tr.cost),
+            "modes": list(tr.modes), "dwells": [float(v) for v in tr.dwells],
+            "cost": None if np.isnan(tr.cost) else float(tr.cost),
             "forced_next": tr.forced_next, "explored": tr.explored, "blocked": tr.blocked,
             "pruned": tr.pruned, "nodes": tr.nodes, "truncated": bool(tr.truncated)}
         self.traces.write(json.dumps({
@@ -296,7 +307,7 @@ def _inputs(scenario):
     data["goal"] = {**scenario.goal, "tolerance": scenario.tolerance, "after": scenario.goal_after}
     data["parameters"] = dict(scenario.parameters)
     data["controller"] = {"horizon": scenario.horizon, "t_min": scenario.t_min, "t_max": scenario.t_max,
-                          "t_run": scenario.t_run}
+                          "t_run": scenario.t_run, "deadline": scenario.deadline}
     data["limits"] = {"time": scenario.time_limit}
     data["safety"] = scenario.safety
     if scenario.noise:
@@ -360,7 +371,8 @@ def _read_traces(path):
         try:
             item = json.loads(text)
             tr = item["trace"]
-            trace = None if tr is None else Trace(tuple(tr["modes"]), tuple(tr["dwells"]), tr["cost"],
+            cost = float("nan") if tr is None or tr["cost"] is None else tr["cost"]
+            trace = None if tr is None else Trace(tuple(tr["modes"]), tuple(tr["dwells"]), cost,
                                                    tr["forced_next"], tr["explored"], tr["blocked"],
                                                    tr["pruned"], tr["nodes"], tr["truncated"])
             out.append({"trace": trace, "path": item["path"], "new_walls": item["new_walls"]})
@@ -387,7 +399,8 @@ def _read_decisions(path, traces):
         try:
             out.append(Decision(float(row["time"]), row["from_mode"], row["to_mode"] or None, float(row["dwell"]),
                                 float(row["J"]), tr["trace"], float(row["latency_ms"]), row["forced"] == "1",
-                                float(row["perception_ms"])))
+                                float(row["perception_ms"]), status=row["status"], truncated=row["truncated"] == "1",
+                                forced_next=None if tr["trace"] is None else tr["trace"].forced_next))
         except (ValueError, TypeError) as exc:
             raise RecordError(f"expected numbers ({exc})", file=str(path), line=line) from None
     return out

@@ -138,7 +138,7 @@ class _Run:
         progress = self.explorer.distance(*self._pose(self.x)[:2]) if self.explorer is not None else None
         measures = self.model.has_collision and self.walls is not None
         decision = self.controller.decide(self.t, self.mode, self.x, progress=progress,
-                                          clearance=self._clearance if measures else None)
+                                          clearance=self._clearance if measures else None, started=state_in)
         command_out = time.perf_counter()
         decision = replace(decision, latency_ms=self.sensed_ms + 1e3 * (command_out - state_in),
                            perception_ms=self.sensed_ms + 1e3 * (search_start - state_in))
@@ -226,7 +226,6 @@ class _Run:
             dwell_end = now
         if self.record.reached:
             return
-        self.controller.finished(decision, completed=dwell_end >= start + run_for - 1e-12)
         self.x, self.mode, self.t = x, to_mode, dwell_end
 
     def blocked(self, hook):
@@ -240,7 +239,6 @@ class _Run:
             raise HookError(f"the hook raised {type(exc).__name__}: {exc}", file=sc.path, key="hook") from exc
         if model.safe_mode and self.mode != model.safe_mode:
             self.mode = model.safe_mode
-            self.controller.fall_back()
             self.emit([self.t], self.mode, np.array([self.x]))
         if relaxed and "safety" in relaxed and float(relaxed["safety"]) < self.controller.safety:
             self.controller.update(safety=max(0.0, float(relaxed["safety"])))
@@ -283,7 +281,8 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
                        folder=None if out_dir is None else Path(out_dir))
     writer = RecordWriter(out_dir, scenario) if out_dir is not None else None
     controller = Controller(kernels, horizon=scenario.horizon, t_min=scenario.t_min, t_max=scenario.t_max,
-                            t_run=scenario.t_run, safety=scenario.safety, reference=reference)
+                            t_run=scenario.t_run, safety=scenario.safety, deadline=scenario.deadline,
+                            reference=reference)
     run = _Run(scenario, kernels, record, writer, controller)
     try:
         run.emit([0.0], run.mode, np.array([run.x]))
@@ -294,7 +293,7 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
             run.sense()
             decision = run.decide(state_in)
             run.note(decision)
-            if decision.trace is None:
+            if decision.status == "blocked":
                 if run.blocked(hook):
                     continue
                 break

@@ -42,6 +42,7 @@ class Scenario:
     goal_after: float = 0.0
     sensing: float | None = None      # sensor range (m); None: the whole maze is known
     explore: dict | None = None       # cost-to-go grid options (see hybridgen.world.explore), or None
+    deadline: float | None = None     # s from state in to command out; None: no limit
 
 
 _TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", "hook", "schedule",
@@ -145,7 +146,8 @@ def _scenario(src, path):
                      f"model {model.name} takes {p.name} from goal.{p.from_goal}, so state it there only")
         params[p.name] = goal[p.from_goal]
 
-    ctl = mapping(optional(data, "controller", {}), ("controller",), ("horizon", "t_min", "t_max", "t_run"))
+    ctl = mapping(optional(data, "controller", {}), ("controller",),
+                  ("horizon", "t_min", "t_max", "t_run", "deadline"))
     horizon = number(ctl.get("horizon", 1.0), ("controller", "horizon"), positive=True)
     t_min = number(ctl.get("t_min", model.t_min), ("controller", "t_min"), positive=True)
     t_max = number(ctl.get("t_max", model.t_max), ("controller", "t_max"), positive=True)
@@ -160,6 +162,12 @@ def _scenario(src, path):
     if horizon / t_min > MAX_HORIZON_DWELLS:
         src.fail(("controller", "horizon"),
                  f"horizon / t_min must be at most {MAX_HORIZON_DWELLS} (trace length limit)")
+    # The deadline: t_run by default (the paper's time to compute), none without t_run; null: none.
+    if "deadline" in ctl:
+        deadline = None if ctl["deadline"] is None else number(ctl["deadline"], ("controller", "deadline"),
+                                                               positive=True)
+    else:
+        deadline = t_run if t_run > 0 else None
 
     limits = mapping(optional(data, "limits", {}), ("limits",), ("time",))
     time_limit = number(limits.get("time", 60.0), ("limits", "time"), positive=True)
@@ -209,7 +217,8 @@ def _scenario(src, path):
                    "clearance": number(raw.get("clearance", 0.1), ("explore", "clearance"), nonnegative=True)}
 
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
-                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after, sensing, explore)
+                  t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after, sensing, explore,
+                  deadline)
     _check_geometry(src, sc)
     return sc
 

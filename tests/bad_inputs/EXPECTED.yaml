@@ -103,6 +103,7 @@ models:
 scenarios:
   controller_tmin_gt_tmax.yaml: {line: 5, key: "controller.t_min", says: "t_min (0.5 s) must not exceed t_max (0.2"}
   controller_unknown_key.yaml: {line: 5, key: "controller.dt", says: "unknown key 'dt' (allowed: horizon"}
+  deadline_negative.yaml: {line: 5, key: "controller.deadline", says: "expected a positive number, got -0.005"}
   empty.yaml: {line: null, key: null, says: "file is empty; expected a mapping"}
   goal_outside_bounds.yaml: {line: 4, key: "goal.x", says: "goal x = 7 lies outside the maze bounds"}
   horizon_infinite.yaml: {line: 5, key: "controller.horizon", says: "expected a finite number, got '.inf'"}

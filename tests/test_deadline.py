@@ -1,0 +1,131 @@
+"""Decisions within a budget: the C controller step against the reference search, resumed and
+hinted searches against one-shot ones, and the fallback on the rest of the last trace, its poses
+checked against the walls with Shapely (independent of the C geometry)."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from hybridgen.reference.search import reference_search
+from hybridgen.simulate.run import run_scenario
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.supervisor import Supervisor
+from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
+from hg_reference import body_polygons, pose_columns, wall_geometry
+
+MAZE = ROOT / "examples" / "mazes" / "paper.yaml"
+SCENARIOS = ROOT / "examples" / "scenarios"
+OPTS = dict(horizon=1.0, t_min=0.1, t_max=0.4)
+
+
+def _states(k, env, n, seed):
+    rng = np.random.default_rng(seed)
+    extra = 1 if k.model.name == "wheeled_car" else 0
+    out = []
+    while len(out) < n:
+        x = np.array([rng.uniform(0.5, 7.5), rng.uniform(0.5, 3.5), rng.uniform(-np.pi, np.pi)]
+                     + [rng.uniform(-3, 3) for _ in range(extra)])
+        if k.margins(k.model.modes[0].name, x, env)[0] > 0.05:
+            out.append(x)
+    return out
+
+
+@pytest.mark.parametrize("name", ["tracked_car", "wheeled_car"])
+def test_the_controller_step_decides_the_reference_trace(kernels, name):
+    """Without a deadline, the C step's decision is the reference search's least-cost trace."""
+    k = kernels(name)
+    env = k.environment(load_maze(MAZE).walls, safety=0.05)
+    modes = [m.name for m in k.model.modes]
+    for i, x in enumerate(_states(k, env, 8, 3)):
+        mode = modes[i % len(modes)]
+        sup = Supervisor(k, env, **OPTS)
+        d = sup.decide(0.0, mode, x)
+        ref = reference_search(k.model, k, mode, x, env, **OPTS)
+        assert (d.status == "blocked") == (ref is None)
+        if ref is None:
+            continue
+        assert d.status == "decided" and not d.truncated
+        assert d.cost == pytest.approx(ref.cost, rel=1e-9, abs=1e-12)
+        if abs(d.cost - ref.cost) < 1e-12:
+            assert (d.to_mode, d.dwell) == pytest.approx(ref.first, abs=1e-9) or d.to_mode == ref.modes[0]
+
+
+@pytest.mark.parametrize("name", ["tracked_car", "wheeled_car"])
+def test_a_search_resumed_in_slices_ends_with_the_one_shot_trace(kernels, name):
+    k = kernels(name)
+    env = k.environment(load_maze(MAZE).walls)
+    modes = [m.name for m in k.model.modes]
+    for i, x in enumerate(_states(k, env, 6, 5)):
+        mode = modes[(2 * i) % len(modes)]
+        whole = k.search(mode, x, env, **OPTS)
+        search = k.begin_search(mode, x, env, **OPTS)
+        calls = 0
+        while not search.resume(max_evals=5 + i):
+            calls += 1
+            assert calls < 100_000
+        sliced = search.trace
+        assert calls > 0 and (whole is None) == (sliced is None)
+        if whole is not None:
+            assert (sliced.modes, sliced.dwells, sliced.cost, sliced.nodes) == (
+                whole.modes, whole.dwells, whole.cost, whole.nodes)
+            hinted = k.search(mode, x, env, hint=whole.modes[::-1], **OPTS)  # any hint: the same least cost
+            assert hinted.cost == pytest.approx(whole.cost, rel=1e-12)
+
+
+def _clearance(walls, body, poses):
+    return float(np.min(shapely.distance(body_polygons(body, poses), wall_geometry(walls))))
+
+
+def test_without_time_the_controller_follows_the_last_trace_then_stops_safely(kernels):
+    """One full decision, then budgets of one evaluation: the rest of the certified trace is
+    followed (FALLBACK) while it lasts, then the safe mode; no pose comes near a wall."""
+    k = kernels("wheeled_car")
+    walls = load_maze(MAZE).walls
+    env = k.environment(walls, safety=0.05)
+    x = np.array([0.5, 2.0, 0.0, 0.0])
+    mode, now = "hold_stop", 0.0
+    sup = Supervisor(k, env, **OPTS)
+    poses, statuses = [], []
+    for step in range(12):
+        if step == 1:
+            sup._opts.search.max_evals = 1  # from now on, one state evaluation per decision
+        d = sup.decide(now, mode, x)
+        sup.commit(d)
+        statuses.append(d.status)
+        assert d.status != "blocked"
+        if d.to_mode != mode:
+            moved = k.transition(mode, d.to_mode, x, env)
+            x = x if moved is None else moved
+        ts = np.linspace(0.0, d.dwell, 20)[1:]
+        xs = k.flow(d.to_mode, np.repeat(x[None, :], len(ts), axis=0), ts, env)
+        poses.append(xs[:, pose_columns(k.model)])
+        x, mode, now = xs[-1], d.to_mode, now + d.dwell
+    assert statuses[0] == "decided"
+    assert "fallback" in statuses and statuses[-1] == "safe"
+    first_safe = statuses.index("safe")
+    assert set(statuses[1:first_safe]) == {"fallback"} and set(statuses[first_safe:]) == {"safe"}
+    assert sup.counts["fallback"] == first_safe - 1 and sup.counts["safe"] == 12 - first_safe
+    assert _clearance(walls, k.model.body, np.concatenate(poses)) > 0.0
+
+
+def test_a_run_with_a_deadline_far_too_small_never_collides(kernels, tmp_path):
+    """A deadline of 20 us: the supervisor cannot finish a search, so it never moves the car
+    into a wall; summary.json counts the truncated decisions and the safe stops."""
+    scenario = load_scenario(SCENARIOS / "paper_wheeled.yaml", {"controller.deadline": 2e-5, "limits.time": 3})
+    record = run_scenario(scenario, kernels("wheeled_car"), out_dir=tmp_path)
+    s = record.summary()
+    assert s["deadline_s"] == 2e-5 and s["collision"] is False and s["min_clearance"] > 0
+    assert s["truncated_decisions"] >= s["decisions"] - 2 and s["safe_stops"] + s["fallback_decisions"] > 0
+    assert s["decision_latency_ms"]["max"] >= s["decision_latency_ms"]["p99"] >= s["decision_latency_ms"]["median"]
+
+
+def test_the_deadline_defaults_to_t_run_and_can_be_switched_off(tmp_path):
+    base = SCENARIOS / "paper_tracked.yaml"
+    assert load_scenario(base).deadline is None
+    assert load_scenario(base, {"controller.t_run": 0.02}).deadline == 0.02
+    assert load_scenario(base, {"controller.t_run": 0.02, "controller.deadline": None}).deadline is None
+    assert math.isclose(load_scenario(base, {"controller.deadline": 0.005}).deadline, 0.005)
