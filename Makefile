@@ -14,6 +14,7 @@ help:
 	@echo "make sanitize the C kernel suite under ASan + UBSan for every example model, and cppcheck"
 	@echo "make figures  refresh the README figures under docs/ (demo runs, exploration, sweeps; ~10 min)"
 	@echo "make bench    measure speed and exploration, write BENCHMARKS.md (~30 min)"
+	@echo "make bench-deadlines  decisions within a deadline: bench/deadlines.md (~15 min)"
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -63,9 +64,12 @@ test: venv
 clean:
 	rm -rf runs .cache build *.egg-info
 
-.PHONY: bench
+.PHONY: bench bench-deadlines
 bench: venv
 	$(PY) bench/benchmarks.py
+
+bench-deadlines: venv
+	$(PY) bench/deadlines.py
 
 # The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c
 # under AddressSanitizer and UBSan, the model-independent runtime once with tests/c/test_runtime.c

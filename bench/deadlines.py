@@ -1,0 +1,235 @@
+"""``make bench-deadlines`` (``python bench/deadlines.py``): decisions within a deadline, measured.
+
+Writes ``bench/deadlines.md`` (the "Deadlines" section of BENCHMARKS.md) and
+``bench/deadlines.json``:
+
+1. anytime quality: on the decision states of the paper maze and of the example mazes (the
+   maze known), how often a search stopped at 10 %, 25 % and 50 % of the evaluations of the full
+   search chooses the full search's first move (or a trace of the same cost within 1e-9), without
+   and with the rest of the previous decision's trace as the hint, as the controller step uses it;
+   evaluations stand for time here, so that the figure does not depend on the machine's load;
+2. the horizon: the tracked car's search time and nodes at H = 1, 1.5 and 2 s on the same states,
+   without and with the hint, and whether the hinted search chose the same trace;
+3. closed-loop runs at deadlines of 1, 2, 5 and 10 ms and without one, on the paper maze, the
+   example mazes and exploring scenarios: success, collisions, latency p99 and max, the share of
+   truncated decisions and of fallbacks.
+
+Speed is reported, never asserted. ``--quick`` runs a small version (a few states and runs).
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hybridgen.kernels.compiled import compile_model
+from hybridgen.simulate.run import run_scenario
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchmarks import _decision_states, _machine, _machine_text  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+KNOWN = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
+         "stairs_wheeled", "dead_end_tracked", "dead_end_wheeled"]
+EXPLORING = ["explore_serpentine_tracked", "explore_serpentine_wheeled", "explore_u_trap_tracked",
+             "explore_u_trap_wheeled", "explore_blind_alley_tracked", "explore_blind_alley_wheeled",
+             "explore_dead_end_goal_tracked", "explore_dead_end_goal_wheeled"]
+DEADLINES = (None, 0.001, 0.002, 0.005, 0.010)
+FRACTIONS = (0.1, 0.25, 0.5)
+TIE = 1e-9
+
+
+def _scenario(name, **overrides):
+    return load_scenario(ROOT / "examples" / "scenarios" / f"{name}.yaml", overrides or None)
+
+
+def _env(kernels, sc):
+    return kernels.environment(sc.maze.walls, sc.parameters, safety=sc.safety,
+                               clearance_cap=max(SEARCH_CLEARANCE_CAP, 2 * sc.safety))
+
+
+def _same(got, full):
+    if got is None or full is None:
+        return got is None and full is None
+    same = got.modes[0] == full.modes[0] and abs(got.dwells[0] - full.dwells[0]) <= 1e-9
+    return same or abs(got.cost - full.cost) <= TIE * max(1.0, abs(full.cost))
+
+
+def _rest(trace, elapsed):
+    """The modes of ``trace`` after ``elapsed`` s (the hint the controller step derives)."""
+    if trace is None:
+        return None
+    ends = np.cumsum(trace.dwells)
+    return tuple(q for q, end in zip(trace.modes, ends) if end > elapsed + 1e-12) or None
+
+
+def _replayed(names, limit):
+    """(kernels, environment, options, [(mode, x, forced, hint)]) per scenario, from one run each."""
+    out = []
+    for name in names:
+        sc = _scenario(name)
+        k = compile_model(sc.model.path)
+        record = run_scenario(sc, k)
+        states = _decision_states(record, limit)
+        hints = [None] + [_rest(d.trace, d.dwell) for d in record.decisions[:len(states) - 1]]
+        opts = dict(horizon=sc.horizon, t_min=sc.t_min, t_max=sc.t_max)
+        out.append((name, k, _env(k, sc), opts, [(s.mode, s.x, s.forced, h) for s, h in zip(states, hints)]))
+    return out
+
+
+def anytime(replayed):
+    """Share of states where a search stopped at a fraction of the full evaluations agrees."""
+    rows = []
+    for name, k, env, opts, states in replayed:
+        for hinted in (False, True):
+            agree = {f: 0 for f in FRACTIONS}
+            found = {f: 0 for f in FRACTIONS}
+            for mode, x, forced, hint in states:
+                hint = hint if hinted else None
+                full = k.begin_search(mode, x, env, forced=forced, hint=hint, **opts)
+                full.resume()
+                for f in FRACTIONS:
+                    s = k.begin_search(mode, x, env, forced=forced, hint=hint, **opts)
+                    s.resume(max_evals=max(1, math.ceil(f * full.evaluations)))
+                    agree[f] += _same(s.trace, full.trace)
+                    found[f] += s.trace is not None
+            n = len(states)
+            rows.append({"scenario": name, "hint": hinted, "states": n,
+                         **{f"agree_{f}": agree[f] / n for f in FRACTIONS},
+                         **{f"found_{f}": found[f] / n for f in FRACTIONS}})
+    return rows
+
+
+def horizons(replayed, repeats):
+    """The tracked car's search time (ms, median over the states) at H = 1, 1.5, 2, with/without hint."""
+    rows = []
+    for name, k, env, opts, states in replayed:
+        if not name.startswith("paper_tracked"):
+            continue
+        for horizon in (1.0, 1.5, 2.0):
+            o = {**opts, "horizon": horizon}
+            for hinted in (False, True):
+                times, nodes, same = [], [], 0
+                for mode, x, forced, hint in states:
+                    hint = hint if hinted else None
+                    plain = k.search(mode, x, env, forced=forced, **o)
+                    best = math.inf
+                    for _ in range(repeats):
+                        t0 = time.perf_counter()
+                        trace = k.search(mode, x, env, forced=forced, hint=hint, **o)
+                        best = min(best, time.perf_counter() - t0)
+                    times.append(1e3 * best)
+                    nodes.append(trace.nodes if trace else 0)
+                    same += _same(trace, plain)
+                rows.append({"horizon": horizon, "hint": hinted, "states": len(states),
+                             "median_ms": float(np.median(times)), "median_nodes": float(np.median(nodes)),
+                             "same_trace": same / len(states)})
+    return rows
+
+
+def runs(names, deadlines, time_limit):
+    """Closed-loop runs of every scenario at every deadline."""
+    rows = []
+    for name in names:
+        for deadline in deadlines:
+            over = {"controller.deadline": deadline}
+            if time_limit:
+                over["limits.time"] = time_limit
+            sc = _scenario(name, **over)
+            k = compile_model(sc.model.path)
+            s = run_scenario(sc, k).summary()
+            n = max(1, s["decisions"])
+            rows.append({"scenario": name, "deadline_ms": None if deadline is None else 1e3 * deadline,
+                         "reached": s["reached"], "collision": s["collision"], "decisions": s["decisions"],
+                         "p99_ms": s["decision_latency_ms"]["p99"], "max_ms": s["decision_latency_ms"]["max"],
+                         "truncated": s["truncated_decisions"] / n, "fallback": s["fallback_decisions"] / n,
+                         "safe": s["safe_stops"] / n})
+            print(f"  {name} deadline {deadline}: reached {s['reached']}, max {rows[-1]['max_ms']:.2f} ms",
+                  file=sys.stderr)
+    return rows
+
+
+def _pct(v):
+    return f"{100 * v:.0f} %"
+
+
+def report(res):
+    m = res["machine"]
+    lines = ["## Deadlines", "",
+             f"`{res['command']}` on {_machine_text(m)} ({res['date']}).", "",
+             "### Anytime: a search stopped early", "",
+             "Share of decision states (one run of each scenario, the maze known) where the search "
+             "stopped after the given share of the full search's state evaluations chooses the full "
+             "search's first move (or a trace of the same J within 1e-9), and, in brackets, where it "
+             "had found a complete trace at all. *Hint*: the rest of the previous decision's trace is "
+             "tried first, as the controller step does.", "",
+             "| scenario | hint | states | 10 % | 25 % | 50 % |", "|---|---|---:|---:|---:|---:|"]
+    for r in res["anytime"]:
+        cells = " | ".join(f"{_pct(r[f'agree_{f}'])} ({_pct(r[f'found_{f}'])})" for f in FRACTIONS)
+        lines.append(f"| {r['scenario']} | {'yes' if r['hint'] else 'no'} | {r['states']} | {cells} |")
+    lines += ["", "### The horizon (tracked car, paper maze)", "",
+              "Search time per decision state (ms, the best of the repeats, median over the states) and "
+              "nodes; *same* is the share of states where the hinted search chose the plain search's "
+              "trace (or a tie).", "",
+              "| H (s) | hint | median ms | median nodes | same |", "|---:|---|---:|---:|---:|"]
+    for r in res["horizons"]:
+        lines.append(f"| {r['horizon']:g} | {'yes' if r['hint'] else 'no'} | {r['median_ms']:.3f} | "
+                     f"{r['median_nodes']:.0f} | {_pct(r['same_trace'])} |")
+    lines += ["", "### Closed loop at a deadline", "",
+              "Latency is state in to command out (perception included in exploring runs); *truncated* "
+              "is the share of decisions the deadline cut short (with a complete trace or not), "
+              "*fallback* those that followed the rest of the last trace, *safe* those that stopped in "
+              "the safe mode.", "",
+              "| scenario | deadline (ms) | reached | collision | decisions | p99 (ms) | max (ms) | truncated | "
+              "fallback | safe |", "|---|---:|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in res["runs"]:
+        dl = "none" if r["deadline_ms"] is None else f"{r['deadline_ms']:g}"
+        lines.append(f"| {r['scenario']} | {dl} | {r['reached']} | {r['collision']} | {r['decisions']} | "
+                     f"{r['p99_ms']:.2f} | {r['max_ms']:.2f} | {_pct(r['truncated'])} | {_pct(r['fallback'])} | "
+                     f"{_pct(r['safe'])} |")
+    by_deadline = {}
+    for r in res["runs"]:
+        by_deadline.setdefault(r["deadline_ms"], []).append(r)
+    lines += ["", "| deadline (ms) | runs | success | collisions | worst max latency (ms) | "
+              "runs over deadline + 0.5 ms |", "|---:|---:|---:|---:|---:|---:|"]
+    for dl, group in by_deadline.items():
+        over = sum(dl is not None and r["max_ms"] > dl + 0.5 for r in group)
+        lines.append(f"| {'none' if dl is None else f'{dl:g}'} | {len(group)} | "
+                     f"{_pct(sum(r['reached'] for r in group) / len(group))} | "
+                     f"{sum(r['collision'] for r in group)} | {max(r['max_ms'] for r in group):.2f} | "
+                     f"{'-' if dl is None else over} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="a few states and runs (a smoke test)")
+    args = p.parse_args(argv)
+    t0 = time.perf_counter()
+    known = KNOWN[:2] if args.quick else KNOWN
+    replayed = _replayed(known, 4 if args.quick else 40)
+    res = {"command": "python bench/deadlines.py" + (" --quick" if args.quick else ""),
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": _machine()}
+    print("  anytime ...", file=sys.stderr)
+    res["anytime"] = anytime(replayed)
+    print("  horizons ...", file=sys.stderr)
+    res["horizons"] = horizons(replayed, 1 if args.quick else 5)
+    print("  closed loop at deadlines ...", file=sys.stderr)
+    names = known + ([] if args.quick else EXPLORING)
+    res["runs"] = runs(names, (None, 0.005) if args.quick else DEADLINES, 10 if args.quick else None)
+    res["machine"]["load_average_end"] = list(__import__("os").getloadavg())
+    res["wall_s"] = time.perf_counter() - t0
+    out = ROOT / "bench"
+    (out / ("deadlines_quick.json" if args.quick else "deadlines.json")).write_text(json.dumps(res, indent=1) + "\n")
+    (out / ("deadlines_quick.md" if args.quick else "deadlines.md")).write_text(report(res))
+    print(report(res))
+
+
+if __name__ == "__main__":
+    main()
