@@ -9,7 +9,8 @@ Writes ``bench/deadlines.md`` (the "Deadlines" section of BENCHMARKS.md) and
    and with the rest of the previous decision's trace as the hint, as the controller step uses it;
    evaluations stand for time here, so that the figure does not depend on the machine's load;
 2. the horizon: the tracked car's search time and nodes at H = 1, 1.5 and 2 s on the same states,
-   without and with the hint, and whether the hinted search chose the same trace;
+   with the bound on the running cost alone, with the cost-to-come bound, and with the hint too,
+   and whether each chose the same trace;
 3. closed-loop runs at deadlines of 1, 2, 5 and 10 ms and without one, on the paper maze, the
    example mazes and exploring scenarios: success, collisions, latency p99 and max, the share of
    truncated decisions and of fallbacks.
@@ -107,29 +108,32 @@ def anytime(replayed):
 
 
 def horizons(replayed, repeats):
-    """The tracked car's search time (ms, median over the states) at H = 1, 1.5, 2, with/without hint."""
+    """The tracked car's search (ms, nodes; medians over the states) at H = 1, 1.5, 2: the bound on the
+    running cost alone (the search before the cost-to-come bound), with the cost-to-come bound, and
+    with it and the hint; *same*: the share of states whose trace is the first one's (or a tie)."""
     rows = []
+    variants = (("running cost", 1, False), ("+ cost to come", 2, False), ("+ cost to come + hint", 2, True))
     for name, k, env, opts, states in replayed:
         if not name.startswith("paper_tracked"):
             continue
         for horizon in (1.0, 1.5, 2.0):
             o = {**opts, "horizon": horizon}
-            for hinted in (False, True):
+            plain = [k.search(mode, x, env, forced=forced, bound=1, **o) for mode, x, forced, _ in states]
+            for label, bound, hinted in variants:
                 times, nodes, same = [], [], 0
-                for mode, x, forced, hint in states:
+                for (mode, x, forced, hint), first in zip(states, plain):
                     hint = hint if hinted else None
-                    plain = k.search(mode, x, env, forced=forced, **o)
                     best = math.inf
                     for _ in range(repeats):
                         t0 = time.perf_counter()
-                        trace = k.search(mode, x, env, forced=forced, hint=hint, **o)
+                        trace = k.search(mode, x, env, forced=forced, hint=hint, bound=bound, **o)
                         best = min(best, time.perf_counter() - t0)
                     times.append(1e3 * best)
                     nodes.append(trace.nodes if trace else 0)
-                    same += _same(trace, plain)
-                rows.append({"horizon": horizon, "hint": hinted, "states": len(states),
-                             "median_ms": float(np.median(times)), "median_nodes": float(np.median(nodes)),
-                             "same_trace": same / len(states)})
+                    same += _same(trace, first)
+                rows.append({"horizon": horizon, "variant": label, "states": len(states),
+                             "median_ms": float(np.median(times)), "p99_ms": float(np.percentile(times, 99)),
+                             "median_nodes": float(np.median(nodes)), "same_trace": same / len(states)})
     return rows
 
 
@@ -174,12 +178,14 @@ def report(res):
         cells = " | ".join(f"{_pct(r[f'agree_{f}'])} ({_pct(r[f'found_{f}'])})" for f in FRACTIONS)
         lines.append(f"| {r['scenario']} | {'yes' if r['hint'] else 'no'} | {r['states']} | {cells} |")
     lines += ["", "### The horizon (tracked car, paper maze)", "",
-              "Search time per decision state (ms, the best of the repeats, median over the states) and "
-              "nodes; *same* is the share of states where the hinted search chose the plain search's "
-              "trace (or a tie).", "",
-              "| H (s) | hint | median ms | median nodes | same |", "|---:|---|---:|---:|---:|"]
+              "Search time per decision state (ms, the best of the repeats; median and p99 over the "
+              "states) and nodes, measured side by side in one run: branch and bound on the running cost "
+              "alone (the search before this change), with the lower bound of the cost still to come "
+              "(`hybridgen/solve/bound.py`), and with the hint as well; *same* is the share of states "
+              "whose trace is the first variant's (or a tie within 1e-9).", "",
+              "| H (s) | bound | median ms | p99 ms | median nodes | same |", "|---:|---|---:|---:|---:|---:|"]
     for r in res["horizons"]:
-        lines.append(f"| {r['horizon']:g} | {'yes' if r['hint'] else 'no'} | {r['median_ms']:.3f} | "
+        lines.append(f"| {r['horizon']:g} | {r['variant']} | {r['median_ms']:.3f} | {r['p99_ms']:.3f} | "
                      f"{r['median_nodes']:.0f} | {_pct(r['same_trace'])} |")
     lines += ["", "### Closed loop at a deadline", "",
               "Latency is state in to command out (perception included in exploring runs); *truncated* "

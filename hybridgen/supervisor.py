@@ -104,7 +104,7 @@ class Supervisor:
         ffi, lib, name = kernels.ffi, kernels.lib, kernels.model.name
         self._opts = ffi.new(f"{name}_controller_opts *")
         o = self._opts.search
-        o.horizon, o.t_min, o.t_max, o.max_nodes, o.bound = horizon, t_min, t_max, max_nodes, 1
+        o.horizon, o.t_min, o.t_max, o.max_nodes, o.bound = horizon, t_min, t_max, max_nodes, 2
         o.clock = ffi.addressof(lib, "hybridgen_monotonic")
         o.max_evals = 0 if max_evals is None else max(1, int(max_evals))
         self._opts.t_run = t_run

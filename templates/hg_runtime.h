@@ -14,7 +14,8 @@
  *   typedefs   hg_env, hg_search_opts, hg_trace    the model's public structs (fields of api.h.jinja)
  *   macros     N_STATES, N_PARAMS, N_MODES, MAX_MARGINS   the model's sizes
  *              RK4_MAX_STEP                        s, the longest RK4 step of a mode without closed form
- *              HG_WITH_BODY, HG_WITH_RK4, HG_WITH_QUADRATURE, HG_WITH_FIELD   0 or 1: the parts used
+ *              HG_WITH_BODY, HG_WITH_RK4, HG_WITH_QUADRATURE, HG_WITH_FIELD, HG_WITH_COST_BOUND
+ *                                                  0 or 1: the parts used
  *   with HG_WITH_BODY, the rectangular body in its own frame (origin at the pose point, x along the
  *   heading) and where the pose is in the state:
  *              static const double X_BACK, X_FRONT, Y_RIGHT, Y_LEFT, BODY_RADIUS   (m)
@@ -30,6 +31,8 @@
  *   static double accel_any(int mode, const double *x, const double *p)   (with HG_WITH_BODY)
  *   static double segment_cost_any(int mode, const double *x0, double t, const hg_env *env)
  *   static int transition_any(int from, int to, const double *x, const double *p, double *x_out)
+ * and with HG_WITH_COST_BOUND (1 when the running cost has the form hybridgen/solve/bound.py states):
+ *   static void cost_bound_terms(const double *p, double *out)   c, a, b, v and the least residual weight
  *
  * Only <math.h> and <stddef.h>; no allocation; no mutable globals. hybridgen copies this file
  * unchanged from templates/ into every generated/<name>/: edit templates/hg_runtime.h, not a copy.

@@ -35,6 +35,7 @@ typedef two_tanks_controller hg_controller;
 #define HG_WITH_RK4 1
 #define HG_WITH_QUADRATURE 0
 #define HG_WITH_FIELD 0
+#define HG_WITH_COST_BOUND 0
 
 #include "hg_runtime.h"
 

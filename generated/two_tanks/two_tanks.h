@@ -65,7 +65,9 @@ typedef struct {
     double t_min;            /* minimal dwell (s) */
     double t_max;            /* maximal dwell (s) */
     long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
-    int bound;               /* 1: branch and bound on the running cost; 0: explore every trace */
+    int bound;               /* 2: branch and bound on the running cost and the cost to come (a lower
+                                bound, where the model's cost allows one); 1: on the running cost;
+                                0: explore every trace */
     long max_evals;          /* states one call may evaluate (flow + margins), or 0 */
     double deadline;         /* seconds one call may take on clock, or 0 */
     double (*clock)(void);   /* a monotonic clock (s), or NULL */
@@ -124,6 +126,7 @@ typedef struct {
     long evals;                                  /* states evaluated in the current call */
     int expired;                                 /* the current call's budget is used up */
     double stop_at;                              /* clock reading at which the call stops (s) */
+    double cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
     two_tanks_trace best;                       /* the least-cost complete trace so far */
 } two_tanks_workspace;
 

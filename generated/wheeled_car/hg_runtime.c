@@ -585,10 +585,64 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
  * continues in the forced mode only. With opts->bound, successors are tried cheapest first (the
  * hint's mode before them while the path follows the hint) and a branch whose running cost (or
  * its lower bound after the shortest possible dwell) already reaches the best complete trace is
- * cut; the cost is a sum of nonnegative segment costs, so the chosen trace is the same as
- * without the bound, up to ties. A complete trace is known early (the cheapest successor is
+ * cut; with opts->bound = 2, that lower bound also counts the cost still to come up to the horizon
+ * (hg_rest_bound). The cost is a sum of nonnegative segment costs and both bounds are below it, so
+ * the chosen trace is the same as without them, up to ties. A complete trace is known early (the cheapest successor is
  * followed to the horizon first), so a search stopped by its budget is anytime: it gives the best
  * complete trace found so far, and can be resumed. */
+/* A lower bound of the cost over [t0, t1] s from state x: with g >= c |p - (a, b)|^2 and the pose
+ * point p moving at most v m/s, the distance d from (a, b) is at least d(x) - v s after s seconds,
+ * so the cost is at least F(t1) - F(t0), F(T) = ∫_0^T c max(0, d - v s)^2 ds = c (d^3 - max(0, d - v T)^3)
+ * / (3 v) (c d^2 T for v = 0), shrunk by 1e-12 so that rounding never makes it exceed the cost. 0
+ * without a bound (the model's cost is not of that form, or a weight is negative). */
+static double hg_rest_bound(const hg_workspace *ws, const double *x, double t0, double t1)
+{
+#if HG_WITH_COST_BOUND
+    const double c = ws->cost_bound[0], v = ws->cost_bound[3];
+    double d, f0, f1;
+    if (!(c > 0.0) || !(t1 > t0)) {
+        return 0.0;
+    }
+    d = hypot(x[POSE_X] - ws->cost_bound[1], x[POSE_Y] - ws->cost_bound[2]);
+    if (v > 0.0) {
+        const double r0 = fmax(0.0, d - v * t0), r1 = fmax(0.0, d - v * t1);
+        f0 = r0 * r0 * r0;
+        f1 = r1 * r1 * r1;
+        return (1.0 - 1e-12) * c * (f0 - f1) / (3.0 * v);
+    }
+    return (1.0 - 1e-12) * c * d * d * (t1 - t0);
+#else
+    (void)ws;
+    (void)x;
+    (void)t0;
+    (void)t1;
+    return 0.0;
+#endif
+}
+
+/* The bound's terms for env's parameters (all 0 when there is no bound or it does not hold). */
+static void hg_rest_bound_setup(hg_workspace *ws, const hg_env *env)
+{
+    int k;
+    for (k = 0; k < 4; ++k) {
+        ws->cost_bound[k] = 0.0;
+    }
+#if HG_WITH_COST_BOUND
+    {
+        double t[5];
+        cost_bound_terms(env->params, t);
+        if (t[0] > 0.0 && t[4] >= 0.0 && t[3] >= 0.0 && isfinite(t[0]) && isfinite(t[1]) && isfinite(t[2])
+            && isfinite(t[3])) {
+            for (k = 0; k < 4; ++k) {
+                ws->cost_bound[k] = t[k];
+            }
+        }
+    }
+#else
+    (void)env;
+#endif
+}
+
 static void hg_frame_enter(hg_workspace *ws, int prev, int forced, const double *x, double elapsed, double cost)
 {
     hg_frame *f = &ws->frames[ws->depth++];
@@ -648,8 +702,12 @@ static void hg_frame_list(hg_workspace *ws, hg_frame *f, int d, const hg_env *en
         }
         c->lower = f->cost;
         if (o->bound) {
-            /* g >= 0, so no dwell of q can cost less than its shortest one */
+            /* g >= 0, so no dwell of q can cost less than its shortest one, and the rest of the
+             * horizon no less than the bound of the cost to come */
             c->lower += segment_cost_any(c->q, c->xr, shortest, env);
+            if (o->bound > 1) {
+                c->lower += hg_rest_bound(ws, c->xr, shortest, o->horizon - f->elapsed);
+            }
             if (best->n_segments > 0 && c->lower >= best->cost) {
                 best->pruned += 1;
                 continue;
@@ -752,6 +810,11 @@ static int hg_search_run(hg_workspace *ws, const hg_env *env, const hg_search_op
         } else if (d + 1 < MAX_SEGMENTS) {
             double xn[N_STATES];
             flow_any(q, c->xr, dwell, env, xn);
+            if (o->bound > 1 && best->n_segments > 0
+                && total + hg_rest_bound(ws, xn, 0.0, o->horizon - f->elapsed - dwell) >= best->cost) {
+                best->pruned += 1;  /* what is still to come costs too much */
+                continue;
+            }
             hg_frame_enter(ws, q, next_forced, xn, f->elapsed + dwell, total);
         }
     }
@@ -972,6 +1035,7 @@ static int hg_search_begin(hg_workspace *ws, int mode, int forced, const double 
     ws->depth = 0;
     ws->ttv_top = 0;
     ws->ttv_evals = 0;
+    hg_rest_bound_setup(ws, env);
     hg_frame_enter(ws, mode, forced, x0, 0.0, 0.0);
     return HG_OK;
 }

@@ -35,6 +35,7 @@ typedef wheeled_car_controller hg_controller;
 #define HG_WITH_RK4 0
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
+#define HG_WITH_COST_BOUND 1
 
 /* The body in its own frame (origin at the pose point (x, y), x axis along the heading theta):
  * the rectangle [X_BACK, X_FRONT] x [Y_RIGHT, Y_LEFT], length 0.7 m, width 0.4 m, rear offset 0.2 m. */
@@ -1153,6 +1154,25 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
     { 1, 0, },  /* steer_right_stop */
     { 1, 0, },  /* steer_right_rev */
 };
+
+/* The cost still to come is bounded below (hybridgen/solve/bound.py):
+ * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most 1 m/s
+ *     in every mode.
+ * hg_out: c, a, b, the speed bound (m/s) and the least residual weight. */
+static void cost_bound_terms(const double *hg_p, double *hg_out)
+{
+    /* inputs */
+    const double goal_x = hg_p[0];
+    const double goal_y = hg_p[1];
+    const double w_goal = hg_p[2];
+    const double w_path = hg_p[3];
+    /* outputs (0 operations) */
+    hg_out[0] = w_goal;
+    hg_out[1] = goal_x;
+    hg_out[2] = goal_y;
+    hg_out[3] = 1.0;
+    hg_out[4] = w_path;
+}
 
 static double segment_cost_any(int mode, const double *x0, double t, const wheeled_car_env *env)
 {

@@ -25,6 +25,7 @@ from hybridgen import __version__
 from hybridgen.codegen.constants import COMMAND, MAX_SEGMENTS, STATUS, c_literals, gauss_legendre
 from hybridgen.model.system import TIME
 from hybridgen.resources import TEMPLATE_DIR
+from hybridgen.solve.bound import cost_bound
 
 __all__ = ["emit_model", "GeneratedCode", "c_expression", "FIXED_FILES"]
 
@@ -281,8 +282,21 @@ def emit_model(solution):
             "radius": repr(float(sp.sqrt(max(cx ** 2 + cy ** 2 for cx, cy in corners)))),
         }
 
+    bound = cost_bound(model, [ms.rhs for ms in solution.modes]) if geometry is not None else None
+    cost_lower = None
+    if bound is not None:
+        least_weight = sp.Min(*bound.weights) if bound.weights else sp.Integer(1)
+        cost_lower = {
+            "text": f"g >= {formula(bound.c)} |({body.pose[0]}, {body.pose[1]}) - ({formula(bound.a)}, "
+                    f"{formula(bound.b)})|^2 while {formula(least_weight)} >= 0; the pose point moves at most "
+                    f"{formula(sp.Max(*bound.speeds))} m/s in every mode",
+            "body": function_body([bound.c, bound.a, bound.b, sp.Max(*bound.speeds), least_weight],
+                                  [f"hg_out[{i}]" for i in range(5)], read_p),
+        }
+
     context = {
         "name": model.name, "NAME": model.name.upper(), "version": __version__,
+        "cost_lower": cost_lower,
         "source": _safe_filename(model.path), "n_states": n, "n_params": len(params),
         "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": MAX_SEGMENTS,
         "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],

@@ -265,12 +265,14 @@ class Kernels:
         return out if status == 1 else None
 
     def search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
-               horizon: float, t_min: float, t_max: float, forced: str | int | None = None, bound: bool = True,
+               horizon: float, t_min: float, t_max: float, forced: str | int | None = None, bound: int = 2,
                max_nodes: int = 2_000_000, deadline: float | None = None, max_evals: int | None = None,
                hint: "tuple | None" = None) -> "Trace | None":
         """Give the least-cost restricted H-predictive :class:`Trace` from ``mode`` at ``x0``, or None.
 
-        The search runs in C (depth first, branch and bound on the running cost when ``bound``).
+        The search runs in C, depth first; ``bound`` 2 cuts branches by the running cost and a lower
+        bound of the cost still to come (where the model's cost has one, see
+        :mod:`hybridgen.solve.bound`), 1 by the running cost only, 0 explores every trace.
         None means every trace is blocked, or (``truncated`` searches) that no complete trace was
         found within the budget: ``deadline`` seconds on the monotonic clock, ``max_evals`` state
         evaluations. ``hint`` is a mode sequence tried first (it only decides between ties).
@@ -284,7 +286,7 @@ class Kernels:
 
     def begin_search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
                      horizon: float, t_min: float, t_max: float, forced: str | int | None = None,
-                     bound: bool = True, max_nodes: int = 2_000_000, hint: "tuple | None" = None) -> "Search":
+                     bound: int = 2, max_nodes: int = 2_000_000, hint: "tuple | None" = None) -> "Search":
         """Give a :class:`Search` from ``mode`` at ``x0``: run it in budgeted calls with ``resume``."""
         return Search(self, mode, x0, self._env(walls), horizon=horizon, t_min=t_min, t_max=t_max, forced=forced,
                       bound=bound, max_nodes=max_nodes, hint=hint)
@@ -317,7 +319,7 @@ class Search:
         x0, _ = kernels._states(x0)
         self.opts = ffi.new(f"{name}_search_opts *")
         self.opts.horizon, self.opts.t_min, self.opts.t_max = horizon, t_min, t_max
-        self.opts.max_nodes, self.opts.bound = max_nodes, int(bool(bound))
+        self.opts.max_nodes, self.opts.bound = max_nodes, int(bound)
         self.opts.clock = ffi.addressof(lib, "hybridgen_monotonic")
         self.ws = ffi.new(f"{name}_workspace *") if workspace is None else workspace
         self.best = ffi.new(f"{name}_trace *")

@@ -368,7 +368,7 @@ static opts_t default_opts(void)
     o.t_min = 0.2;
     o.t_max = 0.4;
     o.max_nodes = 400;
-    o.bound = 1;
+    o.bound = 2;
     return o;
 }
 

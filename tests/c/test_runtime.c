@@ -60,6 +60,7 @@ typedef struct {
 #define HG_WITH_RK4 1
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
+#define HG_WITH_COST_BOUND 1
 #define POSE_X 0
 #define POSE_Y 1
 #define POSE_THETA 2
@@ -111,6 +112,7 @@ typedef struct {
     long evals;
     int expired;
     double stop_at;
+    double cost_bound[4];
     hg_trace best;
 } hg_workspace;
 
@@ -196,6 +198,16 @@ static double accel_any(int mode, const double *x, const double *p)
 {
     (void)x;
     return (mode == 1) ? p[0] + BODY_RADIUS : 0.0;
+}
+
+/* g >= |(x, y) - (GOAL_X, GOAL_Y)|^2 (the field is never negative); the pose moves at most v. */
+static void cost_bound_terms(const double *p, double *out)
+{
+    out[0] = 1.0;
+    out[1] = GOAL_X;
+    out[2] = GOAL_Y;
+    out[3] = p[0];
+    out[4] = 1.0;
 }
 
 /* g = (x - GOAL_X)^2 + (y - GOAL_Y)^2 + field(x, y), by the runtime's Gauss-Legendre nodes. */
@@ -589,11 +601,21 @@ static void test_search_against_enumeration(void)
         o.t_min = 0.4;
         o.t_max = 0.8;
         o.max_nodes = 1000000;
-        o.bound = 1;
+        o.bound = 1;  /* the running cost only: the same least cost as with the cost to come */
         ref.n = 0;
         ref.cost = INFINITY;
         ref.complete = 0;
         sb = hg_search(mode, -1, x0, &env, &o, &workspace, &bounded);
+        {
+            const double cost_1 = bounded.cost;
+            const long nodes_1 = bounded.nodes;
+            o.bound = 2;
+            sb = hg_search(mode, -1, x0, &env, &o, &workspace, &bounded);
+            CHECK(bounded.n_segments == 0 || fabs(bounded.cost - cost_1) <= 1e-12 * cost_1,
+                  "trial %d: the cost-to-come bound changed the cost: %.17g vs %.17g", trial, bounded.cost, cost_1);
+            CHECK(bounded.nodes <= nodes_1, "trial %d: the cost-to-come bound visited more nodes (%ld > %ld)", trial,
+                  bounded.nodes, nodes_1);
+        }
         o.bound = 0;
         sf = hg_search(mode, -1, x0, &env, &o, &workspace, &full);
         enumerate(&env, &o, mode, -1, x0, 0.0, 0.0, 0, modes, &ref);
