@@ -159,6 +159,34 @@ def runs(names, deadlines, time_limit):
     return rows
 
 
+def figure(name, deadline, path):
+    """Latency over simulated time of one exploring run that stalls, without and with ``deadline``."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 3.2), layout="constrained")
+    ax = fig.add_subplot()
+    out = {}
+    for dl, color in ((None, "tab:red"), (deadline, "tab:blue")):
+        sc = _scenario(name, **{"controller.deadline": dl})
+        record = run_scenario(sc, compile_model(sc.model.path))
+        t = [d.time for d in record.decisions]
+        lat = [d.latency_ms for d in record.decisions]
+        label = "no deadline" if dl is None else f"deadline {1e3 * dl:g} ms"
+        ax.step(t, lat, where="post", color=color, label=f"{label} (max {max(lat):.1f} ms)")
+        fall = [(d.time, d.latency_ms) for d in record.decisions if d.status in ("fallback", "safe")]
+        if fall:
+            ax.plot(*zip(*fall), "o", color=color, mfc="none", label="fallback / safe mode")
+        out[label] = {"max_ms": max(lat), "reached": record.reached, "time_to_goal": record.time_to_goal}
+    if deadline is not None:
+        ax.axhline(1e3 * deadline, color="tab:blue", ls=":", lw=1)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("decision latency (ms)")
+    ax.set_title(f"{name}: state in to command out, every decision")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    return out
+
+
 def _pct(v):
     return f"{100 * v:.0f} %"
 
@@ -229,6 +257,9 @@ def main(argv=None):
     print("  closed loop at deadlines ...", file=sys.stderr)
     names = known + ([] if args.quick else EXPLORING)
     res["runs"] = runs(names, (None, 0.005) if args.quick else DEADLINES, 10 if args.quick else None)
+    if not args.quick:
+        print("  figure ...", file=sys.stderr)
+        res["figure"] = figure("explore_u_trap_wheeled", 0.005, ROOT / "docs" / "deadline_latency.png")
     res["machine"]["load_average_end"] = list(__import__("os").getloadavg())
     res["wall_s"] = time.perf_counter() - t0
     out = ROOT / "bench"

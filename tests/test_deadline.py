@@ -129,3 +129,12 @@ def test_the_deadline_defaults_to_t_run_and_can_be_switched_off(tmp_path):
     assert load_scenario(base, {"controller.t_run": 0.02}).deadline == 0.02
     assert load_scenario(base, {"controller.t_run": 0.02, "controller.deadline": None}).deadline is None
     assert math.isclose(load_scenario(base, {"controller.deadline": 0.005}).deadline, 0.005)
+
+
+def test_with_a_deadline_an_exploring_run_updates_its_cost_to_go_after_the_command(kernels, tmp_path):
+    """New walls go into the very decision that sees them; the cost-to-go follows the command."""
+    scenario = load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml", {"controller.deadline": 0.005})
+    record = run_scenario(scenario, kernels("tracked_car"), out_dir=tmp_path)
+    s = record.summary()
+    assert s["collision"] is False and len(record.field_updates_ms) > 0
+    assert s["field_update_ms"]["max"] > 0 and len(s["walls_seen"]) > 0

@@ -96,6 +96,7 @@ class RunRecord:
     time_to_goal: float | None = None
     blocked_stops: int = 0
     relaxed: int = 0                                 # decisions planned with a reduced margin
+    field_updates_ms: list = field(default_factory=list)  # cost-to-go updates after the command (ms)
     walls_seen: list | None = None                   # indices of the walls sensed, when sensing
     min_clearance: float | None = None
     collision: bool = False
@@ -111,7 +112,9 @@ class RunRecord:
         ``decision_latency_ms`` is state in to command out (median, p99 and max over the
         decisions); a run that senses its walls also gives its parts, ``perception_ms`` (sensing,
         the cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
-        ``deadline_s`` is the controller's deadline (None: none); ``truncated_decisions`` counts the
+        With a deadline, an exploring run updates the cost-to-go after the command is out (the
+        decision plans with the new walls and the last cost-to-go): ``field_update_ms``, outside the
+        latency. ``deadline_s`` is the controller's deadline (None: none); ``truncated_decisions`` counts the
         decisions the deadline cut short, ``fallback_decisions`` those that followed the rest of
         the last trace and ``safe_stops`` those that went to the safe mode for want of time.
         """
@@ -141,6 +144,8 @@ class RunRecord:
         if senses(self.scenario):
             out["perception_ms"] = _stats([d.perception_ms for d in self.decisions])
             out["search_ms"] = _stats([d.search_ms for d in self.decisions])
+            if self.scenario.deadline is not None and self.scenario.explore:
+                out["field_update_ms"] = _stats(self.field_updates_ms)
         return out
 
     def to_dataframe(self, table: str = "trajectory"):

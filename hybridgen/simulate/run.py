@@ -95,6 +95,7 @@ class _Run:
         # from has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting
         # to be planned with (``fresh``): that look belongs to the decision's latency.
         self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
+        self.field_due = False  # a cost-to-go update waits for the command to be out
         self.known_before = np.zeros(len(self.walls), dtype=bool) if self.explorer is not None else None
         controller.update(walls=self._known(), parameters=self.params, field=self._field())
 
@@ -129,7 +130,21 @@ class _Run:
                 self.fresh = self.explorer.sense(self._pose(self.x))
             rebuild |= self.fresh  # new walls: new environment, new cost-to-go
         if rebuild:
-            self.controller.update(walls=self._known(), parameters=self.params, field=self._field())
+            if self.scenario.deadline is not None and self.scenario.explore:
+                # With a deadline the decision plans with the new walls at once (they are what keeps
+                # it safe) and the last cost-to-go (a guide only); the new one follows the command.
+                self.controller.update(walls=self._known(), parameters=self.params)
+                self.field_due = True
+            else:
+                self.controller.update(walls=self._known(), parameters=self.params, field=self._field())
+
+    def refresh_field(self):
+        """Give the controller the cost-to-go of the walls known, if a decision went without it."""
+        if self.field_due:
+            start = time.perf_counter()
+            self.controller.update(field=self._field())
+            self.record.field_updates_ms.append(1e3 * (time.perf_counter() - start))
+            self.field_due = False
 
     # -- decide -----------------------------------------------------------------------------------
     def decide(self, state_in):
@@ -292,6 +307,7 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
             state_in = time.perf_counter()
             run.sense()
             decision = run.decide(state_in)
+            run.refresh_field()
             run.note(decision)
             if decision.status == "blocked":
                 if run.blocked(hook):
