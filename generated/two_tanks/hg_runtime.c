@@ -94,8 +94,8 @@ static double hg_point_body_distance(double px, double py)
     return sqrt(dx * dx + dy * dy);
 }
 
-/* Euclidean distance from the point C to the segment PQ, m. */
-static double hg_point_segment_distance(double cx, double cy, double px, double py, double qx, double qy)
+/* The vector from the segment PQ's point nearest to C to C, m. */
+static void hg_segment_gap(double cx, double cy, double px, double py, double qx, double qy, double *gx, double *gy)
 {
     const double ex = qx - px, ey = qy - py;
     const double len2 = ex * ex + ey * ey;
@@ -104,7 +104,25 @@ static double hg_point_segment_distance(double cx, double cy, double px, double 
         s = ((cx - px) * ex + (cy - py) * ey) / len2;
         s = fmin(fmax(s, 0.0), 1.0);
     }
-    return hypot(cx - px - s * ex, cy - py - s * ey);
+    *gx = cx - px - s * ex;
+    *gy = cy - py - s * ey;
+}
+
+/* Euclidean distance from the point C to the segment PQ, m. */
+static double hg_point_segment_distance(double cx, double cy, double px, double py, double qx, double qy)
+{
+    double gx, gy;
+    hg_segment_gap(cx, cy, px, py, qx, qy, &gx, &gy);
+    return hypot(gx, gy);
+}
+
+/* 1 when the point C is farther than r (m, >= 0) from the segment PQ: squared distances, no root
+ * (the in-reach test of every wall in every margin). */
+static int hg_beyond(double cx, double cy, double px, double py, double qx, double qy, double r)
+{
+    double gx, gy;
+    hg_segment_gap(cx, cy, px, py, qx, qy, &gx, &gy);
+    return gx * gx + gy * gy > r * r;
 }
 
 /* Signed clearance between the body and the wall PQ given in the body frame, m.
@@ -156,7 +174,7 @@ static double hg_world_wall_margin(const double *w, double x, double y, double c
     const double size = fmax(fmax(fabs(x), fabs(y)),
                              fmax(fmax(fabs(w[0]), fabs(w[1])), fmax(fabs(w[2]), fabs(w[3]))));
     double m;
-    if (hg_point_segment_distance(x, y, w[0], w[1], w[2], w[3]) > BODY_RADIUS + cap) {
+    if (hg_beyond(x, y, w[0], w[1], w[2], w[3], BODY_RADIUS + cap)) {
         return cap;  /* no body point comes within cap of this wall */
     }
     m = hg_wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
@@ -316,7 +334,7 @@ static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, c
         if (env->cell_start == NULL) {
             for (i = 0; i < env->n_walls; ++i) {
                 const double *w = env->walls + 4 * i;
-                if (hg_point_segment_distance(cx, cy, w[0], w[1], w[2], w[3]) <= far
+                if (!hg_beyond(cx, cy, w[0], w[1], w[2], w[3], far)
                     && !(hg_wall_polygon_distance(w, hx, hy, n) > need)) {
                     return 0;
                 }
@@ -337,7 +355,11 @@ static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, c
                         }
                         for (k = k0; k < k1; ++k) {
                             const double *w = hg_cell_wall(env, k);
-                            if (w == NULL || !(hg_wall_polygon_distance(w, hx, hy, n) > need)) {
+                            if (w == NULL) {
+                                return 0;
+                            }
+                            if (!hg_beyond(cx, cy, w[0], w[1], w[2], w[3], far)
+                                && !(hg_wall_polygon_distance(w, hx, hy, n) > need)) {
                                 return 0;
                             }
                         }
