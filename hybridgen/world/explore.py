@@ -91,22 +91,17 @@ class Explorer:
         occluders = self.walls[near]
         found = []
         ts = np.linspace(0.0, 1.0, self.samples)
+        eye = np.repeat(np.array(eyes), self.samples, axis=0)  # every eye against every sample point
         for i in fresh:
             w = self.walls[i]
-            points = np.stack([w[0] + ts * (w[2] - w[0]), w[1] + ts * (w[3] - w[1])], axis=1)
-            others = occluders[near != i]
-            visible = False
-            for ex, ey in eyes:
-                for pt in points:
-                    if math.hypot(pt[0] - ex, pt[1] - ey) > self.range:
-                        continue
-                    # touching blocks: a ray through a wall's end, a post or along a wall is stopped
-                    if not segments_meet(ex, ey, pt[0], pt[1], *others.T).any():
-                        visible = True
-                        break
-                if visible:
-                    break
-            if visible:
+            points = np.tile(np.stack([w[0] + ts * (w[2] - w[0]), w[1] + ts * (w[3] - w[1])], axis=1), (len(eyes), 1))
+            rays = np.hypot(points[:, 0] - eye[:, 0], points[:, 1] - eye[:, 1]) <= self.range
+            if not rays.any():
+                continue
+            ex, ey, px, py = (a[rays, None] for a in (eye[:, 0], eye[:, 1], points[:, 0], points[:, 1]))
+            others = occluders[near != i].T[:, None, :]
+            # touching blocks: a ray through a wall's end, a post or along a wall is stopped
+            if not segments_meet(ex, ey, px, py, *others).any(axis=1).all():
                 found.append(i)
         if not found:
             return False
