@@ -55,6 +55,7 @@ T_MINS = (0.1, 0.05)
 WALL_COUNTS = (20, 100, 1000)
 SPARSE_BOX = (0.0, 0.0, 40.0, 25.0)  # m: 1000 walls here are about as dense as the paper maze's 31 in 8 x 4
 TIE = 1e-9  # relative difference in J under which two traces are a tie
+FRAGMENTS = (("bench/deadlines.md", "make bench-deadlines"), ("bench/mcu.md", "make bench-mcu"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -914,6 +915,11 @@ def _markdown(r, md_dir):
               f"{up['interpreter']:.2f} s, `import sympy` {up['import sympy']:.2f} s, `import hybridgen` (the CLI "
               f"and everything `hybridgen/__init__.py` imports, SymPy included) {up['import hybridgen']:.2f} s.\n")
     md.extend(_explore_markdown(r["explore"], os.path.relpath(r["explore"]["figure"], md_dir)))
+    for fragment, command in FRAGMENTS:  # the sections other benchmarks write, each measured on its own
+        path = ROOT / fragment
+        if path.is_file():
+            md.append(f"\n<!-- {fragment}, written by `{command}`: edit that, not this -->\n")
+            md.append(path.read_text())
     return "\n".join(md)
 
 
@@ -979,7 +985,7 @@ def _explore_markdown(e, figure):
 
 
 def main(argv=None):
-    """``python bench/benchmarks.py [--quick] [--explore-only]``: measure and write the report."""
+    """``python bench/benchmarks.py [--quick] [--explore-only | --render]``: measure and write the report."""
     import argparse
 
     from hybridgen.errors import HybridgenError
@@ -995,8 +1001,16 @@ def main(argv=None):
     p.add_argument("--quick", action="store_true", help="fewer states and repeats (a smoke test)")
     p.add_argument("--explore-only", action="store_true",
                    help="measure section 5 (the exploration sweep) again; keep sections 1-4 from bench/results.json")
+    p.add_argument("--render", action="store_true",
+                   help="measure nothing: write BENCHMARKS.md again from bench/results.json and the sections of\n"
+                        "make bench-deadlines and make bench-mcu (bench/deadlines.md, bench/mcu.md)")
     args = p.parse_args(argv)
     started = time.perf_counter()
+    if args.render:
+        results = json.loads((ROOT / "bench" / "results.json").read_text())
+        (ROOT / "BENCHMARKS.md").write_text(_markdown(results, ROOT))
+        print("BENCHMARKS.md written from bench/results.json")
+        return 0
     try:
         results = run_benchmarks(quick=args.quick, explore_only=args.explore_only,
                                  progress=lambda message: print(f"  {message} ...", file=sys.stderr, flush=True))
