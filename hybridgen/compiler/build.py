@@ -29,7 +29,7 @@ from hybridgen.errors import BuildError
 from hybridgen.resources import PACKAGE_DIR, TEMPLATE_DIR
 
 __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_sources", "find_cached",
-           "write_generated"]
+           "write_generated", "write_sources"]
 
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 MODULE_FLAGS = ["-O2", "-std=c99"]
@@ -120,6 +120,23 @@ def export_sources(build, generated_dir):
     """Copy a build's emitted C into ``generated_dir/<name>/`` (each file replaced whole)."""
     sources = {f.name: f.read_text() for f in sorted((build.directory / "src").iterdir())}
     write_generated(sources, Path(generated_dir) / build.name)
+
+
+def write_sources(model_path, generated_dir, progress=None):
+    """Write a model's emitted C into ``generated_dir/<name>/``, as ``hybridgen compile`` does.
+
+    An unchanged model's sources are copied from the cache (no SymPy, no compiler); otherwise the
+    model is solved, emitted and built (:func:`build_model`). Gives ``(BuildResult, Model)``, the
+    Model None when the cache served the sources.
+    """
+    build = find_cached(model_path)
+    if build is not None:
+        export_sources(build, generated_dir)
+        return build, None
+    from hybridgen.model.system import load_model  # SymPy: only when the model must be read
+
+    model = load_model(model_path)
+    return build_model(model, generated_dir=generated_dir, progress=progress), model
 
 
 def write_generated(code, out_dir):
