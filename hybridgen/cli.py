@@ -1,4 +1,4 @@
-"""The ``hybridgen`` command: compile, check, show, run, plot.
+"""The ``hybridgen`` command: compile, check, show, run, plot, animate, sweep, export.
 
 A thin layer over the Python API; user errors print one line and exit with status 2.
 """
@@ -24,6 +24,11 @@ EXAMPLES = {
     "plot": "hybridgen plot runs/paper_tracked",
     "animate": "hybridgen animate runs/paper_wheeled        # -> runs/paper_wheeled/run.gif\n"
                "  hybridgen animate runs/mm --step 0.5        # a frame every 0.5 s of simulated time",
+    "export": "hybridgen export examples/models/tracked_car.yaml --out tracked_car_c\n"
+              "  cd tracked_car_c && make run                  # the paper maze on the host, no Python\n"
+              "  make run BOARD=mps2-an500 DECISIONS=10        # Cortex-M7 under qemu-system-arm\n"
+              "  hybridgen export examples/models/wheeled_car.yaml --out wheeled_c \\\n"
+              "      --scenario examples/scenarios/paper_wheeled.yaml",
     "sweep": "hybridgen sweep examples/sweeps/micromouse.yaml --out runs/micromouse --workers 2\n"
              "  hybridgen sweep examples/sweeps/noisy.yaml --out runs/noisy --scheduler tcp://HOST:8786\n"
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
@@ -84,6 +89,21 @@ def _parser():
                    help="allow the scenario's hook (Python code next to the scenario) to run")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    e = command("export", "write a self-contained C folder: library, example closed loop, board files",
+                "Write the folder --out for a firmware project: the model's emitted C as 'hybridgen compile'\n"
+                "writes it (src/), a Makefile and a CMakeLists.txt building it as a static library for the\n"
+                "host or a Cortex-M (cmake/arm-none-eabi.cmake), start-up code and a linker script for QEMU's\n"
+                "mps2-an386 (Cortex-M4F) and mps2-an500 (Cortex-M7) boards (board/), and an example closed\n"
+                "loop (example/main.c) running the scenario with no Python, its walls, start, goal,\n"
+                "controller options and parameters as C tables (example/scenario.c). README.md in the\n"
+                "folder says how to build, run and port it. The scenario defaults to the paper maze:\n"
+                "../scenarios/paper_*.yaml next to the model's folder, the one that runs this model.\n\n"
+                "The folder is written whole or not at all; an earlier export in --out is replaced, any\n"
+                "other existing folder is refused. Exit status 2 for a bad file or --out.")
+    e.add_argument("model", help="model file (YAML)")
+    e.add_argument("--out", required=True, help="folder to write")
+    e.add_argument("--scenario", help="scenario file (YAML) the example runs (default: the paper maze)")
+
     w = command("sweep", "run a grid of scenarios x parameters in parallel",
                 "Run every combination of a sweep file's scenarios and parameter grid, in local worker\n"
                 "processes or on a Dask distributed cluster, and gather results.csv, summary.md and\n"
@@ -127,7 +147,7 @@ def main(argv=None):
         return 2
     try:
         return {"compile": _compile, "check": _check, "show": _show, "run": _run, "plot": _plot,
-                "animate": _animate, "sweep": _sweep}[args.command](args)
+                "animate": _animate, "sweep": _sweep, "export": _export}[args.command](args)
     except HybridgenError as exc:
         print(f"hybridgen: error: {exc}", file=sys.stderr)
         return 2
@@ -144,20 +164,11 @@ def _say(message):
 
 
 def _compile(args):
-    from hybridgen.compiler.build import export_sources, find_cached
+    from hybridgen.compiler.build import write_sources
 
     t0 = time.perf_counter()
-    b = find_cached(args.model)  # unchanged: copy the cached sources, no SymPy, no compiler
-    if b is not None:
-        export_sources(b, args.out)
-        modes = ""
-    else:
-        from hybridgen.kernels.compiled import compile_model
-        from hybridgen.model.system import load_model
-
-        model = load_model(args.model)
-        b = compile_model(model, generated_dir=args.out, progress=_say).build
-        modes = f"{len(model.modes)} modes, "
+    b, model = write_sources(args.model, args.out, progress=_say)  # unchanged: copied from the cache
+    modes = "" if model is None else f"{len(model.modes)} modes, "
     if args.json:
         print(json.dumps({"name": b.name, "key": b.key, "cached": b.cached,
                           "seconds": time.perf_counter() - t0, "timings": b.timings,
@@ -171,6 +182,16 @@ def _compile(args):
     for line in b.notes:
         if "numeric" in line:
             print(f"  note: {line}")
+    return 0
+
+
+def _export(args):
+    from hybridgen.export import export_model
+
+    out = export_model(args.model, args.out, scenario_path=args.scenario, progress=_say)
+    print(f"{out}/: src/ (the emitted C), example/ (main.c, scenario.c), board/, Makefile, CMakeLists.txt, README.md")
+    print(f"  host:      make -C {out} run")
+    print(f"  Cortex-M7: make -C {out} run BOARD=mps2-an500   (arm-none-eabi-gcc, qemu-system-arm)")
     return 0
 
 

@@ -1,0 +1,211 @@
+"""``hybridgen export``: a model's C as a folder a firmware engineer drops into a project.
+
+The folder holds the emitted C exactly as ``hybridgen compile`` writes it (``src/``), a Makefile and
+a CMakeLists.txt that build it as a static library for the host or a Cortex-M (with a CMake
+toolchain file for arm-none-eabi), the start-up code and linker script of QEMU's MPS2 boards
+(``board/``), and an example closed loop (``example/main.c``) that runs a scenario with no Python:
+the scenario's walls, start, goal, controller options and parameters become C tables in
+``example/scenario.c``. The fixed files are the templates in ``templates/export/``.
+
+The folder is written whole or not at all: into a temporary folder beside it, renamed into place.
+"""
+
+import json
+import os
+import shutil
+import tempfile
+from os import PathLike
+from pathlib import Path
+
+import jinja2
+
+from hybridgen import __version__
+from hybridgen.compiler.build import write_sources
+from hybridgen.errors import HybridgenError, ScenarioError
+from hybridgen.inputs.source import read_source
+from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_CELL, GRID_MIN_WALLS, _grid
+from hybridgen.resources import TEMPLATE_DIR
+from hybridgen.simulate.scenario import load_scenario
+from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
+
+__all__ = ["export_model", "default_scenario", "MANIFEST", "MAX_NODES"]
+
+EXPORT_TEMPLATES = TEMPLATE_DIR / "export"
+MANIFEST = "hybridgen-export.json"  # marks a folder this module wrote (and may replace)
+MAX_NODES = 2_000_000  # the search budget of hybridgen's Supervisor
+# Files copied as they are, and templates rendered (their names less .jinja), by folder in the export.
+FIXED = ("board/board.h", "board/host.c", "board/mps2.c", "board/mps2.ld", "cmake/arm-none-eabi.cmake")
+RENDERED = {"Makefile.jinja": "Makefile", "CMakeLists.txt.jinja": "CMakeLists.txt", "README.md.jinja": "README.md",
+            "main.c.jinja": "example/main.c", "scenario.h.jinja": "example/scenario.h",
+            "scenario.c.jinja": "example/scenario.c"}
+
+
+def default_scenario(model_path: str | PathLike[str]) -> Path:
+    """Give the paper-maze scenario of a model: ``../scenarios/paper_*.yaml`` beside its folder whose
+    ``model:`` is this file (for ``examples/models/tracked_car.yaml``,
+    ``examples/scenarios/paper_tracked.yaml``).
+
+    Raises
+    ------
+    ScenarioError
+        When no such scenario exists.
+    """
+    model_path = Path(model_path).resolve()
+    folder = model_path.parent.parent / "scenarios"
+    for candidate in sorted(folder.glob("paper_*.yaml")):
+        data = read_source(candidate, ScenarioError).data
+        if isinstance(data, dict) and isinstance(data.get("model"), str) \
+                and (candidate.parent / data["model"]).resolve() == model_path:
+            return candidate
+    raise ScenarioError(f"no scenario given, and no {folder.name}/paper_*.yaml next to the model's folder runs it: "
+                        "pass --scenario SCENARIO.yaml", file=str(model_path))
+
+
+def _supported(scenario, model_path):
+    """Raise ScenarioError for what the example closed loop cannot run without Python."""
+    if Path(scenario.model.path).resolve() != Path(model_path).resolve():
+        raise ScenarioError(f"the scenario runs the model {scenario.model.path}, not {model_path}",
+                            file=scenario.path, key="model")
+    unsupported = (("sensing", scenario.sensing is not None, "walls seen by a sensor"),
+                   ("explore", scenario.explore is not None, "a cost-to-go field built as the walls come into view"),
+                   ("noise", any(scenario.noise.get(k) for k in ("heading", "position", "speed", "delay")),
+                    "a perturbed plant"),
+                   ("schedule", bool(scenario.schedule), "parameters changed during the run"),
+                   ("hook", scenario.hook is not None, "Python code"))
+    for key, present, what in unsupported:
+        if present:
+            raise ScenarioError(f"the exported example runs a known maze with the model as its plant; "
+                                f"'{key}' ({what}) needs hybridgen run", file=scenario.path, key=key)
+
+
+def _real(value):
+    """A C double literal that reads back as exactly ``value`` (Python's repr: shortest round trip)."""
+    return repr(float(value))  # a finite float's repr has a '.' or an exponent: a double literal
+
+
+def _rows(items, per_line):
+    """The body of a C initialiser: ``items`` (strings), ``per_line`` a line, indented, comma after each."""
+    items = list(items)
+    lines = [", ".join(items[i:i + per_line]) + "," for i in range(0, len(items), per_line)]
+    return "\n".join("    " + line for line in lines)
+
+
+def _scenario_context(scenario, scenario_file):
+    """The names and C tables the scenario templates fill in."""
+    model = scenario.model
+    states = [s.name for s in model.states]
+    names = [m.name for m in model.modes]
+    walls = scenario.maze.walls if scenario.maze is not None else None
+    n_walls = 0 if walls is None else len(walls)
+    grid = dict(nx=0, ny=0, x0=0.0, y0=0.0, cell=0.0, start=[0], items=[0])
+    if n_walls >= GRID_MIN_WALLS:  # the grid the kernels' Environment builds for as many walls
+        start, items, nx, ny, x0, y0, cell = _grid(walls, GRID_CELL)
+        grid = dict(nx=nx, ny=ny, x0=x0, y0=y0, cell=cell, start=start.tolist(), items=items.tolist())
+    collision = [next((k for k, inv in enumerate(m.invariants) if inv.is_collision), -1)
+                 for m in model.modes]
+    if walls is None or not model.has_collision:  # the Controller measures no clearance then
+        collision = [-1] * len(names)
+    params = model.parameter_values(scenario.parameters)
+    goal = list(scenario.goal.items())
+    return dict(
+        scenario_name=Path(scenario.path).stem, scenario_file=scenario_file.name,
+        horizon=_real(scenario.horizon), t_min=_real(scenario.t_min), t_max=_real(scenario.t_max),
+        t_run=_real(scenario.t_run), time_limit=_real(scenario.time_limit), safety=_real(scenario.safety),
+        clearance_cap=_real(max(SEARCH_CLEARANCE_CAP, 2 * scenario.safety)),
+        probe_clearance_cap=_real(DEFAULT_CLEARANCE_CAP), max_nodes=MAX_NODES,
+        start_mode=names.index(scenario.start_mode), start_mode_name=scenario.start_mode,
+        safe_mode=names.index(model.safe_mode) if model.safe_mode else -1,
+        safe_mode_name=model.safe_mode or "none", n_goal=len(goal),
+        tolerance=_real(scenario.tolerance), goal_after=_real(scenario.goal_after),
+        n_walls=n_walls, grid_nx=grid["nx"], grid_ny=grid["ny"], grid_x0=_real(grid["x0"]),
+        grid_y0=_real(grid["y0"]), grid_cell=_real(grid["cell"]),
+        param_names=", ".join(p.name for p in model.parameters) or "none (one unused value)",
+        params=_rows([_real(v) for v in params] or ["0.0"], 4),
+        state_names=", ".join(states),
+        start=_rows([_real(scenario.start[s]) for s in states], 4),
+        goal_names=", ".join(f"{k} = {v:g}" for k, v in goal),
+        goal_states=_rows([str(states.index(k)) for k, _ in goal], 8),
+        goal_values=_rows([_real(v) for _, v in goal], 4),
+        walls=_rows([_real(v) for v in (walls.reshape(-1) if n_walls else [0.0] * 4)], 4),
+        cell_start=_rows([str(v) for v in grid["start"]], 12),
+        cell_walls=_rows([str(v) for v in grid["items"]], 12),
+        mode_names=_rows([f'"{n}"' for n in names], 1),
+        collision_margin=_rows([str(k) for k in collision], 12),
+    )
+
+
+def _templates():
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(EXPORT_TEMPLATES)),
+                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
+                              autoescape=False)
+
+
+def _claim(out):
+    """Check that ``out`` may be written: absent, an empty folder, or an export written before."""
+    if not out.exists():
+        return
+    if out.is_dir() and ((out / MANIFEST).is_file() or not any(out.iterdir())):
+        return
+    raise HybridgenError(f"{out} exists and is not a folder written by hybridgen export: "
+                         "choose another --out, or remove it")
+
+
+def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
+                 scenario_path: str | PathLike[str] | None = None, progress=None) -> Path:
+    """Write the export folder of a model and give its path.
+
+    Parameters
+    ----------
+    model_path : path
+        The model file (YAML).
+    out_dir : path
+        The folder to write; replaced whole when an earlier export wrote it.
+    scenario_path : path, optional
+        The scenario the example runs (default: :func:`default_scenario`). Its model must be
+        ``model_path``; sensing, exploring, noise, schedules and hooks are refused.
+    progress : callable, optional
+        Called with a short message before each stage of a build.
+
+    Raises
+    ------
+    HybridgenError
+        A bad model or scenario file, or an ``out_dir`` that is not an export's folder.
+    """
+    model_path = Path(model_path)
+    out = Path(out_dir)
+    _claim(out)
+    scenario_file = Path(scenario_path) if scenario_path is not None else default_scenario(model_path)
+    scenario = load_scenario(scenario_file)
+    _supported(scenario, model_path)
+    name = scenario.model.name
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.export-", dir=parent))
+    try:
+        build, _ = write_sources(model_path, work, progress=progress)
+        os.rename(work / name, work / "src")
+        for rel in FIXED:
+            (work / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(EXPORT_TEMPLATES / rel, work / rel)
+        context = dict(name=name, NAME=name.upper(), version=__version__, model_file=model_path.name,
+                       **_scenario_context(scenario, scenario_file))
+        env = _templates()
+        for template, rel in RENDERED.items():
+            (work / rel).parent.mkdir(parents=True, exist_ok=True)
+            (work / rel).write_text(env.get_template(template).render(**context))
+        files = sorted(str(p.relative_to(work)) for p in work.rglob("*") if p.is_file())
+        (work / MANIFEST).write_text(json.dumps({
+            "hybridgen_version": __version__, "model": str(model_path), "scenario": str(scenario_file),
+            "build_key": build.key, "files": files}, indent=1) + "\n")
+        os.chmod(work, 0o755)  # mkdtemp's folder is private; the export is an ordinary folder
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=parent))
+            os.rename(out, old / out.name)
+            os.rename(work, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(work, out)
+    finally:
+        if work.exists():
+            shutil.rmtree(work, ignore_errors=True)
+    return out
