@@ -6,7 +6,7 @@ HG := $(VENV)/bin/hybridgen
 MODELS := $(wildcard examples/models/*.yaml)
 export HYBRIDGEN_CACHE ?= $(CURDIR)/.cache/hybridgen
 
-.PHONY: demo test venv compile figures clean help
+.PHONY: demo test venv compile figures clean help mcu-tools bench-mcu
 
 help:
 	@echo "make demo     create .venv, install, compile the example models, run the paper's maze"
@@ -14,6 +14,8 @@ help:
 	@echo "make sanitize the C kernel suite under ASan + UBSan for every example model, and cppcheck"
 	@echo "make figures  refresh the README figures under docs/ (demo runs, exploration, sweeps; ~10 min)"
 	@echo "make bench    measure speed and exploration, write BENCHMARKS.md (~30 min)"
+	@echo "make bench-mcu both cars on Cortex-M4F and M7 under QEMU: instructions, size, stack -> bench/mcu.md"
+	@echo "make mcu-tools install the Arm cross toolchain, newlib, qemu-system-arm and cmake where missing"
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -57,8 +59,25 @@ figures: demo
 	$(HG) sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2
 	cp runs/noisy/summary.png docs/noisy_summary.png
 
-test: venv
+test: venv mcu-tools
 	$(PY) -m pytest -q tests
+
+# The Arm cross toolchain, newlib and QEMU for the microcontroller tests (tests/test_export.py) and
+# `make bench-mcu`, and cmake for the exported folder's CMake build: installed with apt where
+# missing. A failed install does not fail `make test`: those tests skip and say why.
+MCU_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+mcu-tools:
+	@if command -v arm-none-eabi-gcc >/dev/null 2>&1 && command -v qemu-system-arm >/dev/null 2>&1 \
+		&& [ "$$(arm-none-eabi-gcc -print-file-name=rdimon.specs)" != rdimon.specs ]; then :; \
+	else (apt-get update -qq && apt-get install -y -qq $(MCU_PACKAGES)) >/dev/null \
+		|| echo "mcu-tools: could not install $(MCU_PACKAGES): the cross and QEMU tests will skip"; fi
+	@command -v cmake >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq cmake) >/dev/null \
+		|| echo "mcu-tools: could not install cmake: the CMake tests will skip"
+
+# Both cars' exported example on Cortex-M4F and Cortex-M7 under QEMU: instructions per decision,
+# code size, stack (static per function, and measured); writes bench/mcu.md.
+bench-mcu: venv mcu-tools
+	$(PY) bench/mcu.py
 
 clean:
 	rm -rf runs .cache build *.egg-info
