@@ -19,7 +19,7 @@ def test_error_names_key_and_line():
     assert "unknown_mode.yaml:5: transitions[0].to:" in out.stderr
 
 
-@pytest.mark.parametrize("command", ["compile", "check", "show", "run", "plot", "animate"])
+@pytest.mark.parametrize("command", ["compile", "check", "show", "run", "plot", "animate", "export"])
 def test_every_command_has_help_with_an_example(command):
     out = _hybridgen(command, "--help")
     assert out.returncode == 0 and "example:" in out.stdout and "hybridgen " + command in out.stdout

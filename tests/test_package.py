@@ -66,8 +66,8 @@ def _hybridgen(installed, *args):
 def test_the_wheel_and_the_sdist_carry_the_templates_and_the_license(installed):
     _, dist, _ = installed
     wheel = zipfile.ZipFile(next(dist.glob("*.whl"))).namelist()
-    for name in sorted(p.name for p in (ROOT / "templates").iterdir()):
-        assert f"hybridgen/templates/{name}" in wheel
+    for path in sorted(p for p in (ROOT / "templates").rglob("*") if p.is_file()):  # export/ too
+        assert f"hybridgen/templates/{path.relative_to(ROOT / 'templates').as_posix()}" in wheel
     assert "hybridgen/__main__.py" in wheel
     assert any(n.endswith("licenses/LICENSE") for n in wheel)
     with tarfile.open(next(dist.glob("*.tar.gz"))) as sdist:
@@ -103,4 +103,12 @@ def test_installed_package_runs_outside_the_repository(installed):
     summary = json.loads((work / "runs" / "paper" / "summary.json").read_text())
     assert summary["reached"] and not summary["collision"]
     assert (work / "runs" / "paper" / "maze.png").is_file()
+
+    # the export's fixed files and templates come from the wheel; its example builds and reaches the goal
+    exported = _hybridgen(installed, "export", "models/tracked_car.yaml", "--out", "tracked_car_c")
+    assert exported.returncode == 0, exported.stderr
+    built = subprocess.run(["make", "-s", "run"], capture_output=True, text=True, cwd=work / "tracked_car_c",
+                           timeout=600)
+    assert built.returncode == 0, built.stdout[-2000:] + built.stderr[-2000:]
+    assert built.stdout.splitlines()[-1].startswith("# end: reached")
 
