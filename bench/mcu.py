@@ -1,0 +1,347 @@
+"""``make bench-mcu`` (``python bench/mcu.py``): the controller on a microcontroller, under QEMU.
+
+For the tracked and the wheeled car, ``hybridgen export`` writes the model's C with its example
+closed loop on the paper maze; the example is built for the host and, with ``-fstack-usage`` and
+``-fcallgraph-info=su``, for the Cortex-M4F (``mps2-an386``) and the Cortex-M7 (``mps2-an500``), in
+double precision, and run under ``qemu-system-arm -icount shift=0``. Writes the markdown section
+"On a microcontroller" to ``bench/mcu.md`` (and the raw figures to ``bench/mcu.json``):
+
+- instructions per decision (mean, p99, worst) counted on the board's timer, and the time they
+  would take at 168 MHz (M4F) and 480 MHz (M7) at one cycle per instruction;
+- whether the board's decisions are the host's;
+- code size (text, data, bss) of the model's library and of the whole example program;
+- stack: each function's frame (gcc ``-fstack-usage``), the worst case the call graph gives with
+  the recursive search bounded by MAX_SEGMENTS levels and by the scenario's ``H / t_min + 1``, and
+  the high-water mark measured on the board (the stack painted before each decision and scanned
+  after it).
+
+Needs ``make mcu-tools`` (gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm).
+"""
+
+import argparse
+import datetime
+import json
+import math
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from hybridgen.export import export_model  # noqa: E402  (after the path: runs as a script)
+from hybridgen.simulate.scenario import load_scenario  # noqa: E402
+
+__all__ = ["run", "worst_stack", "parse_callgraph", "BOARDS", "CARS"]
+
+CARS = {"tracked_car": "paper_tracked.yaml", "wheeled_car": "paper_wheeled.yaml"}
+# board -> (core, clock assumed for the estimate in Hz, what its FPU does with doubles)
+BOARDS = {"mps2-an386": ("Cortex-M4F", 168e6, "single-precision FPU: doubles in software"),
+          "mps2-an500": ("Cortex-M7", 480e6, "double-precision FPU")}
+CFLAGS = "-O2 -fstack-usage -fcallgraph-info=su"
+QEMU = ["qemu-system-arm", "-nographic", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0"]
+QEMU_TIMEOUT_S = 3600
+# Issue 11's targets for double precision on the M7 (ms): mean, worst. The M4F's are for float.
+M7_TARGETS_MS = {"tracked_car": (1.0, 4.0), "wheeled_car": (4.0, 10.0)}
+STACK_TARGET = 4096  # B, worst case for either car (issue 11)
+
+
+def _run(cmd, cwd, timeout=600):
+    out = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({out.returncode}):\n{out.stdout[-3000:]}\n"
+                           f"{out.stderr[-3000:]}")
+    return out.stdout
+
+
+def _decisions(text):
+    """The example's decision lines: dicts of t, from, to, dwell, cost, instructions, stack."""
+    rows = []
+    for line in text.splitlines():
+        if line and not line.startswith(("#", "t,")):
+            t, src, dst, dwell, cost, instructions, stack = line.split(",")
+            rows.append({"t": float(t), "from": src, "to": dst, "dwell": float(dwell), "cost": float(cost),
+                         "instructions": None if instructions == "-" else int(instructions),
+                         "stack": None if stack == "-" else int(stack)})
+    return rows
+
+
+def _percentile(values, q):
+    """The nearest-rank percentile q (0..100) of values."""
+    ordered = sorted(values)
+    return ordered[max(0, math.ceil(q / 100 * len(ordered)) - 1)]
+
+
+# -- the static stack ---------------------------------------------------------------------------
+_NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"\\]+)\\n[^"\\]*(?:\\n(\d+) bytes \((\w+)[^"]*)?"')
+_EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+
+
+def parse_callgraph(texts):
+    """Give (frames, calls) from gcc ``-fcallgraph-info=su`` files: frames maps a function's title
+    to (name, bytes or None for a function compiled elsewhere, qualifier); calls maps a title to the
+    set of titles it calls. A title is the function's name, prefixed by its file when static."""
+    frames, calls = {}, {}
+    for text in texts:
+        for title, name, size, qualifier in _NODE.findall(text):
+            if size or title not in frames:
+                frames[title] = (name, int(size) if size else None, qualifier or "external")
+        for src, dst in _EDGE.findall(text):
+            calls.setdefault(src, set()).add(dst)
+    return frames, calls
+
+
+def worst_stack(frames, calls, entry, levels):
+    """Give the deepest stack (B) of a call from ``entry``: the largest sum of frames along a call
+    path, each cycle of recursion (a strongly connected set of functions) counted ``levels`` times
+    over the sum of its frames. Functions compiled elsewhere count 0; they are listed in the second
+    value (sorted names). A static function called but given no frame was inlined: it counts 0."""
+    index, low, on_stack, stack, component, counter = {}, {}, set(), [], {}, [0]
+
+    def connect(v):  # Tarjan's strongly connected components
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in calls.get(v, ()):
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            members = set()
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                members.add(w)
+                if w == v:
+                    break
+            for w in members:
+                component[w] = frozenset(members)
+
+    sys.setrecursionlimit(max(10_000, sys.getrecursionlimit()))
+    connect(entry)
+    unknown, memo = set(), {}
+
+    def deepest(group):
+        if group in memo:
+            return memo[group]
+        own = 0
+        for v in group:
+            size = frames.get(v, (v, None, ""))[1]
+            if size is None and ":" not in v:  # a static function with no frame of its own was inlined
+                unknown.add(frames.get(v, (v,))[0])
+            own += size or 0
+        recursive = len(group) > 1 or any(v in calls.get(v, ()) for v in group)
+        below = max((deepest(component[w]) for v in group for w in calls.get(v, ()) if component[w] != group),
+                    default=0)
+        memo[group] = own * (levels if recursive else 1) + below
+        return memo[group]
+
+    return deepest(component[entry]), sorted(unknown)
+
+
+# -- one car on one board -------------------------------------------------------------------------
+def _sizes(folder, board, name):
+    """text, data, bss (B) of the model's object and of the example program (arm-none-eabi-size)."""
+    out = _run(["arm-none-eabi-size", f"build/{board}/{name}.o", f"build/{board}/example.elf"], folder)
+    rows = [line.split() for line in out.splitlines()[1:]]
+    keys = ("text", "data", "bss")
+    return {"library": dict(zip(keys, map(int, rows[0][:3]))), "program": dict(zip(keys, map(int, rows[1][:3])))}
+
+
+def _board_run(folder, board, name, decisions, levels):
+    _run(["make", "-s", f"BOARD={board}", f"CFLAGS={CFLAGS}", f"DECISIONS={decisions}"], folder)
+    start = time.perf_counter()
+    out = _run(QEMU + ["-M", board, "-kernel", f"build/{board}/example.elf"], folder, timeout=QEMU_TIMEOUT_S)
+    wall = time.perf_counter() - start
+    rows = _decisions(out)
+    su = (folder / "build" / board / f"{name}.su").read_text().splitlines()
+    per_function = sorted(((line.split("\t")[0].rsplit(":", 1)[-1], int(line.split("\t")[1]), line.split("\t")[2])
+                           for line in su if line.strip()), key=lambda r: -r[1])
+    frames, calls = parse_callgraph([(folder / "build" / board / f"{stem}.ci").read_text()
+                                     for stem in (name, "main")])
+    static = {}
+    for label, depth in (("max_segments", levels["max_segments"]), ("scenario", levels["scenario"])):
+        static[label], external = worst_stack(frames, calls, f"{name}_search", depth)
+    hw = re.search(r"# stack: decision (\d+) B, high-water (\d+) B of (\d+) B", out)
+    instructions = [r["instructions"] for r in rows]
+    end = next(line for line in out.splitlines() if line.startswith("# end"))
+    return {"decisions": rows, "qemu_seconds": wall, "end": end,
+            "instructions": {"mean": sum(instructions) / len(instructions), "p99": _percentile(instructions, 99),
+                             "worst": max(instructions)},
+            "stack": {"decision": int(hw.group(1)), "high_water": int(hw.group(2)), "size": int(hw.group(3)),
+                      "static": static, "external": external, "per_function": per_function[:8],
+                      "recursive_frame": next((b for f, b, _ in per_function if f.startswith("hg_expand")), None)},
+            "size": _sizes(folder, board, name)}
+
+
+def _agreement(board_rows, host_rows):
+    """Whether the board's decisions are the host's: same modes, and the largest dwell difference (s)."""
+    same = len(board_rows) <= len(host_rows) and all(
+        (a["from"], a["to"]) == (b["from"], b["to"]) for a, b in zip(board_rows, host_rows))
+    return {"same_modes": same,
+            "max_dwell_diff": max((abs(a["dwell"] - b["dwell"]) for a, b in zip(board_rows, host_rows)), default=0.0),
+            "identical_lines": all(a["t"] == b["t"] and a["dwell"] == b["dwell"] and a["cost"] == b["cost"]
+                                   for a, b in zip(board_rows, host_rows))}
+
+
+def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), progress=print):
+    """Measure every car on every board; give the results (a JSON-ready dict)."""
+    from hybridgen.codegen.constants import MAX_SEGMENTS
+
+    results = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+               "gcc": _run(["arm-none-eabi-gcc", "--version"], work).splitlines()[0],
+               "qemu": _run(["qemu-system-arm", "--version"], work).splitlines()[0],
+               "cflags": CFLAGS, "decision_limit": decisions, "max_segments": MAX_SEGMENTS, "cars": {}}
+    for car in cars:
+        scenario_file = ROOT / "examples" / "scenarios" / CARS[car]
+        scenario = load_scenario(scenario_file)
+        levels = {"max_segments": MAX_SEGMENTS,
+                  "scenario": int(math.floor(scenario.horizon / scenario.t_min + 1e-9)) + 1}
+        progress(f"{car}: export")
+        folder = export_model(ROOT / "examples" / "models" / f"{car}.yaml", work / car, scenario_file)
+        _run(["make", "-s", f"DECISIONS={decisions}"], folder)
+        host = _decisions(_run(["build/host/example"], folder))
+        entry = {"scenario": CARS[car], "levels": levels, "host_decisions": len(host), "boards": {}}
+        for board in boards:
+            progress(f"{car}: {board} under QEMU")
+            measured = _board_run(folder, board, car, decisions, levels)
+            measured["agreement"] = _agreement(measured["decisions"], host)
+            progress(f"  {len(measured['decisions'])} decisions, mean {measured['instructions']['mean'] / 1e6:.2f} M "
+                     f"instructions, {measured['qemu_seconds']:.1f} s in QEMU")
+            entry["boards"][board] = measured
+        results["cars"][car] = entry
+    return results
+
+
+# -- the report -----------------------------------------------------------------------------------
+def _table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return lines + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+
+
+def _runs(r):
+    """Each (car, car's results, board, board's results) of :func:`run`'s results, in order."""
+    for car, c in r["cars"].items():
+        for board, b in c["boards"].items():
+            yield car, c, board, b
+
+
+def _ms(instructions, hz):
+    return f"{instructions / hz * 1e3:.1f}"
+
+
+def markdown(r):
+    """The section "On a microcontroller" of BENCHMARKS.md, from the results of :func:`run`."""
+    out = ["## On a microcontroller", "",
+           "`make bench-mcu` (`bench/mcu.py`): `hybridgen export` of each car with its paper-maze example, "
+           "built with `arm-none-eabi-gcc -std=c99 -Wall -Wextra -Wpedantic -Werror " + r["cflags"] + "` in "
+           "**double precision** (float comes with `--real float`) for the Cortex-M4F "
+           "(`mps2-an386`: `-mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard`, so every double operation is a "
+           "software routine) and the Cortex-M7 (`mps2-an500`: `-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard`), "
+           "newlib with semihosting, run under `qemu-system-arm -icount shift=0`.",
+           "",
+           f"{r['gcc']}; {r['qemu']}; measured {r['date']}"
+           + (f"; the first {r['decision_limit']} decisions of each run." if r["decision_limit"] else
+              "; every decision of the paper maze."),
+           "",
+           "**Instructions** are counted on the board: with `-icount shift=0` QEMU's virtual clock advances "
+           "exactly 1 ns per instruction, and the example reads CMSDK APB timer 0 (25 MHz) before and after "
+           "`decide()`, so a count is exact to 40 instructions. **Time** is estimated at one cycle per "
+           "instruction, at 168 MHz (M4F) and 480 MHz (M7). That assumption is optimistic on the M4F: its "
+           "double routines take several cycles per instruction in places (and QEMU models no caches or "
+           "wait states). On the M7 it is roughly right for code and data running from tightly coupled "
+           "memory.", ""]
+    rows = []
+    for car, _c, board, b in _runs(r):
+        core, hz, _fpu = BOARDS[board]
+        ins = b["instructions"]
+        verdict = ""
+        if board == "mps2-an500":
+            mean_t, worst_t = M7_TARGETS_MS[car]
+            ok = ins["mean"] / hz * 1e3 <= mean_t and ins["worst"] / hz * 1e3 <= worst_t
+            verdict = f"{'PASS' if ok else 'MISS'} (mean <= {mean_t:g} ms, worst <= {worst_t:g} ms)"
+        else:
+            verdict = "targets are for float"
+        agree = b["agreement"]
+        same = ("identical" if agree["identical_lines"] and agree["same_modes"] else
+                f"same modes, dwells within {agree['max_dwell_diff']:.1e} s" if agree["same_modes"] else "DIFFER")
+        rows.append((car, f"{core} ({board})", len(b["decisions"]),
+                     f"{ins['mean'] / 1e6:.2f} M / {ins['p99'] / 1e6:.2f} M / {ins['worst'] / 1e6:.2f} M",
+                     f"{_ms(ins['mean'], hz)} / {_ms(ins['p99'], hz)} / {_ms(ins['worst'], hz)} "
+                     f"@ {hz / 1e6:.0f} MHz", verdict, same))
+    out += _table(["car", "board", "decisions", "instructions per decision, mean / p99 / worst",
+                   "ms, mean / p99 / worst", "issue 11 target (double)", "decisions vs host"], rows)
+    out += ["", "p99 is the nearest rank: with fewer than 100 decisions it is the worst but one or the worst.", ""]
+
+    out += ["**Code size** (B, `arm-none-eabi-size`): the model's library (`src/<car>.c`, which includes "
+            "`hg_runtime.c`) and the whole example program, which adds newlib's `printf` with floating "
+            "point, the soft-double routines on the M4F and libm.", ""]
+    rows = []
+    for car, _c, board, b in _runs(r):
+        lib, prog = b["size"]["library"], b["size"]["program"]
+        rows.append((car, BOARDS[board][0], f"{lib['text']} / {lib['data']} / {lib['bss']}",
+                     f"{prog['text']} / {prog['data']} / {prog['bss']}"))
+    out += _table(["car", "board", "library text / data / bss", "example program text / data / bss"], rows)
+
+    out += ["", f"**Stack.** The search recurses once per dwell segment (`hg_expand`), so its depth is not "
+            "bounded by the C alone: the static figure is the call graph's deepest path (gcc "
+            "`-fcallgraph-info=su`, frames from `-fstack-usage`) with the recursion counted "
+            f"MAX_SEGMENTS = {r['max_segments']} levels (what the C allows), or `H / t_min + 1` levels "
+            "(what the scenario allows). libm and libgcc routines are compiled elsewhere and count 0 in it. "
+            "Measured: the stack painted before each decision and scanned after it (the largest over the "
+            "run), and the high-water mark of the whole program (printf included). The target is 4 KB "
+            "worst case.", ""]
+    rows = []
+    for car, c, board, b in _runs(r):
+        s = b["stack"]
+        worst = s["static"]["max_segments"]
+        verdict = "PASS" if worst <= STACK_TARGET else "MISS"
+        rows.append((car, BOARDS[board][0], s["recursive_frame"], f"{worst} ({verdict})",
+                     f"{s['static']['scenario']} ({c['levels']['scenario']} levels)",
+                     s["decision"], s["high_water"]))
+    out += _table(["car", "board", "hg_expand frame (B a level)", f"static worst, {r['max_segments']} levels (B)",
+                   "static worst, scenario (B)", "measured, a decision (B)", "measured, program high-water (B)"],
+                  rows)
+    out += ["", "The largest frames (B, `-fstack-usage`, all `static`):", ""]
+    rows = []
+    for car, _c, board, b in _runs(r):
+        top = ", ".join(f"`{f}` {n}" for f, n, _ in b["stack"]["per_function"][:5])
+        rows.append((car, BOARDS[board][0], top))
+    out += _table(["car", "board", "functions"], rows)
+    externals = sorted({e for c in r["cars"].values() for b in c["boards"].values() for e in b["stack"]["external"]})
+    out += ["", "Called from the search but compiled elsewhere (frames not in the static figure): "
+            + ", ".join(f"`{e}`" for e in externals) + ".", ""]
+    return "\n".join(out)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                epilog="example: python bench/mcu.py --decisions 5 --out /tmp/mcu.md")
+    p.add_argument("--out", default=str(ROOT / "bench" / "mcu.md"), help="markdown fragment to write")
+    p.add_argument("--json", default=str(ROOT / "bench" / "mcu.json"), help="raw figures to write")
+    p.add_argument("--decisions", type=int, default=0, help="decisions per run (default 0: the whole paper maze)")
+    args = p.parse_args(argv)
+    missing = [t for t in ("arm-none-eabi-gcc", "qemu-system-arm") if shutil.which(t) is None]
+    if missing:
+        print(f"bench/mcu.py: {', '.join(missing)} not found: run `make mcu-tools`", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory(prefix="hybridgen-mcu-") as work:
+        results = run(Path(work), decisions=args.decisions)
+    for row in (b for c in results["cars"].values() for b in c["boards"].values()):
+        del row["decisions"]  # the figures, not every line
+    Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
+    Path(args.out).write_text(markdown(results))
+    print(Path(args.out).read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
