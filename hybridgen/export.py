@@ -24,6 +24,7 @@ from hybridgen.compiler.build import write_sources
 from hybridgen.errors import HybridgenError, ScenarioError
 from hybridgen.inputs.source import read_source
 from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_CELL, GRID_MIN_WALLS, _grid
+from hybridgen.model.system import load_model
 from hybridgen.resources import TEMPLATE_DIR
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
@@ -174,6 +175,7 @@ def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
     model_path = Path(model_path)
     out = Path(out_dir)
     _claim(out)
+    load_model(model_path)  # a bad model file is reported as itself, before any scenario is looked for
     scenario_file = Path(scenario_path) if scenario_path is not None else default_scenario(model_path)
     scenario = load_scenario(scenario_file)
     _supported(scenario, model_path)
