@@ -34,6 +34,18 @@ void Reset_Handler(void);
 void Fault_Handler(void);
 void _init(void);
 void _fini(void);
+/* The exception handlers: each Fault_Handler unless the program defines its own (CMSIS's names). */
+void NMI_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void HardFault_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void MemManage_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void BusFault_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void UsageFault_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void SVC_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void DebugMon_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void PendSV_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+void SysTick_Handler(void) __attribute__((weak, alias("Fault_Handler")));
+/* Called at the end of board_init when the program defines it (a sampling profiler, say). */
+void board_init_hook(void) __attribute__((weak));
 
 #define SCB_CPACR (*(volatile uint32_t *)0xE000ED88u)   /* coprocessor access control */
 #define TIMER0 ((volatile uint32_t *)0x40000000u)       /* CMSDK APB timer 0: CTRL, VALUE, RELOAD */
@@ -47,7 +59,7 @@ void _fini(void);
 #define ADP_STOPPED_RUNTIME_ERROR 0x20023u
 
 /* The vector table, at address 0 (board/mps2.ld puts .vectors first): the initial stack pointer,
- * the reset handler, and the faults, each reported on the host before QEMU stops. */
+ * the reset handler, and the exceptions (by default each reported on the host, and QEMU stops). */
 typedef struct {
     void *initial_sp;
     void (*handler[15])(void);
@@ -55,10 +67,8 @@ typedef struct {
 
 __attribute__((section(".vectors"), used)) static const vector_table vectors = {
     &__StackTop,
-    {Reset_Handler, Fault_Handler /* NMI */, Fault_Handler /* HardFault */, Fault_Handler /* MemManage */,
-     Fault_Handler /* BusFault */, Fault_Handler /* UsageFault */, 0, 0, 0, 0,
-     Fault_Handler /* SVCall */, Fault_Handler /* DebugMonitor */, 0,
-     Fault_Handler /* PendSV */, Fault_Handler /* SysTick */}};
+    {Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler,
+     UsageFault_Handler, 0, 0, 0, 0, SVC_Handler, DebugMon_Handler, 0, PendSV_Handler, SysTick_Handler}};
 
 static uint32_t *paint_top;       /* the stack pointer of the last board_stack_paint */
 static uint32_t *deepest;         /* the deepest stack word found written since reset */
@@ -158,6 +168,9 @@ void board_init(void)
     TIMER0[TIMER_CTRL] = 1;   /* enable, no interrupt */
     ticks_last = 0;
     ticks_high = 0;
+    if (board_init_hook) {
+        board_init_hook();
+    }
 }
 
 /* The MPS2 boards under QEMU with -icount count instructions. */
