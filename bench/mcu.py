@@ -8,6 +8,7 @@ double precision, and run under ``qemu-system-arm -icount shift=0``. Writes the 
 
 - instructions per decision (mean, p99, worst) counted on the board's timer, and the time they
   would take at 168 MHz (M4F) and 480 MHz (M7) at one cycle per instruction;
+- where the time goes: the program counter sampled every 10,040 instructions (bench/mcu_profile.c);
 - whether the board's decisions are the host's;
 - code size (text, data, bss) of the model's library and of the whole example program;
 - stack: each function's frame (gcc ``-fstack-usage``), the worst case the call graph gives with
@@ -37,7 +38,7 @@ if str(ROOT) not in sys.path:
 from hybridgen.export import export_model  # noqa: E402  (after the path: runs as a script)
 from hybridgen.simulate.scenario import load_scenario  # noqa: E402
 
-__all__ = ["run", "worst_stack", "parse_callgraph", "BOARDS", "CARS"]
+__all__ = ["run", "markdown", "profile", "worst_stack", "parse_callgraph", "BOARDS", "CARS"]
 
 CARS = {"tracked_car": "paper_tracked.yaml", "wheeled_car": "paper_wheeled.yaml"}
 # board -> (core, clock assumed for the estimate in Hz, what its FPU does with doubles)
@@ -147,6 +148,68 @@ def worst_stack(frames, calls, entry, levels):
     return deepest(component[entry]), sorted(unknown)
 
 
+# -- where the time goes ------------------------------------------------------------------------
+_PROFILE = re.compile(r"^# profile 0x([0-9a-f]+) (\d+)$", re.M)
+# Where a function comes from, by the library that defines it (the board's multilib of each).
+_LIBRARIES = (("software double (libgcc)", "-print-libgcc-file-name"), ("libm", "-print-file-name=libm.a"),
+              ("libc", "-print-file-name=libc.a"))
+
+
+def _cpu_flags(board):
+    return {"mps2-an386": ["-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16"],
+            "mps2-an500": ["-mcpu=cortex-m7", "-mfpu=fpv5-d16"]}[board] + ["-mthumb", "-mfloat-abi=hard"]
+
+
+def _defined(path, cwd):
+    """The names a library or object file defines."""
+    out = _run(["arm-none-eabi-nm", "--defined-only", path], cwd)
+    return {line.split()[-1] for line in out.splitlines() if len(line.split()) == 3}
+
+
+def profile(folder, board, name, decisions, called):
+    """Sample the example's program counter every ~10,000 instructions (bench/mcu_profile.c) and
+    give {"functions": [(function, share)], "groups": [(where, share)], "outside": share}, largest
+    first. The shares are of the samples in the decisions: the board's functions (the stack painted
+    and scanned around each decision) and the libc functions the model does not call (``called``,
+    the names its call graph reaches outside itself: the printing) are outside them."""
+    work = folder / "build"
+    obj = work / f"profile-{board}.o"
+    _run(["arm-none-eabi-gcc", *_cpu_flags(board), "-O2", "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror",
+          "-c", ROOT / "bench" / "mcu_profile.c", "-o", obj], folder)
+    make = ["make", "-s", f"BOARD={board}", "CFLAGS=-O2", f"DECISIONS={decisions}", f"LDLIBS={obj}"]
+    _run(make, folder)
+    elf = f"build/{board}/example.elf"
+    out = _run(QEMU + ["-M", board, "-kernel", elf], folder, timeout=QEMU_TIMEOUT_S)
+    symbols = []
+    for line in _run(["arm-none-eabi-nm", "-S", "-n", "--defined-only", elf], folder).splitlines():
+        parts = line.split()
+        if len(parts) == 4 and parts[2].lower() in ("t", "w"):
+            symbols.append((int(parts[0], 16), int(parts[1], 16), parts[3]))
+    owners = {"model": _defined(f"build/{board}/{name}.o", folder),
+              "example": _defined(f"build/{board}/main.o", folder)}
+    for where, flag in _LIBRARIES:
+        owners[where] = _defined(_run(["arm-none-eabi-gcc", *_cpu_flags(board), flag], folder).strip(), folder)
+    board_functions = _defined(f"build/{board}/board.o", folder)
+    called = {c.replace("__builtin_", "") for c in called}
+    functions, groups, total, outside = {}, {}, 0, 0
+    for address, count in ((int(a, 16), int(n)) for a, n in _PROFILE.findall(out)):
+        hit = [sym for start, size, sym in symbols if start <= address < start + max(size, 1)]
+        sym = min(hit, key=lambda n: (not n.startswith("__aeabi_"), len(n))) if hit else "?"  # an alias: EABI's
+        where = next((w for w, names in owners.items() if sym in names), "other")
+        if sym in board_functions or (where.startswith("libc") and sym not in called):
+            outside += count
+            continue
+        functions[sym] = functions.get(sym, 0) + count
+        groups[where] = groups.get(where, 0) + count
+        total += count
+
+    def shares(counts):
+        return sorted(((k, v / total) for k, v in counts.items()), key=lambda kv: -kv[1])
+
+    return {"samples": total, "functions": shares(functions), "groups": shares(groups),
+            "outside": outside / (total + outside)}
+
+
 # -- one car on one board -------------------------------------------------------------------------
 def _sizes(folder, board, name):
     """text, data, bss (B) of the model's object and of the example program (arm-none-eabi-size)."""
@@ -173,7 +236,7 @@ def _board_run(folder, board, name, decisions, levels):
     hw = re.search(r"# stack: decision (\d+) B, high-water (\d+) B of (\d+) B", out)
     instructions = [r["instructions"] for r in rows]
     end = next(line for line in out.splitlines() if line.startswith("# end"))
-    return {"decisions": rows, "qemu_seconds": wall, "end": end,
+    return {"decisions": rows, "n_decisions": len(rows), "qemu_seconds": wall, "end": end,
             "instructions": {"mean": sum(instructions) / len(instructions), "p99": _percentile(instructions, 99),
                              "worst": max(instructions)},
             "stack": {"decision": int(hw.group(1)), "high_water": int(hw.group(2)), "size": int(hw.group(3)),
@@ -214,6 +277,7 @@ def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), progress=prin
             progress(f"{car}: {board} under QEMU")
             measured = _board_run(folder, board, car, decisions, levels)
             measured["agreement"] = _agreement(measured["decisions"], host)
+            measured["profile"] = profile(folder, board, car, decisions, measured["stack"]["external"])
             progress(f"  {len(measured['decisions'])} decisions, mean {measured['instructions']['mean'] / 1e6:.2f} M "
                      f"instructions, {measured['qemu_seconds']:.1f} s in QEMU")
             entry["boards"][board] = measured
@@ -273,13 +337,28 @@ def markdown(r):
         agree = b["agreement"]
         same = ("identical" if agree["identical_lines"] and agree["same_modes"] else
                 f"same modes, dwells within {agree['max_dwell_diff']:.1e} s" if agree["same_modes"] else "DIFFER")
-        rows.append((car, f"{core} ({board})", len(b["decisions"]),
+        rows.append((car, f"{core} ({board})", b["n_decisions"],
                      f"{ins['mean'] / 1e6:.2f} M / {ins['p99'] / 1e6:.2f} M / {ins['worst'] / 1e6:.2f} M",
                      f"{_ms(ins['mean'], hz)} / {_ms(ins['p99'], hz)} / {_ms(ins['worst'], hz)} "
                      f"@ {hz / 1e6:.0f} MHz", verdict, same))
     out += _table(["car", "board", "decisions", "instructions per decision, mean / p99 / worst",
                    "ms, mean / p99 / worst", "issue 11 target (double)", "decisions vs host"], rows)
     out += ["", "p99 is the nearest rank: with fewer than 100 decisions it is the worst but one or the worst.", ""]
+    out += ["**Where the time goes**: the program counter sampled every 10,040 instructions through the "
+            "run (`bench/mcu_profile.c`, a SysTick interrupt, in a build of its own), in the decisions: "
+            "by where the function comes from (the model's C, the example's `decide()`, libgcc's software "
+            "double routines, libm, libc's `memcpy`) and by function (the model's `static` functions keep "
+            "their names; `.constprop`/`.isra` are gcc's specialised copies). Outside the decisions, and "
+            "left out: the stack painted and scanned around each one and the printing (the last column).",
+            ""]
+    rows = []
+    for car, _c, board, b in _runs(r):
+        prof = b["profile"]
+        groups = ", ".join(f"{w} {v:.0%}" for w, v in prof["groups"])
+        top = ", ".join(f"`{f}` {v:.0%}" for f, v in prof["functions"][:6])
+        rows.append((car, BOARDS[board][0], prof["samples"], groups, top, f"{prof['outside']:.0%}"))
+    out += _table(["car", "board", "samples in decisions", "by origin", "largest functions", "outside"], rows)
+    out += [""]
 
     out += ["**Code size** (B, `arm-none-eabi-size`): the model's library (`src/<car>.c`, which includes "
             "`hg_runtime.c`) and the whole example program, which adds newlib's `printf` with floating "
@@ -335,10 +414,10 @@ def main(argv=None):
         return 2
     with tempfile.TemporaryDirectory(prefix="hybridgen-mcu-") as work:
         results = run(Path(work), decisions=args.decisions)
-    for row in (b for c in results["cars"].values() for b in c["boards"].values()):
-        del row["decisions"]  # the figures, not every line
-    Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
     Path(args.out).write_text(markdown(results))
+    for _car, _c, _board, b in _runs(results):  # the figures, and the instructions of every decision
+        b["instructions"]["per_decision"] = [row["instructions"] for row in b.pop("decisions")]
+    Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
     print(Path(args.out).read_text())
     return 0
 

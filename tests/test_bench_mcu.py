@@ -1,4 +1,4 @@
-"""``bench/mcu.py`` (``make bench-mcu``): its static stack bound, and a one-decision smoke run.
+"""``bench/mcu.py`` (``make bench-mcu``): its static stack bound, and a one-decision smoke run with its profile.
 
 The smoke run skips, saying why, where the Arm cross toolchain or QEMU is missing (``make
 mcu-tools`` installs them). Speed is never asserted.
@@ -47,5 +47,8 @@ def test_one_decision_on_the_cortex_m7_gives_the_report(tmp_path):
     stack = board["stack"]
     assert stack["static"]["max_segments"] > stack["static"]["scenario"] > stack["recursive_frame"] > 0
     assert 0 < stack["decision"] <= stack["high_water"] < stack["size"]
+    prof = board["profile"]
+    assert prof["samples"] > 10 and abs(sum(v for _, v in prof["groups"]) - 1.0) < 1e-9
+    assert dict(prof["groups"])["model"] > 0.1  # the search's own C is where much of the time goes
     text = markdown(results)
     assert text.startswith("## On a microcontroller") and "Cortex-M7 (mps2-an500)" in text
