@@ -319,10 +319,10 @@ def markdown(r):
            "**Instructions** are counted on the board: with `-icount shift=0` QEMU's virtual clock advances "
            "exactly 1 ns per instruction, and the example reads CMSDK APB timer 0 (25 MHz) before and after "
            "`decide()`, so a count is exact to 40 instructions. **Time** is estimated at one cycle per "
-           "instruction, at 168 MHz (M4F) and 480 MHz (M7). That assumption is optimistic on the M4F: its "
-           "double routines take several cycles per instruction in places (and QEMU models no caches or "
-           "wait states). On the M7 it is roughly right for code and data running from tightly coupled "
-           "memory.", ""]
+           "instruction, at 168 MHz (M4F) and 480 MHz (M7), an estimate and not a bound: QEMU models no "
+           "caches, wait states or pipeline, the M7 can issue two simple instructions a cycle while one "
+           "double division or square root takes tens of cycles, and the M4F's flash adds wait states "
+           "above about 30 MHz.", ""]
     rows = []
     for car, _c, board, b in _runs(r):
         core, hz, _fpu = BOARDS[board]
@@ -358,6 +358,19 @@ def markdown(r):
         top = ", ".join(f"`{f}` {v:.0%}" for f, v in prof["functions"][:6])
         rows.append((car, BOARDS[board][0], prof["samples"], groups, top, f"{prof['outside']:.0%}"))
     out += _table(["car", "board", "samples in decisions", "by origin", "largest functions", "outside"], rows)
+    misses = []
+    for car, _c, board, b in _runs(r):
+        if board != "mps2-an500":
+            continue
+        hz, (mean_t, worst_t) = BOARDS[board][1], M7_TARGETS_MS[car]
+        mean_ms, worst_ms = b["instructions"]["mean"] / hz * 1e3, b["instructions"]["worst"] / hz * 1e3
+        if mean_ms > mean_t or worst_ms > worst_t:
+            top = ", ".join(f"`{f}` {v:.0%}" for f, v in b["profile"]["functions"][:3])
+            misses.append(f"- {car} on the M7: {mean_ms:.1f} ms mean and {worst_ms:.1f} ms worst against "
+                          f"{mean_t:g} and {worst_t:g} ms, {mean_ms / mean_t:.1f} times the mean target; "
+                          f"the most instructions go to {top}.")
+    if misses:
+        out += ["", "The MISSes, by where their time goes:", ""] + misses
     out += [""]
 
     out += ["**Code size** (B, `arm-none-eabi-size`): the model's library (`src/<car>.c`, which includes "
@@ -389,10 +402,19 @@ def markdown(r):
     out += _table(["car", "board", "hg_expand frame (B a level)", f"static worst, {r['max_segments']} levels (B)",
                    "static worst, scenario (B)", "measured, a decision (B)", "measured, program high-water (B)"],
                   rows)
-    out += ["", "The largest frames (B, `-fstack-usage`, all `static`):", ""]
+    out += [""]
+    for car, _c, board, b in _runs(r):
+        st = b["stack"]
+        if st["static"]["max_segments"] > STACK_TARGET:
+            largest = st["per_function"][0]
+            out.append(f"- {car} on the {BOARDS[board][0]}: MISS, {st['static']['max_segments']} B static worst "
+                       f"against {STACK_TARGET} B: `{largest[0]}` alone takes {largest[1]} B, and `hg_expand`'s "
+                       f"{st['recursive_frame']} B repeat {r['max_segments']} levels deep.")
+    out += ["", "The largest frames (B, `-fstack-usage`; `static` unless said):", ""]
     rows = []
     for car, _c, board, b in _runs(r):
-        top = ", ".join(f"`{f}` {n}" for f, n, _ in b["stack"]["per_function"][:5])
+        top = ", ".join(f"`{f}` {n}" + ("" if q == "static" else f" ({q})")
+                        for f, n, q in b["stack"]["per_function"][:5])
         rows.append((car, BOARDS[board][0], top))
     out += _table(["car", "board", "functions"], rows)
     externals = sorted({e for c in r["cars"].values() for b in c["boards"].values() for e in b["stack"]["external"]})
