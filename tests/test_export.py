@@ -137,6 +137,67 @@ def test_host_example_decides_as_the_python_supervisor(host_run, kernels):
         _same_decisions([row[:5] for row in c], python, f"{car} host vs Python")
 
 
+def test_a_maze_of_many_walls_goes_with_the_wall_grid_the_kernels_build(tmp_path, kernels):
+    """From GRID_MIN_WALLS walls on, the kernels' Environment buckets the walls in a grid; the
+    exported tables carry the same grid, and the host still decides as Python."""
+    import yaml
+
+    from hybridgen.kernels.compiled import GRID_MIN_WALLS
+    from hybridgen.simulate.run import run_scenario
+    from hybridgen.simulate.scenario import load_scenario
+
+    maze = yaml.safe_load((ROOT / "examples" / "mazes" / "paper.yaml").read_text())
+    thirds = [[x1 + (x2 - x1) * k / 3, y1 + (y2 - y1) * k / 3, x1 + (x2 - x1) * (k + 1) / 3,
+               y1 + (y2 - y1) * (k + 1) / 3] for x1, y1, x2, y2 in maze["walls"] for k in range(3)]
+    assert len(thirds) >= GRID_MIN_WALLS
+    (tmp_path / "thirds.yaml").write_text(yaml.safe_dump({"bounds": maze["bounds"], "walls": thirds}))
+    scenario = yaml.safe_load((SCENARIOS / "paper_tracked.yaml").read_text())
+    scenario.update(model=str(model_path("tracked_car")), maze="thirds.yaml")
+    (tmp_path / "thirds_tracked.yaml").write_text(yaml.safe_dump(scenario))
+    out = tmp_path / "thirds_c"
+    result = _hybridgen("export", model_path("tracked_car"), "--scenario", tmp_path / "thirds_tracked.yaml",
+                        "--out", out)
+    assert result.returncode == 0, result.stderr
+    grid_line = next(line for line in (out / "example" / "scenario.c").read_text().splitlines()
+                     if "/* grid_nx, grid_ny */" in line)
+    assert int(grid_line.split(",")[0]) > 0, grid_line
+    _built(["make"], out)
+    c = _decisions(_run([out / "build" / "host" / "example"], out).stdout)
+    record = run_scenario(load_scenario(tmp_path / "thirds_tracked.yaml"), kernels("tracked_car"))
+    python = [(d.time, d.from_mode, d.to_mode, d.dwell, d.cost) for d in record.decisions]
+    _same_decisions([row[:5] for row in c], python, "93 walls, host vs Python")
+
+
+@pytest.mark.parametrize("gap, relaxed", [(0.03, True), (0.02, False)])
+def test_a_boxed_in_car_plans_with_the_margin_it_has_or_stops_in_the_safe_mode(gap, relaxed, tmp_path, kernels):
+    """The tracked car boxed in, `gap` m from every wall, inside its 0.05 m margin: with 0.03 m
+    left (0.9 * 0.03 >= half the margin) the Controller plans with 0.027 m and stays stopped; with
+    0.02 m every trace is blocked and the plant stops in the safe mode. The example does the same."""
+    import yaml
+
+    from hybridgen.simulate.run import run_scenario
+    from hybridgen.simulate.scenario import load_scenario
+
+    x0, x1, y0, y1 = 1.8 - gap, 2.5 + gap, 1.8 - gap, 2.2 + gap  # the body at (2, 2, 0) is 0.7 x 0.4
+    walls = [[x0, y0, x1, y0], [x1, y0, x1, y1], [x1, y1, x0, y1], [x0, y1, x0, y0]]
+    (tmp_path / "box.yaml").write_text(yaml.safe_dump({"walls": walls}))
+    (tmp_path / "boxed.yaml").write_text(yaml.safe_dump({
+        "model": str(model_path("tracked_car")), "maze": "box.yaml", "safety": 0.05, "limits": {"time": 1.0},
+        "start": {"x": 2.0, "y": 2.0, "theta": 0.0, "mode": "stop"}, "goal": {"x": 7.0, "y": 2.0}}))
+    out = tmp_path / "boxed_c"
+    result = _hybridgen("export", model_path("tracked_car"), "--scenario", tmp_path / "boxed.yaml", "--out", out)
+    assert result.returncode == 0, result.stderr
+    _built(["make"], out)
+    run = _run([out / "build" / "host" / "example"], out)
+    assert run.returncode == 1, run.stdout  # not reached: out of time, or blocked
+    record = run_scenario(load_scenario(tmp_path / "boxed.yaml"), kernels("tracked_car"))
+    assert (record.relaxed > 0) == relaxed and (record.blocked_stops > 0) != relaxed
+    python = [(d.time, d.from_mode, d.to_mode, d.dwell, d.cost) for d in record.decisions]
+    _same_decisions([row[:5] for row in _decisions(run.stdout)], python, f"boxed in, gap {gap} m")
+    end = run.stdout.splitlines()[-1]
+    assert end.startswith("# end: time limit" if relaxed else "# end: blocked") and f"relaxed {record.relaxed}," in end
+
+
 def test_cmake_builds_the_same_example_on_the_host(exported, host_run):
     if shutil.which("cmake") is None:
         pytest.skip("cmake not installed: `make mcu-tools` installs it with apt")
