@@ -69,7 +69,7 @@ MCU_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 mcu-tools:
 	@if command -v arm-none-eabi-gcc >/dev/null 2>&1 && command -v qemu-system-arm >/dev/null 2>&1 \
 		&& [ "$$(arm-none-eabi-gcc -print-file-name=rdimon.specs)" != rdimon.specs ]; then :; \
-	else (apt-get update -qq && apt-get install -y -qq $(MCU_PACKAGES)) >/dev/null \
+	else (apt-get update -qq && apt-get install -y -qq --no-install-recommends $(MCU_PACKAGES)) >/dev/null \
 		|| echo "mcu-tools: could not install $(MCU_PACKAGES): the cross and QEMU tests will skip"; fi
 	@command -v cmake >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq cmake) >/dev/null \
 		|| echo "mcu-tools: could not install cmake: the CMake tests will skip"
