@@ -395,8 +395,9 @@ def markdown(r):
         s = b["stack"]
         worst = s["static"]["max_segments"]
         verdict = "PASS" if worst <= STACK_TARGET else "MISS"
-        rows.append((car, BOARDS[board][0], "none" if s["recursive_frame"] is None else f"{s['recursive_frame']} B a level",
-                     f"{worst} ({verdict})", f"{s['static']['scenario']} ({c['levels']['scenario']} levels)",
+        recursion = "none" if s["recursive_frame"] is None else f"{s['recursive_frame']} B a level"
+        rows.append((car, BOARDS[board][0], recursion, f"{worst} ({verdict})",
+                     f"{s['static']['scenario']} ({c['levels']['scenario']} levels)",
                      s["decision"], s["high_water"]))
     out += _table(["car", "board", "recursion", f"static worst, {r['max_segments']} levels (B)",
                    "static worst, scenario (B)", "measured, a decision (B)", "measured, program high-water (B)"],

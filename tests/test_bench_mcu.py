@@ -45,7 +45,9 @@ def test_one_decision_on_the_cortex_m7_gives_the_report(tmp_path):
     assert len(board["decisions"]) == 1 and board["agreement"]["same_modes"]
     assert board["instructions"]["worst"] > 10_000 and board["size"]["library"]["text"] > 1000
     stack = board["stack"]
-    assert stack["static"]["max_segments"] > stack["static"]["scenario"] > stack["recursive_frame"] > 0
+    # no recursion: the search keeps its path in the workspace, so the static worst case is one figure
+    assert stack["recursive_frame"] is None and stack["static"]["max_segments"] == stack["static"]["scenario"] > 0
+    assert stack["decision"] <= stack["static"]["max_segments"]
     assert 0 < stack["decision"] <= stack["high_water"] < stack["size"]
     prof = board["profile"]
     assert prof["samples"] > 10 and abs(sum(v for _, v in prof["groups"]) - 1.0) < 1e-9
