@@ -190,6 +190,18 @@ def _machine():
             "cffi": cffi.__version__}
 
 
+def _revision():
+    """The git revision measured (with ``+`` when the tree has changes), or None outside a checkout."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=ROOT,
+                              timeout=30, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                               text=True, cwd=ROOT, timeout=30).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head + ("+" if dirty else "")
+
+
 def _median_time(loop, calls, repeats):
     """Median over ``repeats`` of the time of ``loop()`` divided by ``calls`` (s), after a warm-up."""
     loop()
@@ -620,6 +632,7 @@ def _bench_explore(s, out, command):
     machine["load_average_max"] = load.max
     cells = sorted({yaml.safe_load(Path(p).read_text())["maze"]["cell_size"] for p in kept if p in shared})
     return {"sweep": EXPLORE_SWEEP, "rows": rows, "left_out": left_out, "workers": 2, "cell_sizes": cells,
+            "revision": _revision(),
             "wall_s": time.perf_counter() - started, "figure": str(out / "summary.png"), "command": command,
             "date": date, "machine": machine}
 
@@ -951,7 +964,8 @@ def _explore_markdown(e, figure):
         rows.append((maze, car, cost, *cells(group).values()))
     md = ["\n## 5. Exploration of unseen mazes: the paper's cost against the exploration cost\n"]
     if "command" in e:
-        md.append(f"Measured by `{e['command']}` on {e['date']}. **Machine:** "
+        at = f" at revision {e['revision']}" if e.get("revision") else ""
+        md.append(f"Measured by `{e['command']}` on {e['date']}{at}. **Machine:** "
                   f"{_machine_text(e['machine'], own_load=e['workers'])}\n")
     md += [f"`hybridgen sweep {e['sweep']}` run afresh by the benchmark ({len(e['rows'])} runs on "
           f"{e['workers']} local workers, {e['wall_s']:.0f} s wall time; latencies are measured with both "
