@@ -10,6 +10,7 @@ the scenario's walls, start, goal, controller options and parameters become C ta
 The folder is written whole or not at all: into a temporary folder beside it, renamed into place.
 """
 
+import inspect
 import json
 import os
 import shutil
@@ -27,13 +28,14 @@ from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_CELL, GRID_MI
 from hybridgen.model.system import load_model
 from hybridgen.resources import TEMPLATE_DIR
 from hybridgen.simulate.scenario import load_scenario
-from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
+from hybridgen.supervisor import SEARCH_CLEARANCE_CAP, Supervisor
 
 __all__ = ["export_model", "default_scenario", "MANIFEST", "MAX_NODES"]
 
 EXPORT_TEMPLATES = TEMPLATE_DIR / "export"
 MANIFEST = "hybridgen-export.json"  # marks a folder this module wrote (and may replace)
-MAX_NODES = 2_000_000  # the search budget of hybridgen's Supervisor
+# The search budget the example's decide() gives each search: the Supervisor's own default.
+MAX_NODES = inspect.signature(Supervisor).parameters["max_nodes"].default
 # Files copied as they are, and templates rendered (their names less .jinja), by folder in the export.
 FIXED = ("board/board.h", "board/host.c", "board/mps2.c", "board/mps2.ld", "cmake/arm-none-eabi.cmake")
 RENDERED = {"Makefile.jinja": "Makefile", "CMakeLists.txt.jinja": "CMakeLists.txt", "README.md.jinja": "README.md",
