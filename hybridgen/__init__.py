@@ -4,7 +4,8 @@ The pipeline, one subpackage a stage, each importing only those before it: ``inp
 lines, expressions) -> ``model`` -> ``solve`` (SymPy) -> ``codegen`` (C from templates) ->
 ``compiler`` (cffi, cache) -> ``kernels`` -> ``reference`` -> ``supervisor`` -> ``world`` (mazes,
 sensing) -> ``simulate`` (scenario, plant, run loop, record) -> ``report`` (figures) -> ``sweep`` ->
-``cli``. The names below are imported on first use, so the command line starts fast.
+``cli``; ``export`` (a model's C as a folder for a firmware project) sits beside ``sweep``. The names
+below are imported on first use, so the command line starts fast.
 """
 
 import importlib
@@ -17,7 +18,7 @@ _PUBLIC = {
     "compile_model": "kernels.compiled",
     "Supervisor": "supervisor", "Decision": "supervisor",
     "RunRecord": "simulate.record", "run_scenario": "simulate.run",
-    "load_scenario": "simulate.scenario", "load_maze": "world.maze",
+    "load_scenario": "simulate.scenario", "load_maze": "world.maze", "export_model": "export",
     "HybridgenError": "errors", "ModelError": "errors", "ScenarioError": "errors", "BuildError": "errors",
     "RecordError": "errors",
 }
