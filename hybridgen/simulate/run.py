@@ -5,6 +5,8 @@ around it: the plant, the sensor of an exploring run, the goal check and the run
 """
 
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -299,11 +301,13 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
                             t_run=scenario.t_run, safety=scenario.safety, deadline=scenario.deadline,
                             reference=reference)
     run = _Run(scenario, kernels, record, writer, controller)
+    interrupt = _Interrupt()
     try:
         run.emit([0.0], run.mode, np.array([run.x]))
         if run.goal_distance(run.x) <= scenario.tolerance and scenario.goal_after == 0:
             record.reached, record.time_to_goal = True, 0.0
         while not record.reached and run.t < scenario.time_limit:
+            interrupt.check()
             state_in = time.perf_counter()
             run.sense()
             decision = run.decide(state_in)
@@ -322,5 +326,34 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
         record.interrupted = f"{type(exc).__name__}: {exc}"
         raise
     finally:
+        interrupt.restore()
         run.finish()
     return record
+
+
+class _Interrupt:
+    """Ctrl-C during a run, held until the loop is between two decisions.
+
+    A KeyboardInterrupt raised while a sample or a decision is half recorded would leave the run
+    folder and the record disagreeing; the first SIGINT is noted and raised at the top of the next
+    iteration, a second one at once. Only in the main thread (elsewhere signals do not come)."""
+
+    def __init__(self):
+        self.pending, self.installed, self.previous = False, False, None
+        if threading.current_thread() is threading.main_thread():
+            self.previous = signal.signal(signal.SIGINT, self._note)
+            self.installed = True
+
+    def _note(self, signum, frame):
+        if self.pending:
+            raise KeyboardInterrupt
+        self.pending = True
+
+    def check(self):
+        if self.pending:
+            raise KeyboardInterrupt
+
+    def restore(self):
+        if self.installed:
+            signal.signal(signal.SIGINT, self.previous if self.previous is not None else signal.SIG_DFL)
+            self.installed = False
