@@ -114,9 +114,9 @@ def horizons(replayed, repeats):
     rows = []
     variants = (("running cost", 1, False), ("+ cost to come", 2, False), ("+ cost to come + hint", 2, True))
     for name, k, env, opts, states in replayed:
-        if not name.startswith("paper_tracked"):
+        if not name.startswith("paper_"):
             continue
-        for horizon in (1.0, 1.5, 2.0):
+        for horizon in (1.0, 1.5, 2.0) if name == "paper_tracked" else (1.0,):
             o = {**opts, "horizon": horizon}
             plain = [k.search(mode, x, env, forced=forced, bound=1, **o) for mode, x, forced, _ in states]
             for label, bound, hinted in variants:
@@ -131,7 +131,8 @@ def horizons(replayed, repeats):
                     times.append(1e3 * best)
                     nodes.append(trace.nodes if trace else 0)
                     same += _same(trace, first)
-                rows.append({"horizon": horizon, "variant": label, "states": len(states),
+                rows.append({"car": name.removeprefix("paper_"), "horizon": horizon, "variant": label,
+                             "states": len(states),
                              "median_ms": float(np.median(times)), "p99_ms": float(np.percentile(times, 99)),
                              "median_nodes": float(np.median(nodes)), "same_trace": same / len(states)})
     return rows
@@ -187,6 +188,35 @@ def figure(name, deadline, path):
     return out
 
 
+def _targets(res):
+    """The issue's targets, each with what was measured and PASS or MISS."""
+    runs = res["runs"]
+    at5 = [r for r in runs if r["deadline_ms"] == 5]
+    free = [r for r in runs if r["deadline_ms"] is None]
+    hz = {(r["car"], r["horizon"], r["variant"]): r for r in res["horizons"]}
+    best = "+ cost to come + hint"
+    rows = []
+
+    def add(target, measured, ok):
+        rows.append(f"| {target} | {measured} | {'PASS' if ok else '**MISS**'} |")
+
+    worst = max(r["max_ms"] for r in at5)
+    over = [r["scenario"] for r in at5 if r["max_ms"] > 5.5]
+    add("deadline 5 ms: every decision within 5.5 ms (max)", f"worst {worst:.2f} ms"
+        + (f"; over in {', '.join(over)}" if over else ""), not over)
+    add("deadline 5 ms: 0 collisions", f"{sum(r['collision'] for r in at5)}", not any(r["collision"] for r in at5))
+    s5, s0 = (sum(r["reached"] for r in g) / len(g) for g in (at5, free))
+    add("deadline 5 ms: success within 2 points of no deadline", f"{100 * s5:.0f} % vs {100 * s0:.0f} %",
+        s5 >= s0 - 0.02)
+    for car, h, limit in (("tracked", 2.0, 1.0), ("tracked", 1.0, 0.2), ("wheeled", 1.0, 0.8)):
+        r = hz.get((car, h, best))
+        if r is not None:
+            add(f"{car} car, H = {h:g} s: median search <= {limit:g} ms, same traces",
+                f"{r['median_ms']:.3f} ms, {_pct(r['same_trace'])} same",
+                r["median_ms"] <= limit and r["same_trace"] == 1)
+    return ["| target | measured | |", "|---|---|---|", *rows]
+
+
 def _pct(v):
     return f"{100 * v:.0f} %"
 
@@ -195,6 +225,7 @@ def report(res):
     m = res["machine"]
     lines = ["## Deadlines", "",
              f"`{res['command']}` on {_machine_text(m)} ({res['date']}).", "",
+             "### Targets of issue 12", "", *_targets(res), "",
              "### Anytime: a search stopped early", "",
              "Share of decision states (one run of each scenario, the maze known) where the search "
              "stopped after the given share of the full search's state evaluations chooses the full "
@@ -205,15 +236,16 @@ def report(res):
     for r in res["anytime"]:
         cells = " | ".join(f"{_pct(r[f'agree_{f}'])} ({_pct(r[f'found_{f}'])})" for f in FRACTIONS)
         lines.append(f"| {r['scenario']} | {'yes' if r['hint'] else 'no'} | {r['states']} | {cells} |")
-    lines += ["", "### The horizon (tracked car, paper maze)", "",
+    lines += ["", "### The horizon (paper maze)", "",
               "Search time per decision state (ms, the best of the repeats; median and p99 over the "
               "states) and nodes, measured side by side in one run: branch and bound on the running cost "
               "alone (the search before this change), with the lower bound of the cost still to come "
               "(`hybridgen/solve/bound.py`), and with the hint as well; *same* is the share of states "
               "whose trace is the first variant's (or a tie within 1e-9).", "",
-              "| H (s) | bound | median ms | p99 ms | median nodes | same |", "|---:|---|---:|---:|---:|---:|"]
+              "| car | H (s) | bound | median ms | p99 ms | median nodes | same |",
+              "|---|---:|---|---:|---:|---:|---:|"]
     for r in res["horizons"]:
-        lines.append(f"| {r['horizon']:g} | {r['variant']} | {r['median_ms']:.3f} | {r['p99_ms']:.3f} | "
+        lines.append(f"| {r['car']} | {r['horizon']:g} | {r['variant']} | {r['median_ms']:.3f} | {r['p99_ms']:.3f} | "
                      f"{r['median_nodes']:.0f} | {_pct(r['same_trace'])} |")
     lines += ["", "### Closed loop at a deadline", "",
               "Latency is state in to command out (perception included in exploring runs); *truncated* "

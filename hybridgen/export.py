@@ -10,7 +10,6 @@ the scenario's walls, start, goal, controller options and parameters become C ta
 The folder is written whole or not at all: into a temporary folder beside it, renamed into place.
 """
 
-import inspect
 import json
 import os
 import shutil
@@ -24,18 +23,16 @@ from hybridgen import __version__
 from hybridgen.compiler.build import write_sources
 from hybridgen.errors import HybridgenError, ScenarioError
 from hybridgen.inputs.source import read_source
-from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_CELL, GRID_MIN_WALLS, _grid
+from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_CELL, GRID_MIN_WALLS, MAX_NODES, wall_grid
 from hybridgen.model.system import load_model
 from hybridgen.resources import TEMPLATE_DIR
 from hybridgen.simulate.scenario import load_scenario
-from hybridgen.supervisor import SEARCH_CLEARANCE_CAP, Supervisor
+from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
 
-__all__ = ["export_model", "default_scenario", "MANIFEST", "MAX_NODES"]
+__all__ = ["export_model", "default_scenario", "MANIFEST"]
 
 EXPORT_TEMPLATES = TEMPLATE_DIR / "export"
 MANIFEST = "hybridgen-export.json"  # marks a folder this module wrote (and may replace)
-# The search budget the example's decide() gives each search: the Supervisor's own default.
-MAX_NODES = inspect.signature(Supervisor).parameters["max_nodes"].default
 # Files copied as they are, and templates rendered (their names less .jinja), by folder in the export.
 FIXED = ("board/board.h", "board/host.c", "board/mps2.c", "board/mps2.ld", "cmake/arm-none-eabi.cmake")
 RENDERED = {"Makefile.jinja": "Makefile", "CMakeLists.txt.jinja": "CMakeLists.txt", "README.md.jinja": "README.md",
@@ -102,7 +99,7 @@ def _scenario_context(scenario, scenario_file):
     n_walls = 0 if walls is None else len(walls)
     grid = dict(nx=0, ny=0, x0=0.0, y0=0.0, cell=0.0, start=[0], items=[0])
     if n_walls >= GRID_MIN_WALLS:  # the grid the kernels' Environment builds for as many walls
-        start, items, nx, ny, x0, y0, cell = _grid(walls, GRID_CELL)
+        start, items, nx, ny, x0, y0, cell = wall_grid(walls, GRID_CELL)
         grid = dict(nx=nx, ny=ny, x0=x0, y0=y0, cell=cell, start=start.tolist(), items=items.tolist())
     collision = [next((k for k, inv in enumerate(m.invariants) if inv.is_collision), -1)
                  for m in model.modes]

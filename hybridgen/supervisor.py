@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hybridgen.kernels.compiled import Trace
+from hybridgen.kernels.compiled import MAX_NODES, Trace
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
@@ -94,7 +94,7 @@ class Supervisor:
     """
 
     def __init__(self, kernels, environment, *, horizon: float, t_min: float, t_max: float, t_run: float = 0.0,
-                 reference: bool = False, max_nodes: int = 2_000_000, deadline: float | None = None,
+                 reference: bool = False, max_nodes: int = MAX_NODES, deadline: float | None = None,
                  max_evals: int | None = None):
         self.kernels = kernels
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run

@@ -410,7 +410,7 @@ static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_e
  * counted; a call stops when it has evaluated max_evals of them or, every HG_CLOCK_EVERY
  * evaluations and at every dwell segment, when its clock reads past the deadline. A NULL
  * workspace is a call without budget. */
-#define HG_CLOCK_EVERY 16
+#define HG_CLOCK_EVERY 4
 
 static void hg_budget_start(hg_workspace *ws, const hg_search_opts *opts)
 {

@@ -14,11 +14,12 @@ from hybridgen.errors import HybridgenError
 if TYPE_CHECKING:  # SymPy is imported only where a model must be read
     from hybridgen.model.system import Model
 
-__all__ = ["Kernels", "Environment", "KernelError", "Trace", "Search", "compile_model"]
+__all__ = ["Kernels", "Environment", "KernelError", "Trace", "Search", "compile_model", "wall_grid", "MAX_NODES"]
 
 DEFAULT_CLEARANCE_CAP = 2.0  # m
 GRID_MIN_WALLS = 64  # below this a brute-force scan beats the grid's cell walk (BENCHMARKS.md, section 3)
 GRID_CELL = 0.5  # m
+MAX_NODES = 2_000_000  # default search budget: dwell segments evaluated in one search
 GRID_MAX_CELLS, GRID_MAX_ITEMS = 1 << 20, 1 << 22  # bounds on the grid's size (4 and 16 MB of offsets and items)
 
 
@@ -80,7 +81,7 @@ class Environment:
         c.cell_start = ffi.NULL
         c.cell_walls = ffi.NULL
         if use_grid and len(self.walls):
-            start, items, nx, ny, x0, y0, cell = _grid(self.walls, GRID_CELL)
+            start, items, nx, ny, x0, y0, cell = wall_grid(self.walls, GRID_CELL)
             self._keep += [start, items]
             c.cell_start = ffi.cast("int *", ffi.from_buffer(start))
             c.cell_walls = ffi.cast("int *", ffi.from_buffer(items))
@@ -99,7 +100,7 @@ class Environment:
         self.kernels = kernels
 
 
-def _grid(walls, cell):
+def wall_grid(walls, cell):
     """Bucket walls into square cells: every cell a wall's bounding box touches lists it.
 
     Cells are ``cell`` m wide, or wider where the walls' extent would need more than
@@ -266,7 +267,7 @@ class Kernels:
 
     def search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
                horizon: float, t_min: float, t_max: float, forced: str | int | None = None, bound: int = 2,
-               max_nodes: int = 2_000_000, deadline: float | None = None, max_evals: int | None = None,
+               max_nodes: int = MAX_NODES, deadline: float | None = None, max_evals: int | None = None,
                hint: "tuple | None" = None) -> "Trace | None":
         """Give the least-cost restricted H-predictive :class:`Trace` from ``mode`` at ``x0``, or None.
 
@@ -286,7 +287,7 @@ class Kernels:
 
     def begin_search(self, mode: str | int, x0: ArrayLike, walls: ArrayLike | "Environment" | None = None, *,
                      horizon: float, t_min: float, t_max: float, forced: str | int | None = None,
-                     bound: int = 2, max_nodes: int = 2_000_000, hint: "tuple | None" = None) -> "Search":
+                     bound: int = 2, max_nodes: int = MAX_NODES, hint: "tuple | None" = None) -> "Search":
         """Give a :class:`Search` from ``mode`` at ``x0``: run it in budgeted calls with ``resume``."""
         return Search(self, mode, x0, self._env(walls), horizon=horizon, t_min=t_min, t_max=t_max, forced=forced,
                       bound=bound, max_nodes=max_nodes, hint=hint)

@@ -152,12 +152,15 @@ class _Run:
 
     # -- decide -----------------------------------------------------------------------------------
     def decide(self, state_in):
-        """Give the controller's decision, its latency measured from ``state_in`` (perf_counter)."""
+        """Give the controller's decision, its latency measured from ``state_in`` (perf_counter) plus
+        the look at this state taken at the end of the last dwell (``sensed_ms``); the deadline counts
+        from the same moment."""
         search_start = time.perf_counter()
         progress = self.explorer.distance(*self._pose(self.x)[:2]) if self.explorer is not None else None
         measures = self.model.has_collision and self.walls is not None
         decision = self.controller.decide(self.t, self.mode, self.x, progress=progress,
-                                          clearance=self._clearance if measures else None, started=state_in)
+                                          clearance=self._clearance if measures else None,
+                                          started=state_in - self.sensed_ms / 1e3)
         command_out = time.perf_counter()
         decision = replace(decision, latency_ms=self.sensed_ms + 1e3 * (command_out - state_in),
                            perception_ms=self.sensed_ms + 1e3 * (search_start - state_in))
