@@ -77,7 +77,9 @@ def _parser():
 
     r = command("run", "run the supervisor on a scenario and write the run record",
                 "Run the closed loop of a scenario: the supervisor searches the restricted\n"
-                "H-predictive traces at every control move. Writes the run folder --out as it goes:\n"
+                "H-predictive traces at every control move, within the scenario's controller.deadline\n"
+                "(s; when time is up it takes the best complete trace found, or follows the rest of the\n"
+                "last one, then the safe mode). Writes the run folder --out as it goes:\n"
                 "trajectory.csv (headers 'name [unit]'), decisions.csv, traces.jsonl, summary.json,\n"
                 "the scenario as it ran with its model and walls (scenario.yaml, model.yaml, maze.yaml),\n"
                 "maze.png and controls.png. Exit status 0 when the goal is reached, 1 when it is not,\n"
