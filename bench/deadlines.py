@@ -12,8 +12,9 @@ Writes ``bench/deadlines.md`` (the "Deadlines" section of BENCHMARKS.md) and
    with the bound on the running cost alone, with the cost-to-come bound, and with the hint too,
    and whether each chose the same trace;
 3. closed-loop runs at deadlines of 1, 2, 5 and 10 ms and without one, on the paper maze, the
-   example mazes and exploring scenarios: success, collisions, latency p99 and max, the share of
-   truncated decisions and of fallbacks.
+   example mazes and the exploring example scenarios, and without one and at 5 ms on the micromouse
+   scenarios of the exploration sweep (explore cost, H = 1 s): success, collisions, latency p99 and
+   max, the share of truncated decisions and of fallbacks.
 
 Speed is reported, never asserted. ``--quick`` runs a small version (a few states and runs).
 """
@@ -41,6 +42,9 @@ KNOWN = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "
 EXPLORING = ["explore_serpentine_tracked", "explore_serpentine_wheeled", "explore_u_trap_tracked",
              "explore_u_trap_wheeled", "explore_blind_alley_tracked", "explore_blind_alley_wheeled",
              "explore_dead_end_goal_tracked", "explore_dead_end_goal_wheeled"]
+MICROMOUSE = ["micromouse/50_tracked", "micromouse/50_wheeled", "micromouse/aamc15_tracked",
+              "micromouse/aamc15_wheeled", "micromouse/training_tracked", "micromouse/training_wheeled",
+              "micromouse/zigzag_tracked", "micromouse/zigzag_wheeled"]  # the rest of the exploration sweep
 DEADLINES = (None, 0.001, 0.002, 0.005, 0.010)
 FRACTIONS = (0.1, 0.25, 0.5)
 TIE = 1e-9
@@ -48,6 +52,15 @@ TIE = 1e-9
 
 def _scenario(name, **overrides):
     return load_scenario(ROOT / "examples" / "scenarios" / f"{name}.yaml", overrides or None)
+
+
+def _available(name):
+    """True when the scenario loads (the micromouse mazes are in ../shared, next to the repository)."""
+    try:
+        _scenario(name)
+    except Exception:  # noqa: BLE001 - a missing maze is reported as left out
+        return False
+    return True
 
 
 def _env(kernels, sc):
@@ -251,7 +264,10 @@ def report(res):
               "Latency is state in to command out (perception included in exploring runs); *truncated* "
               "is the share of decisions the deadline cut short (with a complete trace or not), "
               "*fallback* those that followed the rest of the last trace, *safe* those that stopped in "
-              "the safe mode.", "",
+              "the safe mode. The micromouse scenarios (the rest of `examples/sweeps/explore.yaml`, with its "
+              "exploration cost and H = 1 s) run without a deadline and at 5 ms only"
+              + (f"; left out (no ../shared/mazes): {', '.join(res['left_out'])}" if res.get("left_out") else "")
+              + ".", "",
               "| scenario | deadline (ms) | reached | collision | decisions | p99 (ms) | max (ms) | truncated | "
               "fallback | safe |", "|---|---:|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in res["runs"]:
@@ -289,6 +305,10 @@ def main(argv=None):
     print("  closed loop at deadlines ...", file=sys.stderr)
     names = known + ([] if args.quick else EXPLORING)
     res["runs"] = runs(names, (None, 0.005) if args.quick else DEADLINES, 10 if args.quick else None)
+    shared = [n for n in MICROMOUSE if _available(n)]
+    if shared and not args.quick:  # long runs (a minute or two each): without a deadline and at 5 ms only
+        res["runs"] += runs(shared, (None, 0.005), None)
+    res["left_out"] = [n for n in MICROMOUSE if n not in shared]
     if not args.quick:
         print("  figure ...", file=sys.stderr)
         res["figure"] = figure("explore_u_trap_wheeled", 0.005, ROOT / "docs" / "deadline_latency.png")

@@ -4,6 +4,7 @@ The controller (:class:`~hybridgen.supervisor.Controller`) decides; this module 
 around it: the plant, the sensor of an exploring run, the goal check and the run record.
 """
 
+import gc
 import math
 import signal
 import threading
@@ -156,7 +157,9 @@ class _Run:
         the look at this state taken at the end of the last dwell (``sensed_ms``); the deadline counts
         from the same moment."""
         search_start = time.perf_counter()
-        progress = self.explorer.distance(*self._pose(self.x)[:2]) if self.explorer is not None else None
+        # progress for the stall detector: with the cost-to-go update after the command, the last one
+        progress = (self.explorer.distance(*self._pose(self.x)[:2], last=self.field_due)
+                    if self.explorer is not None else None)
         measures = self.model.has_collision and self.walls is not None
         decision = self.controller.decide(self.t, self.mode, self.x, progress=progress,
                                           clearance=self._clearance if measures else None,
@@ -307,6 +310,7 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
                             reference=reference)
     run = _Run(scenario, kernels, record, writer, controller)
     interrupt = _Interrupt()
+    collector = _Collector(scenario.deadline is not None)
     try:
         run.emit([0.0], run.mode, np.array([run.x]))
         if run.goal_distance(run.x) <= scenario.tolerance and scenario.goal_after == 0:
@@ -316,6 +320,7 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
             state_in = time.perf_counter()
             run.sense()
             decision = run.decide(state_in)
+            collector.between_decisions()
             run.refresh_field()
             run.note(decision)
             if decision.status == "blocked":
@@ -332,8 +337,33 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
         raise
     finally:
         interrupt.restore()
+        collector.restore()
         run.finish()
     return record
+
+
+class _Collector:
+    """Python's garbage collector, held to the time between decisions when there is a deadline.
+
+    A full collection of a long run's objects takes tens of ms wherever it falls, a decision
+    included; with a deadline automatic collection is off for the run and the young generations
+    are collected after every command (all of them every FULL_EVERY commands)."""
+    FULL_EVERY = 50
+
+    def __init__(self, hold):
+        self.hold, self.count = hold and gc.isenabled(), 0
+        if self.hold:
+            gc.disable()
+
+    def between_decisions(self):
+        if self.hold:
+            self.count += 1
+            gc.collect(2 if self.count % self.FULL_EVERY == 0 else 1)
+
+    def restore(self):
+        if self.hold:
+            gc.enable()
+            self.hold = False
 
 
 class _Interrupt:

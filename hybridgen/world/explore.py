@@ -68,7 +68,7 @@ class Explorer:
         if sense_range is None:
             self.seen[:] = True
             self._block(self.walls)
-        self._field = None
+        self._field = self._last = None  # the cost-to-go, and the one computed last (see distance)
 
     @property
     def known_walls(self):
@@ -135,9 +135,10 @@ class Explorer:
         d = np.hypot(self.cx[free] - self.cx[cell], self.cy[free] - self.cy[cell])
         return int(free[np.argmin(d)]) if len(free) else cell
 
-    def distance(self, x, y):
-        """Give the cost-to-go (m) at (x, y), from the nearest grid point."""
-        values = self.field()[0]
+    def distance(self, x, y, last=False):
+        """Give the cost-to-go (m) at (x, y), from the nearest grid point; ``last``: of the field
+        computed last, without bringing it up to date with walls seen since (when there is one)."""
+        values = (self._last if last and self._field is None and self._last is not None else self.field())[0]
         return float(values.ravel()[self._cell(x, y)])
 
     def field(self):
@@ -167,5 +168,5 @@ class Explorer:
             dist = dijkstra(graph, directed=True, indices=self._open_near(self._cell(*self.goal)))
             finite = np.isfinite(dist)
             dist[~finite] = (dist[finite].max() if finite.any() else 0.0) + 1.0
-            self._field = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
+            self._field = self._last = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
         return self._field
