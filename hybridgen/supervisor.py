@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hybridgen.kernels.compiled import MAX_NODES, Trace
+from hybridgen.kernels.compiled import MAX_NODES, Trace, set_budget
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
@@ -99,14 +99,11 @@ class Supervisor:
         self.kernels = kernels
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
         self.reference = reference
-        self.max_nodes = max_nodes
         self.deadline = deadline
         ffi, lib, name = kernels.ffi, kernels.lib, kernels.model.name
         self._opts = ffi.new(f"{name}_controller_opts *")
-        o = self._opts.search
-        o.horizon, o.t_min, o.t_max, o.max_nodes, o.bound = horizon, t_min, t_max, max_nodes, 2
-        o.clock = ffi.addressof(lib, "hybridgen_monotonic")
-        o.max_evals = 0 if max_evals is None else max(1, int(max_evals))
+        kernels.set_search_opts(self._opts.search, horizon=horizon, t_min=t_min, t_max=t_max, max_nodes=max_nodes)
+        self.max_evals = max_evals
         self._opts.t_run = t_run
         safe = kernels.model.safe_mode
         self._opts.safe_mode = -1 if safe is None else kernels.mode_index(safe)
@@ -115,6 +112,7 @@ class Supervisor:
         self._cmd = ffi.new(f"{name}_command *")
         self._fn = {op: getattr(lib, f"{name}_controller_{op}") for op in ("init", "decide", "commit", "forced")}
         self._codes = {getattr(lib, f"{name.upper()}_CMD_{k.upper()}"): k for k in STATUSES}
+        self._code_of = {k: v for v, k in self._codes.items()}
         self._environment = environment
         kernels._check(self._fn["init"](self._ctrl, environment.c, self._opts, self._ws), "controller_init")
         self._last_reference = None  # (time, mode, dwell, forced_next) of the last committed reference decision
@@ -136,17 +134,11 @@ class Supervisor:
             last = self._last_reference
             done = last is not None and last[1] == mode and now >= last[0] + last[2] - 1e-9
             return last[3] if done else None
-        q = self._fn["forced"](self._ctrl, now, self.kernels.mode_index(mode))
-        return None if q < 0 else self.kernels.model.modes[q].name
+        return self.kernels.mode_name(self._fn["forced"](self._ctrl, now, self.kernels.mode_index(mode)))
 
-    def search(self, mode: str, x: np.ndarray, forced: str | None = None, **options):
-        """Give the least-cost restricted H-predictive trace from ``mode`` at ``x``, or None."""
-        if self.reference:
-            return reference_search(self.kernels.model, self.kernels, mode, x, self.environment,
-                                    horizon=self.horizon, t_min=self.t_min, t_max=self.t_max,
-                                    forced=forced)
-        return self.kernels.search(mode, x, self.environment, horizon=self.horizon, t_min=self.t_min,
-                                   t_max=self.t_max, forced=forced, max_nodes=self.max_nodes, **options)
+    def predicted(self, mode: str, x: np.ndarray) -> np.ndarray:
+        """The state ``t_run`` ahead in ``mode`` from ``x``: where the switch happens."""
+        return self.kernels.flow(mode, x, self.t_run, self.environment) if self.t_run > 0 else np.asarray(x)
 
     def decide(self, now: float, mode: str, x: np.ndarray, *, budget: float | None = None) -> Decision:
         """Give the :class:`Decision` at time ``now`` for the plant in ``mode`` at state ``x``.
@@ -157,25 +149,21 @@ class Supervisor:
         start = time.perf_counter()
         if self.reference:
             return self._decide_reference(now, mode, x, start)
-        budget = self.deadline if budget is None else budget
-        self._opts.search.deadline = 0.0 if budget is None else max(float(budget), 1e-9)
-        x, _ = self.kernels._states(x)
-        cmd = self._cmd
-        self.kernels._check(self._fn["decide"](self._ctrl, now, self.kernels.mode_index(mode), self.kernels._ptr(x[0]),
-                                               cmd), "controller_decide")
+        k, cmd = self.kernels, self._cmd
+        set_budget(self._opts.search, self.deadline if budget is None else budget, self.max_evals)
+        x, _ = k._states(x)
+        k._check(self._fn["decide"](self._ctrl, now, k.mode_index(mode), k._ptr(x[0]), cmd), "controller_decide")
         latency = (time.perf_counter() - start) * 1e3
-        names = [m.name for m in self.kernels.model.modes]
-        status = self._codes[cmd.status]
-        trace = self.kernels._trace(cmd.trace, truncated=bool(cmd.truncated))
-        return Decision(now, mode, None if cmd.to_mode < 0 else names[cmd.to_mode], cmd.dwell,
+        trace = k._trace(cmd.trace, truncated=bool(cmd.truncated))
+        return Decision(now, mode, k.mode_name(cmd.to_mode), cmd.dwell,
                         cmd.trace.cost if trace is not None else float("nan"), trace, latency, bool(cmd.forced),
-                        status=status, truncated=bool(cmd.truncated),
-                        forced_next=None if cmd.forced_next < 0 else names[cmd.forced_next])
+                        status=self._codes[cmd.status], truncated=bool(cmd.truncated),
+                        forced_next=k.mode_name(cmd.forced_next))
 
     def _decide_reference(self, now, mode, x, start):
         forced = self.forced(now, mode)
-        x_switch = self.kernels.flow(mode, x, self.t_run, self.environment) if self.t_run > 0 else x
-        trace = self.search(mode, x_switch, forced)
+        trace = reference_search(self.kernels.model, self.kernels, mode, self.predicted(mode, x), self.environment,
+                                 horizon=self.horizon, t_min=self.t_min, t_max=self.t_max, forced=forced)
         latency = (time.perf_counter() - start) * 1e3
         if trace is None:
             return Decision(now, mode, None, 0.0, float("nan"), None, latency, forced is not None, status="blocked")
@@ -196,20 +184,14 @@ class Supervisor:
             self._last_reference = (decision.time, decision.to_mode, decision.dwell, decision.forced_next)
             return
         cmd, kernels = self._cmd, self.kernels
-        cmd.status = {v: k for k, v in self._codes.items()}[decision.status]
+        cmd.status = self._code_of[decision.status]
         cmd.from_mode = kernels.mode_index(decision.from_mode)
         cmd.to_mode = -1 if decision.to_mode is None else kernels.mode_index(decision.to_mode)
         cmd.dwell = decision.dwell
         cmd.forced = int(decision.forced)
         cmd.forced_next = -1 if decision.forced_next is None else kernels.mode_index(decision.forced_next)
         cmd.truncated = int(decision.truncated)
-        trace = decision.trace
-        cmd.trace.n_segments = 0 if trace is None else len(trace.modes)
-        if trace is not None:
-            for i, (q, d) in enumerate(zip(trace.modes, trace.dwells)):
-                cmd.trace.modes[i], cmd.trace.dwells[i] = kernels.mode_index(q), d
-            cmd.trace.forced_next = -1 if trace.forced_next is None else kernels.mode_index(trace.forced_next)
-            cmd.trace.cost = trace.cost
+        kernels._c_trace(decision.trace, cmd.trace)
         kernels._check(self._fn["commit"](self._ctrl, decision.time, cmd), "controller_commit")
 
     @property
@@ -248,6 +230,8 @@ class Controller:
         self.relaxed = 0        # decisions planned with a reduced margin
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
         self._stall = None      # (mode, state, forced) and the stall Search going on from there
+        # the stall search's options: twice the horizon, with coarser dwells so the trace set stays small
+        self._wide = dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES)
         self.supervisor = None
 
     @property
@@ -326,12 +310,10 @@ class Controller:
         enough, it is resumed at the next decisions from the same state (a stalled car waits in
         place), and given up when the state moves on.
         """
-        x_switch = self.kernels.flow(mode, x, self.t_run, self.environment) if self.t_run > 0 else np.asarray(x)
+        x_switch = self.supervisor.predicted(mode, x)
         key = (mode, tuple(np.asarray(x_switch, dtype=float)), forced)
         if self._stall is None or self._stall[0] != key:
-            search = self.kernels.begin_search(mode, x_switch, self.environment, horizon=2 * self.horizon,
-                                               t_min=2 * self.t_min, t_max=self.t_max, forced=forced,
-                                               max_nodes=STALL_NODES)
+            search = self.kernels.begin_search(mode, x_switch, self.environment, forced=forced, **self._wide)
             self._stall = (key, search)
         search = self._stall[1]
         search.resume(deadline=self._left(started))
@@ -346,10 +328,10 @@ class Controller:
     def _wait(self, decision, mode, x):
         """``decision``, or waiting t_min in ``mode`` when the mode keeps the plant in place (and its
         invariant holds for that long), so that the stall search goes on from the same state."""
-        env, t = self.environment, self.t_run + self.t_min
-        if not np.allclose(self.kernels.flow(mode, x, t, env), x, rtol=0.0, atol=1e-12):
+        t = self.t_run + self.t_min
+        if not self._in_place(mode, x, t):
             return decision
-        t_hit, which = self.kernels.time_to_violation(mode, x, t, env)
+        t_hit, which = self.kernels.time_to_violation(mode, x, t, self.environment)
         if which >= 0:
             return decision
         wait = Trace((mode,), (self.t_min,), float("nan"), None, 0, 0, 0, 0, truncated=True)
@@ -365,12 +347,15 @@ class Controller:
         """
         if len(trace.modes) < 2 or trace.modes[0] != mode or forced is not None:
             return trace
-        if not np.allclose(self.kernels.flow(mode, x, trace.dwells[0], self.environment), x, rtol=0.0, atol=1e-12):
+        if not self._in_place(mode, x, trace.dwells[0]):
             return trace
-        move = self.kernels.search(mode, x, self.environment, horizon=2 * self.horizon, t_min=2 * self.t_min,
-                                   t_max=self.t_max, forced=trace.modes[1], max_nodes=STALL_NODES,
-                                   deadline=self._left(started))
+        move = self.kernels.search(mode, x, self.environment, forced=trace.modes[1], deadline=self._left(started),
+                                   **self._wide)
         return trace if move is None else move
+
+    def _in_place(self, mode, x, t):
+        """True when ``t`` seconds in ``mode`` leave the plant at ``x`` (a mode that does not move)."""
+        return np.allclose(self.kernels.flow(mode, x, t, self.environment), x, rtol=0.0, atol=1e-12)
 
     def _stalled(self, now, value):
         log = self._progress

@@ -92,7 +92,7 @@ def test_without_time_the_controller_follows_the_last_trace_then_stops_safely(ke
     poses, statuses = [], []
     for step in range(12):
         if step == 1:
-            sup._opts.search.max_evals = 1  # from now on, one state evaluation per decision
+            sup.max_evals = 1  # from now on, one state evaluation per decision
         d = sup.decide(now, mode, x)
         sup.commit(d)
         statuses.append(d.status)

@@ -14,7 +14,8 @@ from hybridgen.errors import HybridgenError
 if TYPE_CHECKING:  # SymPy is imported only where a model must be read
     from hybridgen.model.system import Model
 
-__all__ = ["Kernels", "Environment", "KernelError", "Trace", "Search", "compile_model", "wall_grid", "MAX_NODES"]
+__all__ = ["Kernels", "Environment", "KernelError", "Trace", "Search", "compile_model", "wall_grid", "set_budget",
+           "MAX_NODES"]
 
 DEFAULT_CLEARANCE_CAP = 2.0  # m
 GRID_MIN_WALLS = 64  # below this a brute-force scan beats the grid's cell walk (BENCHMARKS.md, section 3)
@@ -148,11 +149,13 @@ class Kernels:
         self.build = build
         self.n_states = len(model.states)
         self.max_margins = getattr(self.lib, f"{model.name.upper()}_MAX_MARGINS")
+        self.mode_names = tuple(m.name for m in model.modes)
         self._fn = {op: getattr(self.lib, f"{model.name}_{op}") for op in (
             "flow_batch", "margins_batch", "time_to_violation_batch", "segment_cost_batch",
-            "n_margins", "transition")}
+            "n_margins", "transition", "search_begin", "search_resume")}
         self._errors = {getattr(self.lib, f"{model.name.upper()}_{k}"): k for k in (
             "ERR_MODE", "ERR_NULL", "ERR_NONFINITE", "ERR_ARG")}
+        self._search_codes = {getattr(self.lib, f"{model.name.upper()}_{k}"): k for k in ("OK", "PENDING", "TRUNCATED")}
         self._default_env = None
         self._workspace = None  # the one-shot searches' (a Search of its own keeps its own)
 
@@ -292,16 +295,44 @@ class Kernels:
         return Search(self, mode, x0, self._env(walls), horizon=horizon, t_min=t_min, t_max=t_max, forced=forced,
                       bound=bound, max_nodes=max_nodes, hint=hint)
 
+    def set_search_opts(self, opts, *, horizon, t_min, t_max, max_nodes=MAX_NODES, bound=2):
+        """Fill a ``<name>_search_opts`` (cdata): H, the dwell bounds (s), the node budget and the
+        bound level, with the host's monotonic clock for deadlines and no budget yet."""
+        opts.horizon, opts.t_min, opts.t_max = horizon, t_min, t_max
+        opts.max_nodes, opts.bound = max_nodes, int(bound)
+        opts.clock = self.ffi.addressof(self.lib, "hybridgen_monotonic")
+        set_budget(opts)
+
+    def mode_name(self, index: int) -> str | None:
+        """The name of the mode with this C index, None for -1."""
+        return None if index < 0 else self.mode_names[index]
+
     def _trace(self, best, truncated):
+        """The :class:`Trace` of a ``<name>_trace`` (cdata), or None when it has no segment."""
         if best.n_segments == 0:
             return None
-        names = [m.name for m in self.model.modes]
         n = best.n_segments
-        return Trace(modes=tuple(names[best.modes[i]] for i in range(n)),
+        return Trace(modes=tuple(self.mode_names[best.modes[i]] for i in range(n)),
                      dwells=tuple(best.dwells[i] for i in range(n)), cost=best.cost,
-                     forced_next=None if best.forced_next < 0 else names[best.forced_next],
+                     forced_next=self.mode_name(best.forced_next),
                      explored=best.explored, blocked=best.blocked, pruned=best.pruned, nodes=best.nodes,
                      truncated=truncated)
+
+    def _c_trace(self, trace, out):
+        """Write :class:`Trace` ``trace`` (or None: no segment) into a ``<name>_trace`` (cdata)."""
+        out.n_segments = 0 if trace is None else len(trace.modes)
+        if trace is not None:
+            for i, (q, d) in enumerate(zip(trace.modes, trace.dwells)):
+                out.modes[i], out.dwells[i] = self.mode_index(q), d
+            out.forced_next = -1 if trace.forced_next is None else self.mode_index(trace.forced_next)
+            out.cost = trace.cost
+
+
+def set_budget(opts, deadline: float | None = None, max_evals: int | None = None):
+    """Set the budget of one call in a ``<name>_search_opts`` (cdata): ``deadline`` seconds on its
+    clock and ``max_evals`` state evaluations, None for no limit (0 in the C)."""
+    opts.deadline = 0.0 if deadline is None else max(float(deadline), 1e-9)
+    opts.max_evals = 0 if max_evals is None else max(int(max_evals), 1)
 
 
 class Search:
@@ -315,23 +346,20 @@ class Search:
 
     def __init__(self, kernels, mode, x0, env, *, horizon, t_min, t_max, forced, bound, max_nodes, hint,
                  workspace=None):
-        ffi, lib, name = kernels.ffi, kernels.lib, kernels.model.name
+        ffi, name = kernels.ffi, kernels.model.name
         self.kernels, self.env = kernels, env  # the environment's arrays must outlive the search
         x0, _ = kernels._states(x0)
         self.opts = ffi.new(f"{name}_search_opts *")
-        self.opts.horizon, self.opts.t_min, self.opts.t_max = horizon, t_min, t_max
-        self.opts.max_nodes, self.opts.bound = max_nodes, int(bound)
-        self.opts.clock = ffi.addressof(lib, "hybridgen_monotonic")
+        kernels.set_search_opts(self.opts, horizon=horizon, t_min=t_min, t_max=t_max, max_nodes=max_nodes,
+                                bound=bound)
         self.ws = ffi.new(f"{name}_workspace *") if workspace is None else workspace
         self.best = ffi.new(f"{name}_trace *")
         modes = [kernels.mode_index(q) for q in (hint or ())]
         hint_c = ffi.new("int[]", modes) if modes else ffi.NULL
         forced_index = -1 if forced is None else kernels.mode_index(forced)
-        kernels._check(getattr(lib, f"{name}_search_begin")(self.ws, kernels.mode_index(mode), forced_index,
-                                                            kernels._ptr(x0[0]), env.c, self.opts, hint_c,
-                                                            len(modes)), "search")
-        self._resume = getattr(lib, f"{name}_search_resume")
-        self._codes = {getattr(lib, f"{name.upper()}_{k}"): k for k in ("OK", "PENDING", "TRUNCATED")}
+        kernels._check(kernels._fn["search_begin"](self.ws, kernels.mode_index(mode), forced_index,
+                                                   kernels._ptr(x0[0]), env.c, self.opts, hint_c, len(modes)),
+                       "search")
         self.status = "PENDING"
         self.evaluations = 0  # states evaluated over all calls
 
@@ -348,10 +376,10 @@ class Search:
     def resume(self, *, deadline: float | None = None, max_evals: int | None = None) -> bool:
         """Go on for at most ``deadline`` s and ``max_evals`` evaluations; give :attr:`done`."""
         if not self.done:
-            self.opts.deadline = 0.0 if deadline is None else max(float(deadline), 1e-9)
-            self.opts.max_evals = 0 if max_evals is None else max(int(max_evals), 1)
-            status = self.kernels._check(self._resume(self.ws, self.env.c, self.opts, self.best), "search")
-            self.status = self._codes[status]
+            k = self.kernels
+            set_budget(self.opts, deadline, max_evals)
+            status = k._check(k._fn["search_resume"](self.ws, self.env.c, self.opts, self.best), "search")
+            self.status = k._search_codes[status]
             self.evaluations += self.ws.evals
         return self.done
 
