@@ -500,7 +500,7 @@ def _bench_scaling(car, record, s):
     for t, mode, x, forced, _ in states[: s.bound_states]:
         for horizon in HORIZONS:
             row = {"horizon": horizon, "time": t, "from_mode": mode}
-            for label, bound, budget in (("on", True, {}), ("off", False, {"max_nodes": s.max_nodes})):
+            for label, bound, budget in (("on", 2, {}), ("off", 0, {"max_nodes": s.max_nodes})):
                 trace, wall = _timed(lambda: k.search(mode, x, car.env, forced=forced, horizon=horizon,
                                                       t_min=sc.t_min, t_max=sc.t_max, bound=bound, **budget))
                 row[label] = {"nodes": trace.nodes, "explored": trace.explored, "pruned": trace.pruned,

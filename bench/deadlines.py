@@ -22,6 +22,7 @@ Speed is reported, never asserted. ``--quick`` runs a small version (a few state
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -34,7 +35,7 @@ from hybridgen.simulate.scenario import load_scenario
 from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchmarks import _decision_states, _machine, _machine_text  # noqa: E402
+from benchmarks import _agrees, _decision_states, _machine, _machine_text  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 KNOWN = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
@@ -47,7 +48,6 @@ MICROMOUSE = ["micromouse/50_tracked", "micromouse/50_wheeled", "micromouse/aamc
               "micromouse/zigzag_tracked", "micromouse/zigzag_wheeled"]  # the rest of the exploration sweep
 DEADLINES = (None, 0.001, 0.002, 0.005, 0.010)
 FRACTIONS = (0.1, 0.25, 0.5)
-TIE = 1e-9
 
 
 def _scenario(name, **overrides):
@@ -69,10 +69,8 @@ def _env(kernels, sc):
 
 
 def _same(got, full):
-    if got is None or full is None:
-        return got is None and full is None
-    same = got.modes[0] == full.modes[0] and abs(got.dwells[0] - full.dwells[0]) <= 1e-9
-    return same or abs(got.cost - full.cost) <= TIE * max(1.0, abs(full.cost))
+    """Same first move (dwell within 1e-9 s) or a tie in J: the agreement of benchmarks.py."""
+    return _agrees(got, full, 1e-9)
 
 
 def _rest(trace, elapsed):
@@ -312,7 +310,7 @@ def main(argv=None):
     if not args.quick:
         print("  figure ...", file=sys.stderr)
         res["figure"] = figure("explore_u_trap_wheeled", 0.005, ROOT / "docs" / "deadline_latency.png")
-    res["machine"]["load_average_end"] = list(__import__("os").getloadavg())
+    res["machine"]["load_average_end"] = list(os.getloadavg())
     res["wall_s"] = time.perf_counter() - t0
     out = ROOT / "bench"
     (out / ("deadlines_quick.json" if args.quick else "deadlines.json")).write_text(json.dumps(res, indent=1) + "\n")
