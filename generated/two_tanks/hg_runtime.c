@@ -405,6 +405,24 @@ static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_e
 }
 #endif /* HG_WITH_RK4 */
 
+/* dst = src, one state. */
+static void hg_copy_state(double *dst, const double *src)
+{
+    int k;
+    for (k = 0; k < N_STATES; ++k) {
+        dst[k] = src[k];
+    }
+}
+
+/* An empty trace (no segment, cost infinite, nothing counted). */
+static void hg_trace_clear(hg_trace *t)
+{
+    t->n_segments = 0;
+    t->forced_next = -1;
+    t->cost = INFINITY;
+    t->explored = t->blocked = t->pruned = t->nodes = 0;
+}
+
 /* ==========================================================================================
  * The budget of one call. Every state the event location evaluates (flow, margins, rates) is
  * counted; a call stops when it has evaluated max_evals of them or, every HG_CLOCK_EVERY
@@ -482,9 +500,7 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
         for (k = 0; k < MAX_MARGINS; ++k) {
             stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
         }
-        for (k = 0; k < N_STATES; ++k) {
-            stack[0].xa[k] = x0[k];
-        }
+        hg_copy_state(stack[0].xa, x0);
         if (nm == 0) {
             return HG_OK;
         }
@@ -668,16 +684,13 @@ static void hg_rest_bound_setup(hg_workspace *ws, const hg_env *env)
 static void hg_frame_enter(hg_workspace *ws, int prev, int forced, const double *x, double elapsed, double cost)
 {
     hg_frame *f = &ws->frames[ws->depth++];
-    int k;
     f->prev = prev;
     f->forced = forced;
     f->n = -1;
     f->next = 0;
     f->elapsed = elapsed;
     f->cost = cost;
-    for (k = 0; k < N_STATES; ++k) {
-        f->x[k] = x[k];
-    }
+    hg_copy_state(f->x, x);
 }
 
 /* 1 when the path to depth d (ws->modes[0..d-1]) is the hint's. */
@@ -718,9 +731,7 @@ static void hg_frame_list(hg_workspace *ws, hg_frame *f, int d, const hg_env *en
                 continue;
             }
         } else {
-            for (k = 0; k < N_STATES; ++k) {
-                c->xr[k] = f->x[k];
-            }
+            hg_copy_state(c->xr, f->x);
         }
         c->lower = f->cost;
         if (o->bound) {
@@ -1046,13 +1057,7 @@ static int hg_search_begin(hg_workspace *ws, int mode, int forced, const double 
         }
         ws->hint[ws->n_hint++] = hint[k];
     }
-    ws->best.n_segments = 0;
-    ws->best.forced_next = -1;
-    ws->best.cost = INFINITY;
-    ws->best.explored = 0;
-    ws->best.blocked = 0;
-    ws->best.pruned = 0;
-    ws->best.nodes = 0;
+    hg_trace_clear(&ws->best);
     ws->forced_first = -1;
     ws->depth = 0;
     ws->ttv_top = 0;
@@ -1167,14 +1172,6 @@ static int hg_segment_cost_batch(int mode, int n, const double *x0, const double
  * feasibility holds while it lasts); when nothing of it is left, the safe mode for t_min (SAFE);
  * when every trace is blocked, BLOCKED. A command's dwell counts from now: the plant runs t_run
  * more in mode, then to_mode for the rest. */
-static void hg_trace_clear(hg_trace *t)
-{
-    t->n_segments = 0;
-    t->forced_next = -1;
-    t->cost = INFINITY;
-    t->explored = t->blocked = t->pruned = t->nodes = 0;
-}
-
 static int hg_controller_init(hg_controller *ctrl, const hg_env *env, const hg_controller_opts *opts,
                               hg_workspace *ws)
 {
@@ -1234,12 +1231,54 @@ static void hg_plan_rest(const hg_trace *plan, double s, hg_trace *rest)
     rest->forced_next = (rest->n_segments > 0) ? plan->forced_next : -1;
 }
 
+/* cmd commands to_mode until dwell s after the step, with this status and forced successor. */
+static void hg_command_set(hg_command *cmd, int status, int to_mode, double dwell, int forced_next)
+{
+    cmd->status = status;
+    cmd->to_mode = to_mode;
+    cmd->dwell = dwell;
+    cmd->forced_next = forced_next;
+}
+
+/* The fallback: the next segment of rest (the last trace from the switch on), entered from mode at
+ * the predicted state xs and certified again (the walls may be new), cut where its invariant now
+ * fails. 1 when cmd follows it, 0 when nothing of it can be followed. */
+static int hg_controller_fall_back(hg_controller *ctrl, int mode, int forced, const double *xs, const hg_trace *rest,
+                                   hg_command *cmd)
+{
+    double xr[N_STATES], t_hit;
+    int which, q;
+    if (rest->n_segments == 0 || (forced >= 0 && rest->modes[0] != forced)) {
+        return 0;
+    }
+    q = rest->modes[0];
+    if (q == mode) {
+        hg_copy_state(xr, xs);
+    } else if (!transition_any(mode, q, xs, ctrl->env->params, xr)) {
+        return 0;
+    }
+    if (hg_first_violation(q, xr, rest->dwells[0], 0.0, ctrl->env, ctrl->ws->intervals, NULL, NULL, &t_hit,
+                           &which) < 0 || !(t_hit > DWELL_EPS)) {
+        return 0;
+    }
+    hg_command_set(cmd, HG_CMD_FALLBACK, q, ctrl->opts->t_run + t_hit,
+                   (which >= 0) ? FORCED[q][which] : (rest->n_segments == 1 ? rest->forced_next : -1));
+    cmd->trace = *rest;
+    cmd->trace.dwells[0] = t_hit;
+    cmd->trace.cost = NAN;
+    if (which >= 0) {
+        cmd->trace.n_segments = 1;  /* the rest after a cut is no longer certified */
+    }
+    return 1;
+}
+
 /* Decide without committing: cmd for the plant in mode at x at time now (s). */
 static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const double *x, hg_command *cmd)
 {
     const hg_controller_opts *o;
     double xs[N_STATES];
-    int status, forced, k;
+    hg_trace rest;
+    int status, forced;
     if (ctrl == NULL || cmd == NULL) {
         return HG_ERR_NULL;
     }
@@ -1254,77 +1293,30 @@ static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const
     forced = hg_controller_forced(ctrl, now, mode);
     cmd->from_mode = mode;
     cmd->forced = forced >= 0;
-    cmd->truncated = 0;
     if (o->t_run > 0.0) {
         flow_any(mode, x, o->t_run, ctrl->env, xs);
     } else {
-        for (k = 0; k < N_STATES; ++k) {
-            xs[k] = x[k];
-        }
+        hg_copy_state(xs, x);
     }
-    {
-        hg_trace rest;
-        hg_plan_rest(&ctrl->plan, now + o->t_run - ctrl->plan_start, &rest);
-        status = hg_search_begin(ctrl->ws, mode, forced, xs, ctrl->env, &o->search, rest.modes, rest.n_segments);
-        if (status == HG_OK) {
-            status = hg_search_resume(ctrl->ws, ctrl->env, &o->search, &cmd->trace);
-        }
-        if (status < 0) {
-            return status;
-        }
-        cmd->truncated = status != HG_OK;
-        if (cmd->trace.n_segments > 0) {
-            cmd->status = HG_CMD_DECIDED;
-            cmd->to_mode = cmd->trace.modes[0];
-            cmd->dwell = cmd->trace.dwells[0];
-            cmd->forced_next = cmd->trace.forced_next;
-            return HG_OK;
-        }
-        if (!cmd->truncated) {
-            cmd->status = HG_CMD_BLOCKED;
-            cmd->to_mode = -1;
-            cmd->dwell = 0.0;
-            cmd->forced_next = -1;
-            return HG_OK;
-        }
-        /* No complete trace within the budget: the rest of the last one, its next segment
-         * certified from the predicted state (the walls may be new). */
-        if (rest.n_segments > 0 && (forced < 0 || rest.modes[0] == forced)) {
-            const int q = rest.modes[0];
-            double xr[N_STATES], t_hit;
-            int which, enabled = 1;
-            if (q != mode) {
-                enabled = transition_any(mode, q, xs, ctrl->env->params, xr);
-            } else {
-                for (k = 0; k < N_STATES; ++k) {
-                    xr[k] = xs[k];
-                }
-            }
-            if (enabled && hg_first_violation(q, xr, rest.dwells[0], 0.0, ctrl->env, ctrl->ws->intervals, NULL,
-                                              NULL, &t_hit, &which) >= 0 && t_hit > DWELL_EPS) {
-                cmd->status = HG_CMD_FALLBACK;
-                cmd->to_mode = q;
-                cmd->dwell = o->t_run + t_hit;
-                cmd->forced_next = (which >= 0) ? FORCED[q][which] : (rest.n_segments == 1 ? rest.forced_next : -1);
-                cmd->trace = rest;
-                cmd->trace.dwells[0] = t_hit;
-                cmd->trace.cost = NAN;
-                if (which >= 0) {
-                    cmd->trace.n_segments = 1;  /* the rest after a cut is no longer certified */
-                }
-                return HG_OK;
-            }
-        }
+    hg_plan_rest(&ctrl->plan, now + o->t_run - ctrl->plan_start, &rest);
+    status = hg_search_begin(ctrl->ws, mode, forced, xs, ctrl->env, &o->search, rest.modes, rest.n_segments);
+    if (status == HG_OK) {
+        status = hg_search_resume(ctrl->ws, ctrl->env, &o->search, &cmd->trace);
+    }
+    if (status < 0) {
+        return status;
+    }
+    cmd->truncated = status != HG_OK;
+    if (cmd->trace.n_segments > 0) {
+        hg_command_set(cmd, HG_CMD_DECIDED, cmd->trace.modes[0], cmd->trace.dwells[0], cmd->trace.forced_next);
+    } else if (!cmd->truncated) {
+        hg_command_set(cmd, HG_CMD_BLOCKED, -1, 0.0, -1);
+    } else if (!hg_controller_fall_back(ctrl, mode, forced, xs, &rest, cmd)) {
         hg_trace_clear(&cmd->trace);
-        cmd->forced_next = -1;
         if (o->safe_mode >= 0) {
-            cmd->status = HG_CMD_SAFE;
-            cmd->to_mode = o->safe_mode;
-            cmd->dwell = o->t_run + o->search.t_min;
+            hg_command_set(cmd, HG_CMD_SAFE, o->safe_mode, o->t_run + o->search.t_min, -1);
         } else {
-            cmd->status = HG_CMD_BLOCKED;
-            cmd->to_mode = -1;
-            cmd->dwell = 0.0;
+            hg_command_set(cmd, HG_CMD_BLOCKED, -1, 0.0, -1);
         }
     }
     return HG_OK;
