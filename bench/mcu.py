@@ -3,8 +3,8 @@
 For the tracked and the wheeled car, ``hybridgen export`` writes the model's C with its example
 closed loop on the paper maze; the example is built for the host and, with ``-fstack-usage`` and
 ``-fcallgraph-info=su``, for the Cortex-M4F (``mps2-an386``) and the Cortex-M7 (``mps2-an500``), in
-double precision, and run under ``qemu-system-arm -icount shift=0``. Writes the markdown section
-"On a microcontroller" to ``bench/mcu.md`` (and the raw figures to ``bench/mcu.json``):
+double precision and in float (``--real float``), and run under ``qemu-system-arm -icount shift=0``.
+Writes the markdown section "On a microcontroller" to ``bench/mcu.md`` (and the raw figures to ``bench/mcu.json``):
 
 - instructions per decision (mean, p99, worst) counted on the board's timer, and the time they
   would take at 168 MHz (M4F) and 480 MHz (M7) at one cycle per instruction;
@@ -47,8 +47,10 @@ BOARDS = {"mps2-an386": ("Cortex-M4F", 168e6, "single-precision FPU: doubles in 
 CFLAGS = "-O2 -fstack-usage -fcallgraph-info=su"
 QEMU = ["qemu-system-arm", "-nographic", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0"]
 QEMU_TIMEOUT_S = 3600
-# Issue 11's targets for double precision on the M7 (ms): mean, worst. The M4F's are for float.
-M7_TARGETS_MS = {"tracked_car": (1.0, 4.0), "wheeled_car": (4.0, 10.0)}
+# Issue 11's targets (ms): mean, worst (None: none), for double on the M7 and for float on the M4F.
+TARGETS_MS = {("mps2-an500", "double"): {"tracked_car": (1.0, 4.0), "wheeled_car": (4.0, 10.0)},
+              ("mps2-an386", "float"): {"tracked_car": (10.0, 30.0), "wheeled_car": (40.0, None)}}
+REALS = ("double", "float")
 STACK_TARGET = 4096  # B, worst case for either car (issue 11)
 
 
@@ -255,24 +257,34 @@ def _agreement(board_rows, host_rows):
                                    for a, b in zip(board_rows, host_rows))}
 
 
-def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), progress=print):
-    """Measure every car on every board; give the results (a JSON-ready dict)."""
-    from hybridgen.codegen.constants import MAX_SEGMENTS
+def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), reals=REALS, progress=print):
+    """Measure every car on every board in each real type; give the results (a JSON-ready dict).
+    A float build's decisions are compared with the double build's on the host."""
+    from hybridgen.codegen.constants import max_segments_for
 
     results = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                "gcc": _run(["arm-none-eabi-gcc", "--version"], work).splitlines()[0],
                "qemu": _run(["qemu-system-arm", "--version"], work).splitlines()[0],
-               "cflags": CFLAGS, "decision_limit": decisions, "max_segments": MAX_SEGMENTS, "cars": {}}
-    for car in cars:
+               "cflags": CFLAGS, "decision_limit": decisions, "cars": {}}
+    double_host = {}
+    for real, car in ((real, car) for real in reals for car in cars):
         scenario_file = ROOT / "examples" / "scenarios" / CARS[car]
         scenario = load_scenario(scenario_file)
-        levels = {"max_segments": MAX_SEGMENTS,
-                  "scenario": int(math.floor(scenario.horizon / scenario.t_min + 1e-9)) + 1}
-        progress(f"{car}: export")
-        folder = export_model(ROOT / "examples" / "models" / f"{car}.yaml", work / car, scenario_file)
+        # the export sizes traces for the scenario: MAX_SEGMENTS = H / t_min + 1
+        segments = max_segments_for(scenario.horizon, scenario.t_min)
+        levels = {"max_segments": segments, "scenario": segments}
+        results["max_segments"] = segments
+        key = car if real == "double" else f"{car} (float)"
+        progress(f"{key}: export")
+        folder = export_model(ROOT / "examples" / "models" / f"{car}.yaml", work / f"{car}_{real}", scenario_file,
+                              real=real)
         _run(["make", "-s", f"DECISIONS={decisions}"], folder)
         host = _decisions(_run(["build/host/example"], folder))
-        entry = {"scenario": CARS[car], "levels": levels, "host_decisions": len(host), "boards": {}}
+        if real == "double":
+            double_host[car] = host
+        host = double_host.get(car, host)
+        entry = {"model": car, "real": real, "scenario": CARS[car], "levels": levels, "host_decisions": len(host),
+                 "boards": {}}
         for board in boards:
             progress(f"{car}: {board} under QEMU")
             measured = _board_run(folder, board, car, decisions, levels)
@@ -281,7 +293,7 @@ def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), progress=prin
             progress(f"  {len(measured['decisions'])} decisions, mean {measured['instructions']['mean'] / 1e6:.2f} M "
                      f"instructions, {measured['qemu_seconds']:.1f} s in QEMU")
             entry["boards"][board] = measured
-        results["cars"][car] = entry
+        results["cars"][key] = entry
     return results
 
 
@@ -307,7 +319,7 @@ def markdown(r):
     out = ["## On a microcontroller", "",
            "`make bench-mcu` (`bench/mcu.py`): `hybridgen export` of each car with its paper-maze example, "
            "built with `arm-none-eabi-gcc -std=c99 -Wall -Wextra -Wpedantic -Werror " + r["cflags"] + "` in "
-           "**double precision** (float comes with `--real float`) for the Cortex-M4F "
+           "double precision and, with `--real float`, in float, for the Cortex-M4F "
            "(`mps2-an386`: `-mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard`, so every double operation is a "
            "software routine) and the Cortex-M7 (`mps2-an500`: `-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard`), "
            "newlib with semihosting, run under `qemu-system-arm -icount shift=0`.",
@@ -324,16 +336,16 @@ def markdown(r):
            "double division or square root takes tens of cycles, and the M4F's flash adds wait states "
            "above about 30 MHz.", ""]
     rows = []
-    for car, _c, board, b in _runs(r):
+    for car, c, board, b in _runs(r):
         core, hz, _fpu = BOARDS[board]
         ins = b["instructions"]
-        verdict = ""
-        if board == "mps2-an500":
-            mean_t, worst_t = M7_TARGETS_MS[car]
-            ok = ins["mean"] / hz * 1e3 <= mean_t and ins["worst"] / hz * 1e3 <= worst_t
-            verdict = f"{'PASS' if ok else 'MISS'} (mean <= {mean_t:g} ms, worst <= {worst_t:g} ms)"
-        else:
-            verdict = "targets are for float"
+        verdict = "-"
+        target = TARGETS_MS.get((board, c["real"]), {}).get(c["model"])
+        if target is not None:
+            mean_t, worst_t = target
+            ok = ins["mean"] / hz * 1e3 <= mean_t and (worst_t is None or ins["worst"] / hz * 1e3 <= worst_t)
+            verdict = (f"{'PASS' if ok else 'MISS'} (mean <= {mean_t:g} ms"
+                       + (f", worst <= {worst_t:g} ms)" if worst_t is not None else ")"))
         agree = b["agreement"]
         same = ("identical" if agree["identical_lines"] and agree["same_modes"] else
                 f"same modes, dwells within {agree['max_dwell_diff']:.1e} s" if agree["same_modes"] else "DIFFER")
@@ -342,7 +354,7 @@ def markdown(r):
                      f"{_ms(ins['mean'], hz)} / {_ms(ins['p99'], hz)} / {_ms(ins['worst'], hz)} "
                      f"@ {hz / 1e6:.0f} MHz", verdict, same))
     out += _table(["car", "board", "decisions", "instructions per decision, mean / p99 / worst",
-                   "ms, mean / p99 / worst", "issue 11 target (double)", "decisions vs host"], rows)
+                   "ms, mean / p99 / worst", "issue 11 target", "decisions vs host (double)"], rows)
     out += ["", "p99 is the nearest rank: with fewer than 100 decisions it is the worst but one or the worst.", ""]
     out += ["**Where the time goes**: the program counter sampled every 10,040 instructions through the "
             "run (`bench/mcu_profile.c`, a SysTick interrupt, in a build of its own), in the decisions: "
@@ -359,12 +371,13 @@ def markdown(r):
         rows.append((car, BOARDS[board][0], prof["samples"], groups, top, f"{prof['outside']:.0%}"))
     out += _table(["car", "board", "samples in decisions", "by origin", "largest functions", "outside"], rows)
     misses = []
-    for car, _c, board, b in _runs(r):
-        if board != "mps2-an500":
+    for car, c, board, b in _runs(r):
+        target = TARGETS_MS.get((board, c["real"]), {}).get(c["model"])
+        if target is None:
             continue
-        hz, (mean_t, worst_t) = BOARDS[board][1], M7_TARGETS_MS[car]
+        hz, (mean_t, worst_t) = BOARDS[board][1], target
         mean_ms, worst_ms = b["instructions"]["mean"] / hz * 1e3, b["instructions"]["worst"] / hz * 1e3
-        if mean_ms > mean_t or worst_ms > worst_t:
+        if mean_ms > mean_t or (worst_t is not None and worst_ms > worst_t):
             top = ", ".join(f"`{f}` {v:.0%}" for f, v in b["profile"]["functions"][:3])
             misses.append(f"- {car} on the M7: {mean_ms:.1f} ms mean and {worst_ms:.1f} ms worst against "
                           f"{mean_t:g} and {worst_t:g} ms, {mean_ms / mean_t:.1f} times the mean target; "

@@ -6,6 +6,7 @@ A thin layer over the Python API; user errors print one line and exit with statu
 import argparse
 import fnmatch
 import json
+import math
 import shlex
 import sys
 import time
@@ -14,6 +15,7 @@ from pathlib import Path
 from hybridgen import __version__
 from hybridgen.errors import HybridgenError
 from hybridgen.report.animate import FPS, MAX_FRAMES, STEP_S
+from hybridgen.resources import REALS
 
 EXAMPLES = {
     "compile": "hybridgen compile examples/models/tracked_car.yaml\n"
@@ -34,6 +36,26 @@ EXAMPLES = {
              "  (a Dask cluster: 'dask scheduler' on HOST, 'dask worker tcp://HOST:8786' on each machine;\n"
              "  the scenario and maze files must be at the same paths on every worker)",
 }
+
+
+def _code_options(command, horizon_default="MAX_SEGMENTS - 1 = 63 dwells of t_min"):
+    """The options that shape the emitted C: its real type and the longest trace."""
+    command.add_argument("--real", choices=REALS, default="double",
+                         help="C type of states, times and margins (default double). float halves the memory and\n"
+                              "runs on a single-precision FPU (Cortex-M4F); its tolerances scale with the type")
+    command.add_argument("--horizon", type=_seconds, metavar="H",
+                         help="longest horizon (s) the search must hold: traces get H / t_min + 1 segments, which\n"
+                              f"sizes the workspace (default: {horizon_default})")
+
+
+def _seconds(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
 
 
 def _parser():
@@ -61,6 +83,7 @@ def _parser():
     c.add_argument("--out", default="generated", help="folder for the emitted C (default: generated)")
     c.add_argument("--json", action="store_true",
                    help="print one JSON object (name, key, cached, seconds, timings, sources, module)")
+    _code_options(c)
 
     k = command("check", "validate a model and report its modes, delta and properness",
                 "Validate a model file and report its states, modes, transitions (delta), forced\n"
@@ -105,6 +128,7 @@ def _parser():
     e.add_argument("model", help="model file (YAML)")
     e.add_argument("--out", required=True, help="folder to write")
     e.add_argument("--scenario", help="scenario file (YAML) the example runs (default: the paper maze)")
+    _code_options(e, horizon_default="the scenario's")
 
     w = command("sweep", "run a grid of scenarios x parameters in parallel",
                 "Run every combination of a sweep file's scenarios and parameter grid, in local worker\n"
@@ -169,7 +193,8 @@ def _compile(args):
     from hybridgen.compiler.build import write_sources
 
     t0 = time.perf_counter()
-    b, model = write_sources(args.model, args.out, progress=_say)  # unchanged: copied from the cache
+    b, model = write_sources(args.model, args.out, progress=_say, real=args.real,  # unchanged: copied from the cache
+                             max_segments=_max_segments(args.model, args.horizon))
     modes = "" if model is None else f"{len(model.modes)} modes, "
     if args.json:
         print(json.dumps({"name": b.name, "key": b.key, "cached": b.cached,
@@ -187,10 +212,21 @@ def _compile(args):
     return 0
 
 
+def _max_segments(model_path, horizon):
+    """The trace length --horizon asks for (over the model's t_min), or None (the default)."""
+    if horizon is None:
+        return None
+    from hybridgen.codegen.constants import max_segments_for
+    from hybridgen.model.system import load_model
+
+    return max_segments_for(horizon, load_model(model_path).t_min)
+
+
 def _export(args):
     from hybridgen.export import export_model
 
-    out = export_model(args.model, args.out, scenario_path=args.scenario, progress=_say)
+    out = export_model(args.model, args.out, scenario_path=args.scenario, progress=_say, real=args.real,
+                       horizon=args.horizon)
     print(f"{out}/: src/ (the emitted C), example/ (main.c, scenario.c), board/, Makefile, CMakeLists.txt, README.md")
     print(f"  host:      make -C {out} run")
     print(f"  Cortex-M7: make -C {out} run BOARD=mps2-an500   (arm-none-eabi-gcc, qemu-system-arm)")

@@ -20,6 +20,7 @@ from pathlib import Path
 import jinja2
 
 from hybridgen import __version__
+from hybridgen.codegen.constants import max_segments_for
 from hybridgen.compiler.build import write_sources
 from hybridgen.errors import HybridgenError, ScenarioError
 from hybridgen.inputs.source import read_source
@@ -151,7 +152,8 @@ def _claim(out):
 
 
 def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
-                 scenario_path: str | PathLike[str] | None = None, progress=None) -> Path:
+                 scenario_path: str | PathLike[str] | None = None, progress=None, real: str = "double",
+                 horizon: float | None = None) -> Path:
     """Write the export folder of a model and give its path.
 
     Parameters
@@ -165,6 +167,11 @@ def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
         ``model_path``; sensing, exploring, noise, schedules and hooks are refused.
     progress : callable, optional
         Called with a short message before each stage of a build.
+    real : {"double", "float"}
+        The C type of states, times and margins.
+    horizon : float, optional
+        The longest horizon (s) the library must search (default: the scenario's); with the
+        scenario's t_min it sizes the traces and the workspace (:func:`max_segments_for`).
 
     Raises
     ------
@@ -183,12 +190,14 @@ def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
     parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}.export-", dir=parent))
     try:
-        build, _ = write_sources(model_path, work, progress=progress)
+        max_segments = max_segments_for(horizon or scenario.horizon, scenario.t_min)
+        build, _ = write_sources(model_path, work, progress=progress, real=real, max_segments=max_segments)
         os.rename(work / name, work / "src")
         for rel in FIXED:
             (work / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(EXPORT_TEMPLATES / rel, work / rel)
-        context = dict(name=name, NAME=name.upper(), version=__version__, model_file=model_path.name,
+        context = dict(name=name, NAME=name.upper(), version=__version__, model_file=model_path.name, real=real,
+                       max_segments=max_segments,
                        **_scenario_context(scenario, scenario_file))
         env = _templates()
         for template, rel in RENDERED.items():
@@ -197,6 +206,7 @@ def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
         files = sorted(str(p.relative_to(work)) for p in work.rglob("*") if p.is_file())
         (work / MANIFEST).write_text(json.dumps({
             "hybridgen_version": __version__, "model": str(model_path), "scenario": str(scenario_file),
+            "real": real, "max_segments": max_segments,
             "build_key": build.key, "files": files}, indent=1) + "\n")
         os.chmod(work, 0o755)  # mkdtemp's folder is private; the export is an ordinary folder
         if out.exists():

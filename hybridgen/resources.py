@@ -1,4 +1,5 @@
-"""Where hybridgen's data files are: the C templates and the fixed runtime C.
+"""Where hybridgen's data files are: the C templates and the fixed runtime C; and the real types
+those templates can be rendered in.
 
 An installed package carries them in ``hybridgen/templates/`` (the wheel maps the repository's
 top-level ``templates/`` there); a source checkout or an editable install reads ``templates/``
@@ -9,7 +10,9 @@ import functools
 import re
 from pathlib import Path
 
-__all__ = ["PACKAGE_DIR", "TEMPLATE_DIR", "template_macros"]
+__all__ = ["PACKAGE_DIR", "TEMPLATE_DIR", "REALS", "template_macros"]
+
+REALS = ("double", "float")    # the C real types of the emitted code (hg_real of hg_math.h); double the default
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 TEMPLATE_DIR = PACKAGE_DIR / "templates"

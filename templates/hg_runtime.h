@@ -34,35 +34,35 @@
  * and with HG_WITH_COST_BOUND (1 when the running cost has the form hybridgen/solve/bound.py states):
  *   static void cost_bound_terms(const double *p, double *out)   c, a, b, v and the least residual weight
  *
- * Only <math.h> and <stddef.h>; no allocation; no mutable globals. hybridgen copies this file
+ * Only <math.h>, <float.h> and <stddef.h>; no allocation; no mutable globals. hybridgen copies this file
  * unchanged from templates/ into every generated/<name>/: edit templates/hg_runtime.h, not a copy.
  */
 #ifndef HG_RUNTIME_H
 #define HG_RUNTIME_H
 
-#include <math.h>
 #include <stddef.h>
 
+#include "hg_math.h"       /* hg_real, HG_R and the <math.h> functions in that type */
 #include "hg_constants.h"
 
 #define HG_INT_LIMIT ((int)(~0u >> 1))  /* INT_MAX, without <limits.h> */
 
 #if HG_WITH_BODY
 /* no_collision margin of the body at state x: min over walls of the signed clearance (m). */
-static double hg_body_margin(const double *x, const hg_env *env);
+static hg_real hg_body_margin(const hg_real *x, const hg_env *env);
 #endif
 
 #if HG_WITH_FIELD
 /* cost_to_go(x, y): the cost-to-go grid of env, interpolated. */
-static double hg_field_value(const hg_env *env, double x, double y);
+static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y);
 #endif
 
 #if HG_WITH_RK4
-typedef void (*hg_rhs_fn)(const double *x, const hg_env *env, double *dx);
+typedef void (*hg_rhs_fn)(const hg_real *x, const hg_env *env, hg_real *dx);
 
 /* x_out, J = the state and the running cost after t seconds of x' = f(x), J' = g(x), by RK4. */
-static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_env *env, double *x_out,
-                             double *J);
+static void hg_integrate_rk4(hg_rhs_fn f, const hg_real *x0, hg_real t, const hg_env *env, hg_real *x_out,
+                             hg_real *J);
 #endif
 
 #endif /* HG_RUNTIME_H */

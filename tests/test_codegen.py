@@ -14,7 +14,7 @@ import pytest
 from conftest import MODEL_NAMES, ROOT, model_path
 
 GCC_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
-ALLOWED_SYSTEM = {"math.h", "stddef.h"}
+ALLOWED_SYSTEM = {"math.h", "stddef.h", "float.h"}  # float.h: FLT_EPSILON, DBL_EPSILON (freestanding C99)
 
 
 @pytest.fixture(scope="module")

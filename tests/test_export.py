@@ -24,6 +24,7 @@ MCU_PACKAGES = "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm"
 QEMU = ["qemu-system-arm", "-nographic", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0"]
 BOARDS = ("mps2-an386", "mps2-an500")
 DWELL_TOL = 1e-12  # s
+FLOAT_TOL = 1e-4  # s: a float build's times and dwells against double's (tests/test_float.py)
 TIMEOUT_S = 300
 
 
@@ -72,16 +73,17 @@ def _cross_tools():
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
-    """A factory ``exported(car)``: the export folder of examples/models/<car>.yaml, written once."""
+    """A factory ``exported(car, real)``: the export folder of examples/models/<car>.yaml in the real
+    type ``real`` (default double), written once."""
     done = {}
 
-    def get(car):
-        if car not in done:
-            out = tmp_path_factory.mktemp("export") / f"{car}_c"
-            result = _hybridgen("export", model_path(car), "--out", out)
+    def get(car, real="double"):
+        if (car, real) not in done:
+            out = tmp_path_factory.mktemp("export") / f"{car}_{real}_c"
+            result = _hybridgen("export", model_path(car), "--out", out, "--real", real)
             assert result.returncode == 0, result.stderr
-            done[car] = out
-        return done[car]
+            done[car, real] = out
+        return done[car, real]
 
     return get
 
@@ -115,7 +117,8 @@ def _same_decisions(ours, theirs, what):
 
 def test_export_writes_the_emitted_c_unchanged_and_the_build_files(exported, tmp_path):
     folder = exported("tracked_car")
-    generated = _hybridgen("compile", model_path("tracked_car"), "--out", tmp_path)
+    # the export sizes its traces for the paper maze (H = 1 s): compile's --horizon does the same
+    generated = _hybridgen("compile", model_path("tracked_car"), "--out", tmp_path, "--horizon", "1")
     assert generated.returncode == 0, generated.stderr
     for emitted in sorted((tmp_path / "tracked_car").iterdir()):
         assert (folder / "src" / emitted.name).read_text() == emitted.read_text(), emitted.name
@@ -230,6 +233,25 @@ def test_the_board_decides_as_the_host_under_qemu(exported, host_run, car, board
     for row in ours:  # every decision measured: instructions, and a stack well inside the 128 KB
         assert row[5] > 10_000 and 0 < row[6] < 128 * 1024, row
     assert "# stack: decision" in out.stdout
+
+
+@pytest.mark.parametrize("car", ["tracked_car", "wheeled_car"])
+def test_float_on_the_m4f_decides_as_double_on_the_host(exported, host_run, car):
+    """--real float on the Cortex-M4F's single-precision FPU: the same switches at every decision
+    of the paper maze as the double build on the host, times and dwells within FLOAT_TOL."""
+    _cross_tools()
+    folder = exported(car, "float")
+    assert f"typedef float {car}_real;" in (folder / "src" / f"{car}.h").read_text()
+    _built(["make", "BOARD=mps2-an386"], folder)
+    out = _run(QEMU + ["-M", "mps2-an386", "-kernel", folder / "build" / "mps2-an386" / "example.elf"], folder)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    assert out.stdout.splitlines()[-3].startswith("# end: reached")
+    ours, host = _decisions(out.stdout), _decisions(host_run(car))
+    assert len(ours) == len(host)
+    for k, (a, b) in enumerate(zip(ours, host)):
+        assert (a[1], a[2]) == (b[1], b[2]), f"decision {k} at t = {b[0]}: {a[1:3]} != {b[1:3]}"
+        assert abs(a[0] - b[0]) <= FLOAT_TOL and abs(a[3] - b[3]) <= FLOAT_TOL, f"decision {k}: {a} vs {b}"
+        assert math.isclose(a[4], b[4], rel_tol=FLOAT_TOL, abs_tol=FLOAT_TOL), f"decision {k}: {a} vs {b}"
 
 
 def test_the_instruction_clock_counts_instructions_under_qemu(exported, tmp_path):

@@ -233,3 +233,59 @@ def test_header_compiles_strictly(tmp_path):
                str(src), "-o", str(obj)]
         res = subprocess.run(cmd, capture_output=True, text=True)
         assert res.returncode == 0, res.stderr
+
+
+# --------------------------------------------------------------------------
+# float: the same header with HG_REAL_FLOAT (hybridgen compile --real float)
+# --------------------------------------------------------------------------
+FLT_EPS = float(np.finfo(np.float32).eps)
+
+
+@pytest.fixture(scope="module")
+def rt_float(tmp_path_factory):
+    """(ffi, lib) of the header compiled in float, with -Wdouble-promotion: no double inside."""
+    build_dir = tmp_path_factory.mktemp("hg_math_float_build")
+    ffi = cffi.FFI()
+    ffi.cdef(CDEF.replace("double", "float"))
+    ffi.set_source("_hg_math_float_test", '#define HG_REAL_FLOAT 1\n#include "hg_math.h"',
+                   include_dirs=[str(TEMPLATES)],
+                   extra_compile_args=["-std=c99", "-O2", "-Wdouble-promotion", "-Werror"])
+    so_path = ffi.compile(tmpdir=str(build_dir), verbose=False)
+    spec = importlib.util.spec_from_file_location("_hg_math_float_test", so_path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.ffi, module.lib
+
+
+def _float_points(lo, hi, n):
+    """n float32 magnitudes log-spaced in [lo, hi], as the float64 values they are."""
+    return np.logspace(np.log10(lo), np.log10(hi), n).astype(np.float32).astype(np.float64)
+
+
+def test_float_fresnel_is_accurate_to_float(rt_float):
+    """Against mpmath at the same (float) argument: within 8 float epsilons relative up to
+    |x| = 1e3, where C and S are near 1/2; the phase pi x^2 / 2 is reduced exactly (fma) in float too."""
+    ffi, lib = rt_float
+    xs = np.concatenate([_float_points(1e-6, 1e3, 1500), np.linspace(1.5, 1.7, 81).astype(np.float32)])
+    c, s = ffi.new("float *"), ffi.new("float *")
+    got = []
+    for x in xs:
+        lib.hg_fresnel(float(x), c, s)
+        got.append((c[0], s[0]))
+    got = np.array(got)
+    with mpmath.workdps(30):
+        ref = np.array([(float(mpmath.fresnelc(mpmath.mpf(float(x)))), float(mpmath.fresnels(mpmath.mpf(float(x)))))
+                        for x in xs])
+    err = rel_err(got, ref).max(axis=0)
+    print(f"float Fresnel: worst relative error C {err[0] / FLT_EPS:.2f}, S {err[1] / FLT_EPS:.2f} epsilon")
+    assert err.max() <= 8 * FLT_EPS, f"worst relative error C {err[0]:.3g}, S {err[1]:.3g}"
+
+
+def test_float_sinc_is_accurate_to_float(rt_float):
+    _, lib = rt_float
+    zs = np.concatenate([_float_points(1e-8, 1e3, 4000), [np.float32(1e-4), np.nextafter(np.float32(1e-4), 0)]])
+    got = np.array([lib.hg_sinc(float(z)) for z in zs])
+    with mpmath.workdps(30):
+        ref = np.array([float(mpmath.sin(mpmath.mpf(float(z))) / mpmath.mpf(float(z))) for z in zs])
+    assert rel_err(got, ref).max() <= 4 * FLT_EPS
+    assert lib.hg_sinc(0.0) == 1.0 and lib.hg_sinc(math.inf) == 0.0

@@ -9,10 +9,10 @@
  * Conventions: a margin m >= 0 means its invariant holds (touching counts as holding); states are
  * in the order of steering_wheel.h; times are seconds from the start of the dwell.
  */
-#include <math.h>
 #include <stddef.h>
 
 #include "steering_wheel.h"
+#define HG_REAL_FLOAT STEERING_WHEEL_REAL_FLOAT  /* the real type of steering_wheel.h: hg_math.h defines hg_real */
 #include "hg_math.h"
 
 /* The model as hg_runtime.c sees it (hg_runtime.h lists what it reads). */
@@ -30,7 +30,9 @@ typedef steering_wheel_controller hg_controller;
 #define N_PARAMS STEERING_WHEEL_N_PARAMS
 #define N_MODES STEERING_WHEEL_N_MODES
 #define MAX_MARGINS STEERING_WHEEL_MAX_MARGINS
-#define RK4_MAX_STEP 0.001  /* s */
+#define MAX_SEGMENTS STEERING_WHEEL_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
+#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
+#define RK4_MAX_STEP HG_R(0.001)  /* s */
 #define HG_WITH_BODY 0
 #define HG_WITH_RK4 0
 #define HG_WITH_QUADRATURE 0
@@ -48,12 +50,12 @@ typedef steering_wheel_controller hg_controller;
 /* Flow in closed form, the state after dwelling t from x0:
  * phi(t) = phi0 - t/100
  */
-static void flow_TWL(const double *hg_x0, double t, const steering_wheel_env *env, double *hg_out)
+static void flow_TWL(const hg_real *hg_x0, hg_real t, const steering_wheel_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double phi = hg_x0[0];
+    const hg_real phi = hg_x0[0];
     /* outputs (2 operations) */
     hg_out[0] = phi - 0.01*t;
 }
@@ -61,11 +63,11 @@ static void flow_TWL(const double *hg_x0, double t, const steering_wheel_env *en
 /* Margins of the invariants of TWL (>= 0 holds):
  * [0] phi + pi/4 >= 0  (modes[0].invariants[0], line 23), forced -> STOP
  */
-static void margins_TWL(const double *hg_x, const steering_wheel_env *env, double *hg_out)
+static void margins_TWL(const hg_real *hg_x, const steering_wheel_env *env, hg_real *hg_out)
 {
     (void)env;
     /* inputs */
-    const double phi = hg_x[0];
+    const hg_real phi = hg_x[0];
     /* outputs (2 operations) */
     hg_out[0] = phi + (0.25)*3.141592653589793;
 }
@@ -73,7 +75,7 @@ static void margins_TWL(const double *hg_x, const steering_wheel_env *env, doubl
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1/100
  */
-static void rates_TWL(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_TWL(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -84,13 +86,13 @@ static void rates_TWL(const double *hg_x, const double *hg_p, double *hg_out)
 /* Running cost over a dwell in closed form:
  * J(t) = t**3/30000 + t**2*(-phi0/100 + target/100) + t*(phi0**2 - 2*phi0*target + target**2)
  */
-static double segment_cost_TWL(const double *hg_x0, double t, const steering_wheel_env *env)
+static hg_real segment_cost_TWL(const hg_real *hg_x0, hg_real t, const steering_wheel_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double phi = hg_x0[0];
-    const double target = hg_p[0];
+    const hg_real phi = hg_x0[0];
+    const hg_real target = hg_p[0];
     /* outputs (16 operations) */
     hg_J = (3.3333333333333335e-05)*pow(t, 3.0) + pow(t, 2.0)*(-0.01*phi + (0.01)*target) + t*(pow(phi, 2.0) - 2.0*phi*target + pow(target, 2.0));
     return hg_J;
@@ -105,13 +107,13 @@ static double segment_cost_TWL(const double *hg_x0, double t, const steering_whe
 /* Flow in closed form, the state after dwelling t from x0:
  * phi(t) = phi0
  */
-static void flow_STOP(const double *hg_x0, double t, const steering_wheel_env *env, double *hg_out)
+static void flow_STOP(const hg_real *hg_x0, hg_real t, const steering_wheel_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     (void)t;
     /* inputs */
-    const double phi = hg_x0[0];
+    const hg_real phi = hg_x0[0];
     /* outputs (0 operations) */
     hg_out[0] = phi;
 }
@@ -119,7 +121,7 @@ static void flow_STOP(const double *hg_x0, double t, const steering_wheel_env *e
 /* Margins of the invariants of STOP (>= 0 holds):
  * none: the mode has no invariant.
  */
-static void margins_STOP(const double *hg_x, const steering_wheel_env *env, double *hg_out)
+static void margins_STOP(const hg_real *hg_x, const steering_wheel_env *env, hg_real *hg_out)
 {
     (void)hg_x;
     (void)env;
@@ -129,7 +131,7 @@ static void margins_STOP(const double *hg_x, const steering_wheel_env *env, doub
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  */
-static void rates_STOP(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_STOP(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -140,13 +142,13 @@ static void rates_STOP(const double *hg_x, const double *hg_p, double *hg_out)
 /* Running cost over a dwell in closed form:
  * J(t) = t*(phi0**2 - 2*phi0*target + target**2)
  */
-static double segment_cost_STOP(const double *hg_x0, double t, const steering_wheel_env *env)
+static hg_real segment_cost_STOP(const hg_real *hg_x0, hg_real t, const steering_wheel_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double phi = hg_x0[0];
-    const double target = hg_p[0];
+    const hg_real phi = hg_x0[0];
+    const hg_real target = hg_p[0];
     /* outputs (7 operations) */
     hg_J = t*(pow(phi, 2.0) - 2.0*phi*target + pow(target, 2.0));
     return hg_J;
@@ -161,12 +163,12 @@ static double segment_cost_STOP(const double *hg_x0, double t, const steering_wh
 /* Flow in closed form, the state after dwelling t from x0:
  * phi(t) = phi0 + t/100
  */
-static void flow_TWR(const double *hg_x0, double t, const steering_wheel_env *env, double *hg_out)
+static void flow_TWR(const hg_real *hg_x0, hg_real t, const steering_wheel_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double phi = hg_x0[0];
+    const hg_real phi = hg_x0[0];
     /* outputs (2 operations) */
     hg_out[0] = phi + (0.01)*t;
 }
@@ -174,11 +176,11 @@ static void flow_TWR(const double *hg_x0, double t, const steering_wheel_env *en
 /* Margins of the invariants of TWR (>= 0 holds):
  * [0] -phi + pi/4 >= 0  (modes[2].invariants[0], line 28), forced -> STOP
  */
-static void margins_TWR(const double *hg_x, const steering_wheel_env *env, double *hg_out)
+static void margins_TWR(const hg_real *hg_x, const steering_wheel_env *env, hg_real *hg_out)
 {
     (void)env;
     /* inputs */
-    const double phi = hg_x[0];
+    const hg_real phi = hg_x[0];
     /* outputs (2 operations) */
     hg_out[0] = -phi + (0.25)*3.141592653589793;
 }
@@ -186,7 +188,7 @@ static void margins_TWR(const double *hg_x, const steering_wheel_env *env, doubl
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1/100
  */
-static void rates_TWR(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_TWR(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -197,13 +199,13 @@ static void rates_TWR(const double *hg_x, const double *hg_p, double *hg_out)
 /* Running cost over a dwell in closed form:
  * J(t) = t**3/30000 + t**2*(phi0/100 - target/100) + t*(phi0**2 - 2*phi0*target + target**2)
  */
-static double segment_cost_TWR(const double *hg_x0, double t, const steering_wheel_env *env)
+static hg_real segment_cost_TWR(const hg_real *hg_x0, hg_real t, const steering_wheel_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double phi = hg_x0[0];
-    const double target = hg_p[0];
+    const hg_real phi = hg_x0[0];
+    const hg_real target = hg_p[0];
     /* outputs (16 operations) */
     hg_J = (3.3333333333333335e-05)*pow(t, 3.0) + pow(t, 2.0)*((0.01)*phi - 0.01*target) + t*(pow(phi, 2.0) - 2.0*phi*target + pow(target, 2.0));
     return hg_J;
@@ -227,7 +229,7 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 2, 0, 1, -1 },  /* TWR (line 33) */
 };
 
-static void flow_any(int mode, const double *x0, double t, const steering_wheel_env *env, double *out)
+static void flow_any(int mode, const hg_real *x0, hg_real t, const steering_wheel_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: flow_TWL(x0, t, env, out); break;
@@ -237,7 +239,7 @@ static void flow_any(int mode, const double *x0, double t, const steering_wheel_
     }
 }
 
-static void margins_any(int mode, const double *x, const steering_wheel_env *env, double *out)
+static void margins_any(int mode, const hg_real *x, const steering_wheel_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: margins_TWL(x, env, out); break;
@@ -247,7 +249,7 @@ static void margins_any(int mode, const double *x, const steering_wheel_env *env
     }
 }
 
-static void rates_any(int mode, const double *x, const double *p, double *out)
+static void rates_any(int mode, const hg_real *x, const hg_real *p, hg_real *out)
 {
     switch (mode) {
     case 0: rates_TWL(x, p, out); break;
@@ -257,7 +259,7 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
-static double segment_cost_any(int mode, const double *x0, double t, const steering_wheel_env *env)
+static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const steering_wheel_env *env)
 {
     switch (mode) {
     case 0: return segment_cost_TWL(x0, t, env);
@@ -270,7 +272,7 @@ static double segment_cost_any(int mode, const double *x0, double t, const steer
 /* Guard and action A of a transition from -> to (not the self transition): writes the state
  * after the action to out and returns 1 when the guard holds. Guards beyond the target's
  * invariant (which the caller checks) are listed here. */
-static int transition_any(int from, int to, const double *hg_x, const double *hg_p, double *hg_out)
+static int transition_any(int from, int to, const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     int i;
     for (i = 0; i < N_STATES; ++i) {
@@ -292,39 +294,39 @@ int steering_wheel_n_margins(int mode)
     return hg_n_margins(mode);
 }
 
-int steering_wheel_flow(int mode, const double *x0, double t, const steering_wheel_env *env, double *x)
+int steering_wheel_flow(int mode, const hg_real *x0, hg_real t, const steering_wheel_env *env, hg_real *x)
 {
     return hg_flow(mode, x0, t, env, x);
 }
 
-int steering_wheel_margins(int mode, const double *x, const steering_wheel_env *env, double *m)
+int steering_wheel_margins(int mode, const hg_real *x, const steering_wheel_env *env, hg_real *m)
 {
     return hg_margins(mode, x, env, m);
 }
 
-int steering_wheel_time_to_violation(int mode, const double *x0, double t_cap, const steering_wheel_env *env,
-                                 double *t_hit, int *which)
+int steering_wheel_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const steering_wheel_env *env,
+                                 hg_real *t_hit, int *which)
 {
     return hg_time_to_violation(mode, x0, t_cap, env, t_hit, which);
 }
 
-int steering_wheel_segment_cost(int mode, const double *x0, double t, const steering_wheel_env *env, double *J)
+int steering_wheel_segment_cost(int mode, const hg_real *x0, hg_real t, const steering_wheel_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
 }
 
-int steering_wheel_transition(int from, int to, const double *x, const steering_wheel_env *env, double *x_out)
+int steering_wheel_transition(int from, int to, const hg_real *x, const steering_wheel_env *env, hg_real *x_out)
 {
     return hg_transition(from, to, x, env, x_out);
 }
 
-int steering_wheel_search(int mode, int forced, const double *x0, const steering_wheel_env *env,
+int steering_wheel_search(int mode, int forced, const hg_real *x0, const steering_wheel_env *env,
                       const steering_wheel_search_opts *opts, steering_wheel_workspace *ws, steering_wheel_trace *best)
 {
     return hg_search(mode, forced, x0, env, opts, ws, best);
 }
 
-int steering_wheel_search_begin(steering_wheel_workspace *ws, int mode, int forced, const double *x0,
+int steering_wheel_search_begin(steering_wheel_workspace *ws, int mode, int forced, const hg_real *x0,
                             const steering_wheel_env *env, const steering_wheel_search_opts *opts, const int *hint,
                             int n_hint)
 {
@@ -337,25 +339,25 @@ int steering_wheel_search_resume(steering_wheel_workspace *ws, const steering_wh
     return hg_search_resume(ws, env, opts, best);
 }
 
-int steering_wheel_flow_batch(int mode, int n, const double *x0, const double *t, const steering_wheel_env *env,
-                          double *x)
+int steering_wheel_flow_batch(int mode, int n, const hg_real *x0, const hg_real *t, const steering_wheel_env *env,
+                          hg_real *x)
 {
     return hg_flow_batch(mode, n, x0, t, env, x);
 }
 
-int steering_wheel_margins_batch(int mode, int n, const double *x, const steering_wheel_env *env, double *m)
+int steering_wheel_margins_batch(int mode, int n, const hg_real *x, const steering_wheel_env *env, hg_real *m)
 {
     return hg_margins_batch(mode, n, x, env, m);
 }
 
-int steering_wheel_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const steering_wheel_env *env, double *t_hit, int *which)
+int steering_wheel_time_to_violation_batch(int mode, int n, const hg_real *x0, const hg_real *t_cap,
+                                       const steering_wheel_env *env, hg_real *t_hit, int *which)
 {
     return hg_time_to_violation_batch(mode, n, x0, t_cap, env, t_hit, which);
 }
 
-int steering_wheel_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const steering_wheel_env *env, double *J)
+int steering_wheel_segment_cost_batch(int mode, int n, const hg_real *x0, const hg_real *t,
+                                  const steering_wheel_env *env, hg_real *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
 }
@@ -366,13 +368,13 @@ int steering_wheel_controller_init(steering_wheel_controller *ctrl, const steeri
     return hg_controller_init(ctrl, env, opts, ws);
 }
 
-int steering_wheel_controller_step(steering_wheel_controller *ctrl, double now, int mode, const double *x,
+int steering_wheel_controller_step(steering_wheel_controller *ctrl, double now, int mode, const hg_real *x,
                                steering_wheel_command *cmd)
 {
     return hg_controller_step(ctrl, now, mode, x, cmd);
 }
 
-int steering_wheel_controller_decide(steering_wheel_controller *ctrl, double now, int mode, const double *x,
+int steering_wheel_controller_decide(steering_wheel_controller *ctrl, double now, int mode, const hg_real *x,
                                  steering_wheel_command *cmd)
 {
     return hg_controller_decide(ctrl, now, mode, x, cmd);

@@ -13,6 +13,10 @@
 extern "C" {
 #endif
 
+/* The real type of every state, time and margin (double; `hybridgen compile --real`). Clock
+ * readings and the controller's times (now) stay double: a float would count 400 s in steps of 30 us. */
+typedef double steering_wheel_real;
+#define STEERING_WHEEL_REAL_FLOAT 0
 #define STEERING_WHEEL_N_STATES 1
 #define STEERING_WHEEL_N_PARAMS 1
 #define STEERING_WHEEL_N_MODES 3
@@ -36,34 +40,34 @@ extern "C" {
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const double *params;    /* STEERING_WHEEL_N_PARAMS values: target */
-    const double *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
+    const steering_wheel_real *params;    /* STEERING_WHEEL_N_PARAMS values: target */
+    const steering_wheel_real *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
-    double safety;           /* clearance kept from every wall (m), >= 0 */
-    double clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
+    steering_wheel_real safety;           /* clearance kept from every wall (m), >= 0 */
+    steering_wheel_real clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
     const int *cell_start;   /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
     const int *cell_walls;   /* wall indices, cell by cell */
     int grid_nx;
     int grid_ny;
-    double grid_x0;          /* lower-left corner of the grid (m) */
-    double grid_y0;
-    double grid_cell;        /* cell side (m) */
-    const double *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+    steering_wheel_real grid_x0;          /* lower-left corner of the grid (m) */
+    steering_wheel_real grid_y0;
+    steering_wheel_real grid_cell;        /* cell side (m) */
+    const steering_wheel_real *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
                                 (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
     int field_nx;
     int field_ny;
-    double field_x0;         /* position of value 0, 0 (m) */
-    double field_y0;
-    double field_h;          /* grid step (m) */
+    steering_wheel_real field_x0;         /* position of value 0, 0 (m) */
+    steering_wheel_real field_y0;
+    steering_wheel_real field_h;          /* grid step (m) */
 } steering_wheel_env;
 
 /* Options of the trace search (the paper's Definition 4.2) and the budget of one call. A call
  * stops early when it has evaluated max_evals states or when deadline seconds have passed on
  * clock (both 0 / NULL: no limit); the search can then be resumed where it stopped. */
 typedef struct {
-    double horizon;          /* H (s) */
-    double t_min;            /* minimal dwell (s) */
-    double t_max;            /* maximal dwell (s) */
+    steering_wheel_real horizon;          /* H (s) */
+    steering_wheel_real t_min;            /* minimal dwell (s) */
+    steering_wheel_real t_max;            /* maximal dwell (s) */
     long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
     int bound;               /* 2: branch and bound on the running cost and the cost to come (a lower
                                 bound, where the model's cost allows one); 1: on the running cost;
@@ -77,9 +81,9 @@ typedef struct {
 typedef struct {
     int n_segments;                              /* 0: no trace exists (all blocked) */
     int modes[STEERING_WHEEL_MAX_SEGMENTS];
-    double dwells[STEERING_WHEEL_MAX_SEGMENTS];      /* s */
+    steering_wheel_real dwells[STEERING_WHEEL_MAX_SEGMENTS];      /* s */
     int forced_next;                             /* mode forced after the first dwell, or -1 */
-    double cost;                                 /* J of the trace */
+    steering_wheel_real cost;                                 /* J of the trace */
     long explored;                               /* traces that reached the horizon */
     long blocked;                                /* branches cut as blocked */
     long pruned;                                 /* branches cut by the bound */
@@ -91,8 +95,8 @@ typedef struct {
  * the ones documented. */
 typedef struct {
     int q;                                       /* mode of the successor */
-    double lower;                                /* running cost after its shortest dwell (bound) */
-    double xr[STEERING_WHEEL_N_STATES];                  /* state after the transition's action */
+    steering_wheel_real lower;                                /* running cost after its shortest dwell (bound) */
+    steering_wheel_real xr[STEERING_WHEEL_N_STATES];                  /* state after the transition's action */
 } steering_wheel_candidate;
 
 typedef struct {
@@ -100,16 +104,16 @@ typedef struct {
     int forced;                                  /* the only successor allowed, or -1 */
     int n;                                       /* successors listed (-1: not yet listed) */
     int next;                                    /* the next successor to try */
-    double elapsed;                              /* time since the trace began (s) */
-    double cost;                                 /* running cost so far */
-    double x[STEERING_WHEEL_N_STATES];
+    steering_wheel_real elapsed;                              /* time since the trace began (s) */
+    steering_wheel_real cost;                                 /* running cost so far */
+    steering_wheel_real x[STEERING_WHEEL_N_STATES];
     steering_wheel_candidate cand[STEERING_WHEEL_N_MODES + 1];
 } steering_wheel_frame;
 
 typedef struct {
-    double a, b;                                 /* s */
-    double xa[STEERING_WHEEL_N_STATES], xb[STEERING_WHEEL_N_STATES];
-    double ma[STEERING_WHEEL_MAX_MARGINS], mb[STEERING_WHEEL_MAX_MARGINS], la[STEERING_WHEEL_MAX_MARGINS], lb[STEERING_WHEEL_MAX_MARGINS];
+    steering_wheel_real a, b;                                 /* s */
+    steering_wheel_real xa[STEERING_WHEEL_N_STATES], xb[STEERING_WHEEL_N_STATES];
+    steering_wheel_real ma[STEERING_WHEEL_MAX_MARGINS], mb[STEERING_WHEEL_MAX_MARGINS], la[STEERING_WHEEL_MAX_MARGINS], lb[STEERING_WHEEL_MAX_MARGINS];
 } steering_wheel_interval;
 
 typedef struct {
@@ -117,7 +121,7 @@ typedef struct {
     steering_wheel_interval intervals[STEERING_WHEEL_TTV_STACK];
     int depth;                                   /* frames in use: 0 when the search is over */
     int modes[STEERING_WHEEL_MAX_SEGMENTS];              /* the path being explored */
-    double dwells[STEERING_WHEEL_MAX_SEGMENTS];
+    steering_wheel_real dwells[STEERING_WHEEL_MAX_SEGMENTS];
     int forced_first;
     int hint[STEERING_WHEEL_MAX_SEGMENTS];               /* modes tried first at each depth */
     int n_hint;
@@ -126,14 +130,14 @@ typedef struct {
     long evals;                                  /* states evaluated in the current call */
     int expired;                                 /* the current call's budget is used up */
     double stop_at;                              /* clock reading at which the call stops (s) */
-    double cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
+    steering_wheel_real cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
     steering_wheel_trace best;                       /* the least-cost complete trace so far */
 } steering_wheel_workspace;
 
 /* A controller's options: the search's (with the budget of one step) and the computing time. */
 typedef struct {
     steering_wheel_search_opts search;
-    double t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
+    steering_wheel_real t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
     int safe_mode;                               /* mode to stop in when no trace is left, or -1 */
 } steering_wheel_controller_opts;
 
@@ -142,7 +146,7 @@ typedef struct {
     int status;                                  /* STEERING_WHEEL_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
     int from_mode;
     int to_mode;                                 /* -1 when BLOCKED */
-    double dwell;                                /* s from the step */
+    steering_wheel_real dwell;                                /* s from the step */
     int forced;                                  /* 1: from_mode's last dwell forced to_mode's choice */
     int forced_next;                             /* the mode forced after this dwell, or -1 */
     int truncated;                               /* 1: the step's budget ran out before the search ended */
@@ -157,7 +161,7 @@ typedef struct {
     steering_wheel_workspace *ws;
     int last_to;                                 /* the last command's mode, or -1 */
     double last_now;                             /* when it was commanded (s) */
-    double last_dwell;                           /* s */
+    steering_wheel_real last_dwell;                           /* s */
     int last_forced_next;
     double plan_start;                           /* when the plan's first segment began (s) */
     steering_wheel_trace plan;                       /* the last trace committed */
@@ -165,34 +169,34 @@ typedef struct {
 } steering_wheel_controller;
 
 int steering_wheel_n_margins(int mode);
-int steering_wheel_flow(int mode, const double *x0, double t, const steering_wheel_env *env, double *x);
-int steering_wheel_margins(int mode, const double *x, const steering_wheel_env *env, double *m);
-int steering_wheel_time_to_violation(int mode, const double *x0, double t_cap, const steering_wheel_env *env,
-                                 double *t_hit, int *which);
-int steering_wheel_segment_cost(int mode, const double *x0, double t, const steering_wheel_env *env, double *J);
-int steering_wheel_transition(int from, int to, const double *x, const steering_wheel_env *env, double *x_out);
-int steering_wheel_search(int mode, int forced, const double *x0, const steering_wheel_env *env,
+int steering_wheel_flow(int mode, const steering_wheel_real *x0, steering_wheel_real t, const steering_wheel_env *env, steering_wheel_real *x);
+int steering_wheel_margins(int mode, const steering_wheel_real *x, const steering_wheel_env *env, steering_wheel_real *m);
+int steering_wheel_time_to_violation(int mode, const steering_wheel_real *x0, steering_wheel_real t_cap, const steering_wheel_env *env,
+                                 steering_wheel_real *t_hit, int *which);
+int steering_wheel_segment_cost(int mode, const steering_wheel_real *x0, steering_wheel_real t, const steering_wheel_env *env, steering_wheel_real *J);
+int steering_wheel_transition(int from, int to, const steering_wheel_real *x, const steering_wheel_env *env, steering_wheel_real *x_out);
+int steering_wheel_search(int mode, int forced, const steering_wheel_real *x0, const steering_wheel_env *env,
                       const steering_wheel_search_opts *opts, steering_wheel_workspace *ws, steering_wheel_trace *best);
-int steering_wheel_search_begin(steering_wheel_workspace *ws, int mode, int forced, const double *x0,
+int steering_wheel_search_begin(steering_wheel_workspace *ws, int mode, int forced, const steering_wheel_real *x0,
                             const steering_wheel_env *env, const steering_wheel_search_opts *opts, const int *hint,
                             int n_hint);
 int steering_wheel_search_resume(steering_wheel_workspace *ws, const steering_wheel_env *env,
                              const steering_wheel_search_opts *opts, steering_wheel_trace *best);
 int steering_wheel_controller_init(steering_wheel_controller *ctrl, const steering_wheel_env *env,
                                const steering_wheel_controller_opts *opts, steering_wheel_workspace *ws);
-int steering_wheel_controller_step(steering_wheel_controller *ctrl, double now, int mode, const double *x,
+int steering_wheel_controller_step(steering_wheel_controller *ctrl, double now, int mode, const steering_wheel_real *x,
                                steering_wheel_command *cmd);
-int steering_wheel_controller_decide(steering_wheel_controller *ctrl, double now, int mode, const double *x,
+int steering_wheel_controller_decide(steering_wheel_controller *ctrl, double now, int mode, const steering_wheel_real *x,
                                  steering_wheel_command *cmd);
 int steering_wheel_controller_commit(steering_wheel_controller *ctrl, double now, const steering_wheel_command *cmd);
 int steering_wheel_controller_forced(const steering_wheel_controller *ctrl, double now, int mode);
-int steering_wheel_flow_batch(int mode, int n, const double *x0, const double *t, const steering_wheel_env *env,
-                          double *x);
-int steering_wheel_margins_batch(int mode, int n, const double *x, const steering_wheel_env *env, double *m);
-int steering_wheel_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const steering_wheel_env *env, double *t_hit, int *which);
-int steering_wheel_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const steering_wheel_env *env, double *J);
+int steering_wheel_flow_batch(int mode, int n, const steering_wheel_real *x0, const steering_wheel_real *t, const steering_wheel_env *env,
+                          steering_wheel_real *x);
+int steering_wheel_margins_batch(int mode, int n, const steering_wheel_real *x, const steering_wheel_env *env, steering_wheel_real *m);
+int steering_wheel_time_to_violation_batch(int mode, int n, const steering_wheel_real *x0, const steering_wheel_real *t_cap,
+                                       const steering_wheel_env *env, steering_wheel_real *t_hit, int *which);
+int steering_wheel_segment_cost_batch(int mode, int n, const steering_wheel_real *x0, const steering_wheel_real *t,
+                                  const steering_wheel_env *env, steering_wheel_real *J);
 
 #ifdef __cplusplus
 }

@@ -13,23 +13,23 @@
 
 #if HG_WITH_FIELD
 /* cost_to_go(x, y): bilinear interpolation of env->field, clamped to the grid; 0 without one. */
-static double hg_field_value(const hg_env *env, double x, double y)
+static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y)
 {
-    double fx, fy, ax, ay;
+    hg_real fx, fy, ax, ay;
     int i, j;
     if (env->field == NULL) {
-        return 0.0;
+        return HG_R(0.0);
     }
-    fx = fmin(fmax((x - env->field_x0) / env->field_h, 0.0), (double)(env->field_nx - 1));
-    fy = fmin(fmax((y - env->field_y0) / env->field_h, 0.0), (double)(env->field_ny - 1));
-    i = (int)fmin(floor(fx), (double)(env->field_nx - 2));
-    j = (int)fmin(floor(fy), (double)(env->field_ny - 2));
+    fx = hg_fmin(hg_fmax((x - env->field_x0) / env->field_h, HG_R(0.0)), (hg_real)(env->field_nx - 1));
+    fy = hg_fmin(hg_fmax((y - env->field_y0) / env->field_h, HG_R(0.0)), (hg_real)(env->field_ny - 1));
+    i = (int)hg_fmin(hg_floor(fx), (hg_real)(env->field_nx - 2));
+    j = (int)hg_fmin(hg_floor(fy), (hg_real)(env->field_ny - 2));
     ax = fx - i;
     ay = fy - j;
     {
-        const double *f = env->field + (size_t)i * env->field_ny + j;
-        return (1.0 - ax) * ((1.0 - ay) * f[0] + ay * f[1])
-               + ax * ((1.0 - ay) * f[env->field_ny] + ay * f[env->field_ny + 1]);
+        const hg_real *f = env->field + (size_t)i * env->field_ny + j;
+        return (HG_R(1.0) - ax) * ((HG_R(1.0) - ay) * f[0] + ay * f[1])
+               + ax * ((HG_R(1.0) - ay) * f[env->field_ny] + ay * f[env->field_ny + 1]);
     }
 }
 #endif /* HG_WITH_FIELD */
@@ -41,15 +41,15 @@ static double hg_field_value(const hg_env *env, double x, double y)
  */
 
 /* Signed area test: > 0 when C lies left of the line A -> B. */
-static double hg_orient(double ax, double ay, double bx, double by, double cx, double cy)
+static hg_real hg_orient(hg_real ax, hg_real ay, hg_real bx, hg_real by, hg_real cx, hg_real cy)
 {
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
 }
 
 /* Is C inside the bounding box of the segment AB? */
-static int hg_within(double ax, double ay, double bx, double by, double cx, double cy)
+static int hg_within(hg_real ax, hg_real ay, hg_real bx, hg_real by, hg_real cx, hg_real cy)
 {
-    return fmin(ax, bx) <= cx && cx <= fmax(ax, bx) && fmin(ay, by) <= cy && cy <= fmax(ay, by);
+    return hg_fmin(ax, bx) <= cx && cx <= hg_fmax(ax, bx) && hg_fmin(ay, by) <= cy && cy <= hg_fmax(ay, by);
 }
 
 /* Do the closed segments AB and PQ meet? This is the linear system A + b (B - A) = P + a (Q - P),
@@ -60,23 +60,23 @@ static int hg_within(double ax, double ay, double bx, double by, double cx, doub
  * line with a side but beyond its end does not meet it, and a determinant of rounding noise never
  * decides. Each orientation of a point is computed on its own, so a wall through a corner is
  * seen by both sides that end there. */
-static int hg_segments_meet(double ax, double ay, double bx, double by, double px, double py, double qx, double qy)
+static int hg_segments_meet(hg_real ax, hg_real ay, hg_real bx, hg_real by, hg_real px, hg_real py, hg_real qx, hg_real qy)
 {
-    const double op = hg_orient(ax, ay, bx, by, px, py), oq = hg_orient(ax, ay, bx, by, qx, qy);
-    const double oa = hg_orient(px, py, qx, qy, ax, ay), ob = hg_orient(px, py, qx, qy, bx, by);
-    if (((op > 0.0 && oq < 0.0) || (op < 0.0 && oq > 0.0)) && ((oa > 0.0 && ob < 0.0) || (oa < 0.0 && ob > 0.0))) {
+    const hg_real op = hg_orient(ax, ay, bx, by, px, py), oq = hg_orient(ax, ay, bx, by, qx, qy);
+    const hg_real oa = hg_orient(px, py, qx, qy, ax, ay), ob = hg_orient(px, py, qx, qy, bx, by);
+    if (((op > HG_R(0.0) && oq < HG_R(0.0)) || (op < HG_R(0.0) && oq > HG_R(0.0))) && ((oa > HG_R(0.0) && ob < HG_R(0.0)) || (oa < HG_R(0.0) && ob > HG_R(0.0)))) {
         return 1;
     }
-    return (op == 0.0 && hg_within(ax, ay, bx, by, px, py)) || (oq == 0.0 && hg_within(ax, ay, bx, by, qx, qy))
-           || (oa == 0.0 && hg_within(px, py, qx, qy, ax, ay)) || (ob == 0.0 && hg_within(px, py, qx, qy, bx, by));
+    return (op == HG_R(0.0) && hg_within(ax, ay, bx, by, px, py)) || (oq == HG_R(0.0) && hg_within(ax, ay, bx, by, qx, qy))
+           || (oa == HG_R(0.0) && hg_within(px, py, qx, qy, ax, ay)) || (ob == HG_R(0.0) && hg_within(px, py, qx, qy, bx, by));
 }
 
 /* Does the wall PQ meet a side of the body? The paper's four linear systems, wall vs side k from
  * corner k to corner k + 1 (counter-clockwise from the back right corner). */
-static int hg_crosses_body(double px, double py, double qx, double qy)
+static int hg_crosses_body(hg_real px, hg_real py, hg_real qx, hg_real qy)
 {
-    const double cx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
-    const double cy[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+    const hg_real cx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+    const hg_real cy[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
     int k;
     for (k = 0; k < 4; ++k) {
         if (hg_segments_meet(cx[k], cy[k], cx[(k + 1) % 4], cy[(k + 1) % 4], px, py, qx, qy)) {
@@ -87,40 +87,40 @@ static int hg_crosses_body(double px, double py, double qx, double qy)
 }
 
 /* Euclidean distance from the point (px, py) to the body rectangle (0 inside), m. */
-static double hg_point_body_distance(double px, double py)
+static hg_real hg_point_body_distance(hg_real px, hg_real py)
 {
-    const double dx = fmax(fmax(X_BACK - px, px - X_FRONT), 0.0);
-    const double dy = fmax(fmax(Y_RIGHT - py, py - Y_LEFT), 0.0);
-    return sqrt(dx * dx + dy * dy);
+    const hg_real dx = hg_fmax(hg_fmax(X_BACK - px, px - X_FRONT), HG_R(0.0));
+    const hg_real dy = hg_fmax(hg_fmax(Y_RIGHT - py, py - Y_LEFT), HG_R(0.0));
+    return hg_sqrt(dx * dx + dy * dy);
 }
 
 /* The vector from the segment PQ's point nearest to C to C, m. */
-static void hg_segment_gap(double cx, double cy, double px, double py, double qx, double qy, double *gx, double *gy)
+static void hg_segment_gap(hg_real cx, hg_real cy, hg_real px, hg_real py, hg_real qx, hg_real qy, hg_real *gx, hg_real *gy)
 {
-    const double ex = qx - px, ey = qy - py;
-    const double len2 = ex * ex + ey * ey;
-    double s = 0.0;
-    if (len2 > 0.0) {
+    const hg_real ex = qx - px, ey = qy - py;
+    const hg_real len2 = ex * ex + ey * ey;
+    hg_real s = HG_R(0.0);
+    if (len2 > HG_R(0.0)) {
         s = ((cx - px) * ex + (cy - py) * ey) / len2;
-        s = fmin(fmax(s, 0.0), 1.0);
+        s = hg_fmin(hg_fmax(s, HG_R(0.0)), HG_R(1.0));
     }
     *gx = cx - px - s * ex;
     *gy = cy - py - s * ey;
 }
 
 /* Euclidean distance from the point C to the segment PQ, m. */
-static double hg_point_segment_distance(double cx, double cy, double px, double py, double qx, double qy)
+static hg_real hg_point_segment_distance(hg_real cx, hg_real cy, hg_real px, hg_real py, hg_real qx, hg_real qy)
 {
-    double gx, gy;
+    hg_real gx, gy;
     hg_segment_gap(cx, cy, px, py, qx, qy, &gx, &gy);
-    return hypot(gx, gy);
+    return hg_hypot(gx, gy);
 }
 
 /* 1 when the point C is farther than r (m, >= 0) from the segment PQ: squared distances, no root
  * (the in-reach test of every wall in every margin). */
-static int hg_beyond(double cx, double cy, double px, double py, double qx, double qy, double r)
+static int hg_beyond(hg_real cx, hg_real cy, hg_real px, hg_real py, hg_real qx, hg_real qy, hg_real r)
 {
-    double gx, gy;
+    hg_real gx, gy;
     hg_segment_gap(cx, cy, px, py, qx, qy, &gx, &gy);
     return gx * gx + gy * gy > r * r;
 }
@@ -129,36 +129,36 @@ static int hg_beyond(double cx, double cy, double px, double py, double qx, doub
  * Apart: the Euclidean distance, min(|P - body|, |Q - body|, |corner_k - PQ|) (between two
  * disjoint convex sets the closest pair includes a vertex). Overlapping: minus the smallest
  * overlap along the separating-axis candidates x, y and the wall normal. */
-static double hg_wall_margin(double px, double py, double qx, double qy)
+static hg_real hg_wall_margin(hg_real px, hg_real py, hg_real qx, hg_real qy)
 {
-    const double inside_p = (px >= X_BACK && px <= X_FRONT && py >= Y_RIGHT && py <= Y_LEFT);
-    const double inside_q = (qx >= X_BACK && qx <= X_FRONT && qy >= Y_RIGHT && qy <= Y_LEFT);
+    const hg_real inside_p = (px >= X_BACK && px <= X_FRONT && py >= Y_RIGHT && py <= Y_LEFT);
+    const hg_real inside_q = (qx >= X_BACK && qx <= X_FRONT && qy >= Y_RIGHT && qy <= Y_LEFT);
     if (inside_p || inside_q || hg_crosses_body(px, py, qx, qy)) {
-        const double nx = py - qy, ny = qx - px;
-        const double len = hypot(nx, ny);
-        double depth = fmin(X_FRONT - fmin(px, qx), fmax(px, qx) - X_BACK);
-        depth = fmin(depth, fmin(Y_LEFT - fmin(py, qy), fmax(py, qy) - Y_RIGHT));
-        if (len > 0.0) {
-            const double v = (px * nx + py * ny) / len;
-            double lo = INFINITY, hi = -INFINITY;
-            const double cxs[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
-            const double cys[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+        const hg_real nx = py - qy, ny = qx - px;
+        const hg_real len = hg_hypot(nx, ny);
+        hg_real depth = hg_fmin(X_FRONT - hg_fmin(px, qx), hg_fmax(px, qx) - X_BACK);
+        depth = hg_fmin(depth, hg_fmin(Y_LEFT - hg_fmin(py, qy), hg_fmax(py, qy) - Y_RIGHT));
+        if (len > HG_R(0.0)) {
+            const hg_real v = (px * nx + py * ny) / len;
+            hg_real lo = INFINITY, hi = -INFINITY;
+            const hg_real cxs[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+            const hg_real cys[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
             int k;
             for (k = 0; k < 4; ++k) {
-                const double w = (cxs[k] * nx + cys[k] * ny) / len;
-                lo = fmin(lo, w);
-                hi = fmax(hi, w);
+                const hg_real w = (cxs[k] * nx + cys[k] * ny) / len;
+                lo = hg_fmin(lo, w);
+                hi = hg_fmax(hi, w);
             }
-            depth = fmin(depth, fmin(hi - v, v - lo));
+            depth = hg_fmin(depth, hg_fmin(hi - v, v - lo));
         }
-        return -fmax(depth, 0.0);
+        return -hg_fmax(depth, HG_R(0.0));
     }
     {
-        double d = fmin(hg_point_body_distance(px, py), hg_point_body_distance(qx, qy));
-        d = fmin(d, hg_point_segment_distance(X_BACK, Y_RIGHT, px, py, qx, qy));
-        d = fmin(d, hg_point_segment_distance(X_FRONT, Y_RIGHT, px, py, qx, qy));
-        d = fmin(d, hg_point_segment_distance(X_FRONT, Y_LEFT, px, py, qx, qy));
-        d = fmin(d, hg_point_segment_distance(X_BACK, Y_LEFT, px, py, qx, qy));
+        hg_real d = hg_fmin(hg_point_body_distance(px, py), hg_point_body_distance(qx, qy));
+        d = hg_fmin(d, hg_point_segment_distance(X_BACK, Y_RIGHT, px, py, qx, qy));
+        d = hg_fmin(d, hg_point_segment_distance(X_FRONT, Y_RIGHT, px, py, qx, qy));
+        d = hg_fmin(d, hg_point_segment_distance(X_FRONT, Y_LEFT, px, py, qx, qy));
+        d = hg_fmin(d, hg_point_segment_distance(X_BACK, Y_LEFT, px, py, qx, qy));
         return d;
     }
 }
@@ -168,17 +168,17 @@ static double hg_wall_margin(double px, double py, double qx, double qy)
  * TOUCH_EPS (BODY_RADIUS + the largest |coordinate| of pose and wall) of 0 is rounding (of the
  * coordinates themselves, of the move into the body frame, of the clearance) and is exactly 0,
  * never -0. */
-static double hg_world_wall_margin(const double *w, double x, double y, double c, double s, double cap)
+static hg_real hg_world_wall_margin(const hg_real *w, hg_real x, hg_real y, hg_real c, hg_real s, hg_real cap)
 {
-    const double ax = w[0] - x, ay = w[1] - y, bx = w[2] - x, by = w[3] - y;
-    const double size = fmax(fmax(fabs(x), fabs(y)),
-                             fmax(fmax(fabs(w[0]), fabs(w[1])), fmax(fabs(w[2]), fabs(w[3]))));
-    double m;
+    const hg_real ax = w[0] - x, ay = w[1] - y, bx = w[2] - x, by = w[3] - y;
+    const hg_real size = hg_fmax(hg_fmax(hg_fabs(x), hg_fabs(y)),
+                             hg_fmax(hg_fmax(hg_fabs(w[0]), hg_fabs(w[1])), hg_fmax(hg_fabs(w[2]), hg_fabs(w[3]))));
+    hg_real m;
     if (hg_beyond(x, y, w[0], w[1], w[2], w[3], BODY_RADIUS + cap)) {
         return cap;  /* no body point comes within cap of this wall */
     }
     m = hg_wall_margin(c * ax + s * ay, -s * ax + c * ay, c * bx + s * by, -s * bx + c * by);
-    return (fabs(m) <= TOUCH_EPS * (BODY_RADIUS + size)) ? 0.0 : m;
+    return (hg_fabs(m) <= TOUCH_EPS * (BODY_RADIUS + size)) ? HG_R(0.0) : m;
 }
 
 /* The walls of grid cell `cell`: items [*k0, *k1) of cell_walls. 0 when the grid lists an offset
@@ -193,48 +193,48 @@ static int hg_cell_items(const hg_env *env, int cell, int *k0, int *k1)
 }
 
 /* The wall that item k of the grid names, or NULL when it names none in [0, n_walls). */
-static const double *hg_cell_wall(const hg_env *env, int k)
+static const hg_real *hg_cell_wall(const hg_env *env, int k)
 {
     const int i = env->cell_walls[k];
     return (i >= 0 && i < env->n_walls) ? env->walls + 4 * i : NULL;
 }
 
 /* Distance (m) from the point (x, y) to grid cell (ix, iy) along one axis each: 0 inside. */
-static double hg_cell_gap(double p, double lo, double size)
+static hg_real hg_cell_gap(hg_real p, hg_real lo, hg_real size)
 {
-    return fmax(fmax(lo - p, p - (lo + size)), 0.0);
+    return hg_fmax(hg_fmax(lo - p, p - (lo + size)), HG_R(0.0));
 }
 
 /* no_collision margin: min over walls of the signed clearance, clamped at env->clearance_cap,
  * minus env->safety. With a grid only the cells within reach of the clamp are visited, and of
  * those only the ones nearer the pose than BODY_RADIUS + max(best so far, 0): walls farther away
  * cannot lower the minimum, so the result equals brute force. */
-static double hg_body_margin(const double *hg_x, const hg_env *env)
+static hg_real hg_body_margin(const hg_real *hg_x, const hg_env *env)
 {
-    const double x = hg_x[POSE_X], y = hg_x[POSE_Y];
-    const double c = cos(hg_x[POSE_THETA]), s = sin(hg_x[POSE_THETA]);
-    double best = env->clearance_cap;
+    const hg_real x = hg_x[POSE_X], y = hg_x[POSE_Y];
+    const hg_real c = hg_cos(hg_x[POSE_THETA]), s = hg_sin(hg_x[POSE_THETA]);
+    hg_real best = env->clearance_cap;
     int i;
     if (env->cell_start == NULL) {
         for (i = 0; i < env->n_walls; ++i) {
-            best = fmin(best, hg_world_wall_margin(env->walls + 4 * i, x, y, c, s, best));
+            best = hg_fmin(best, hg_world_wall_margin(env->walls + 4 * i, x, y, c, s, best));
         }
     } else {
         /* cell range in doubles first: a far pose must not overflow the int cast */
-        const double reach = BODY_RADIUS + env->clearance_cap;
-        const double inv = 1.0 / env->grid_cell;
-        const double fx0 = fmax(floor((x - reach - env->grid_x0) * inv), 0.0);
-        const double fx1 = fmin(floor((x + reach - env->grid_x0) * inv), (double)(env->grid_nx - 1));
-        const double fy0 = fmax(floor((y - reach - env->grid_y0) * inv), 0.0);
-        const double fy1 = fmin(floor((y + reach - env->grid_y0) * inv), (double)(env->grid_ny - 1));
+        const hg_real reach = BODY_RADIUS + env->clearance_cap;
+        const hg_real inv = HG_R(1.0) / env->grid_cell;
+        const hg_real fx0 = hg_fmax(hg_floor((x - reach - env->grid_x0) * inv), HG_R(0.0));
+        const hg_real fx1 = hg_fmin(hg_floor((x + reach - env->grid_x0) * inv), (hg_real)(env->grid_nx - 1));
+        const hg_real fy0 = hg_fmax(hg_floor((y - reach - env->grid_y0) * inv), HG_R(0.0));
+        const hg_real fy1 = hg_fmin(hg_floor((y + reach - env->grid_y0) * inv), (hg_real)(env->grid_ny - 1));
         if (fx0 <= fx1 && fy0 <= fy1) {
             const int ix0 = (int)fx0, ix1 = (int)fx1, iy0 = (int)fy0, iy1 = (int)fy1;
             int ix, iy, k;
             for (iy = iy0; iy <= iy1; ++iy) {
-                const double gy = hg_cell_gap(y, env->grid_y0 + iy * env->grid_cell, env->grid_cell);
+                const hg_real gy = hg_cell_gap(y, env->grid_y0 + iy * env->grid_cell, env->grid_cell);
                 for (ix = ix0; ix <= ix1; ++ix) {
-                    const double gx = hg_cell_gap(x, env->grid_x0 + ix * env->grid_cell, env->grid_cell);
-                    const double r = BODY_RADIUS + fmax(best, 0.0);
+                    const hg_real gx = hg_cell_gap(x, env->grid_x0 + ix * env->grid_cell, env->grid_cell);
+                    const hg_real r = BODY_RADIUS + hg_fmax(best, HG_R(0.0));
                     int k0, k1;
                     if (gx * gx + gy * gy > r * r) {
                         continue;  /* no point of the cell is within reach */
@@ -243,11 +243,11 @@ static double hg_body_margin(const double *hg_x, const hg_env *env)
                         return NAN;  /* counts as violated */
                     }
                     for (k = k0; k < k1; ++k) {
-                        const double *w = hg_cell_wall(env, k);
+                        const hg_real *w = hg_cell_wall(env, k);
                         if (w == NULL) {
                             return NAN;
                         }
-                        best = fmin(best, hg_world_wall_margin(w, x, y, c, s, best));
+                        best = hg_fmin(best, hg_world_wall_margin(w, x, y, c, s, best));
                     }
                 }
             }
@@ -258,33 +258,33 @@ static double hg_body_margin(const double *hg_x, const hg_env *env)
 
 /* Euclidean distance between the wall PQ and the convex polygon (hx, hy)[0 .. n), listed
  * counter-clockwise; 0 when they meet. */
-static double hg_wall_polygon_distance(const double *w, const double *hx, const double *hy, int n)
+static hg_real hg_wall_polygon_distance(const hg_real *w, const hg_real *hx, const hg_real *hy, int n)
 {
-    double d = INFINITY;
+    hg_real d = INFINITY;
     int i, inside_p = 1, inside_q = 1;
     for (i = 0; i < n; ++i) {
         const int j = (i + 1) % n;
         if (hg_segments_meet(hx[i], hy[i], hx[j], hy[j], w[0], w[1], w[2], w[3])) {
-            return 0.0;  /* the wall crosses or touches edge i */
+            return HG_R(0.0);  /* the wall crosses or touches edge i */
         }
-        inside_p = inside_p && hg_orient(hx[i], hy[i], hx[j], hy[j], w[0], w[1]) >= 0.0;
-        inside_q = inside_q && hg_orient(hx[i], hy[i], hx[j], hy[j], w[2], w[3]) >= 0.0;
-        d = fmin(d, hg_point_segment_distance(hx[i], hy[i], w[0], w[1], w[2], w[3]));
-        d = fmin(d, hg_point_segment_distance(w[0], w[1], hx[i], hy[i], hx[j], hy[j]));
-        d = fmin(d, hg_point_segment_distance(w[2], w[3], hx[i], hy[i], hx[j], hy[j]));
+        inside_p = inside_p && hg_orient(hx[i], hy[i], hx[j], hy[j], w[0], w[1]) >= HG_R(0.0);
+        inside_q = inside_q && hg_orient(hx[i], hy[i], hx[j], hy[j], w[2], w[3]) >= HG_R(0.0);
+        d = hg_fmin(d, hg_point_segment_distance(hx[i], hy[i], w[0], w[1], w[2], w[3]));
+        d = hg_fmin(d, hg_point_segment_distance(w[0], w[1], hx[i], hy[i], hx[j], hy[j]));
+        d = hg_fmin(d, hg_point_segment_distance(w[2], w[3], hx[i], hy[i], hx[j], hy[j]));
     }
-    return (inside_p || inside_q) ? 0.0 : d;
+    return (inside_p || inside_q) ? HG_R(0.0) : d;
 }
 
 /* Does the body stay clear of every wall (by env->safety) while it moves from pose xa to pose
  * xb, given that no body point strays more than `stray` metres from the straight-line blend of
  * its two positions? Every body position then lies in the convex hull of the body at xa and at
  * xb, widened by `stray`; the hull is the monotone chain of the eight corners. */
-static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, const hg_env *env)
+static int hg_sweep_is_clear(const hg_real *xa, const hg_real *xb, hg_real stray, const hg_env *env)
 {
-    const double *poses[2];
-    double px[8], py[8], hx[16], hy[16];
-    double cx, cy, reach;
+    const hg_real *poses[2];
+    hg_real px[8], py[8], hx[16], hy[16];
+    hg_real cx, cy, reach;
     int i, j, n = 0, lower;
     if (env->clearance_cap < env->safety) {
         return 0;  /* every margin is negative: nothing to certify */
@@ -292,17 +292,17 @@ static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, c
     poses[0] = xa;
     poses[1] = xb;
     for (i = 0; i < 2; ++i) {
-        const double x = poses[i][POSE_X], y = poses[i][POSE_Y];
-        const double c = cos(poses[i][POSE_THETA]), s = sin(poses[i][POSE_THETA]);
-        const double bx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
-        const double by[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
+        const hg_real x = poses[i][POSE_X], y = poses[i][POSE_Y];
+        const hg_real c = hg_cos(poses[i][POSE_THETA]), s = hg_sin(poses[i][POSE_THETA]);
+        const hg_real bx[4] = {X_BACK, X_FRONT, X_FRONT, X_BACK};
+        const hg_real by[4] = {Y_RIGHT, Y_RIGHT, Y_LEFT, Y_LEFT};
         for (j = 0; j < 4; ++j) {
             px[4 * i + j] = x + c * bx[j] - s * by[j];
             py[4 * i + j] = y + s * bx[j] + c * by[j];
         }
     }
     for (i = 1; i < 8; ++i) {  /* insertion sort by x, then y */
-        const double tx = px[i], ty = py[i];
+        const hg_real tx = px[i], ty = py[i];
         for (j = i - 1; j >= 0 && (px[j] > tx || (px[j] == tx && py[j] > ty)); --j) {
             px[j + 1] = px[j];
             py[j + 1] = py[j];
@@ -311,40 +311,40 @@ static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, c
         py[j + 1] = ty;
     }
     for (i = 0; i < 8; ++i) {  /* lower hull */
-        while (n >= 2 && hg_orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= 0.0) --n;
+        while (n >= 2 && hg_orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= HG_R(0.0)) --n;
         hx[n] = px[i];
         hy[n] = py[i];
         ++n;
     }
     lower = n + 1;
     for (i = 6; i >= 0; --i) {  /* upper hull */
-        while (n >= lower && hg_orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= 0.0) --n;
+        while (n >= lower && hg_orient(hx[n - 2], hy[n - 2], hx[n - 1], hy[n - 1], px[i], py[i]) <= HG_R(0.0)) --n;
         hx[n] = px[i];
         hy[n] = py[i];
         ++n;
     }
     n -= 1;  /* the last point repeats the first */
-    cx = 0.5 * (xa[POSE_X] + xb[POSE_X]);
-    cy = 0.5 * (xa[POSE_Y] + xb[POSE_Y]);
-    reach = BODY_RADIUS + 0.5 * hypot(xb[POSE_X] - xa[POSE_X],
+    cx = HG_R(0.5) * (xa[POSE_X] + xb[POSE_X]);
+    cy = HG_R(0.5) * (xa[POSE_Y] + xb[POSE_Y]);
+    reach = BODY_RADIUS + HG_R(0.5) * hg_hypot(xb[POSE_X] - xa[POSE_X],
                                       xb[POSE_Y] - xa[POSE_Y]);
     {
-        const double need = stray + env->safety;
-        const double far = reach + need;  /* walls beyond this distance of (cx, cy) are clear */
+        const hg_real need = stray + env->safety;
+        const hg_real far = reach + need;  /* walls beyond this distance of (cx, cy) are clear */
         if (env->cell_start == NULL) {
             for (i = 0; i < env->n_walls; ++i) {
-                const double *w = env->walls + 4 * i;
+                const hg_real *w = env->walls + 4 * i;
                 if (!hg_beyond(cx, cy, w[0], w[1], w[2], w[3], far)
                     && !(hg_wall_polygon_distance(w, hx, hy, n) > need)) {
                     return 0;
                 }
             }
         } else {
-            const double inv = 1.0 / env->grid_cell;
-            const double fx0 = fmax(floor((cx - far - env->grid_x0) * inv), 0.0);
-            const double fx1 = fmin(floor((cx + far - env->grid_x0) * inv), (double)(env->grid_nx - 1));
-            const double fy0 = fmax(floor((cy - far - env->grid_y0) * inv), 0.0);
-            const double fy1 = fmin(floor((cy + far - env->grid_y0) * inv), (double)(env->grid_ny - 1));
+            const hg_real inv = HG_R(1.0) / env->grid_cell;
+            const hg_real fx0 = hg_fmax(hg_floor((cx - far - env->grid_x0) * inv), HG_R(0.0));
+            const hg_real fx1 = hg_fmin(hg_floor((cx + far - env->grid_x0) * inv), (hg_real)(env->grid_nx - 1));
+            const hg_real fy0 = hg_fmax(hg_floor((cy - far - env->grid_y0) * inv), HG_R(0.0));
+            const hg_real fy1 = hg_fmin(hg_floor((cy + far - env->grid_y0) * inv), (hg_real)(env->grid_ny - 1));
             if (fx0 <= fx1 && fy0 <= fy1) {
                 int ix, iy, k;
                 for (iy = (int)fy0; iy <= (int)fy1; ++iy) {
@@ -354,7 +354,7 @@ static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, c
                             return 0;  /* not certified */
                         }
                         for (k = k0; k < k1; ++k) {
-                            const double *w = hg_cell_wall(env, k);
+                            const hg_real *w = hg_cell_wall(env, k);
                             if (w == NULL) {
                                 return 0;
                             }
@@ -375,28 +375,28 @@ static int hg_sweep_is_clear(const double *xa, const double *xb, double stray, c
 #if HG_WITH_RK4
 /* Classical fourth-order Runge-Kutta on the state and the running cost J' = g, with
  * ceil(t / RK4_MAX_STEP) equal steps. */
-static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_env *p, double *x_out,
-                             double *J)
+static void hg_integrate_rk4(hg_rhs_fn f, const hg_real *x0, hg_real t, const hg_env *p, hg_real *x_out,
+                             hg_real *J)
 {
-    double x[N_STATES + 1], k1[N_STATES + 1], k2[N_STATES + 1], k3[N_STATES + 1], k4[N_STATES + 1];
-    double tmp[N_STATES + 1];
-    const long steps = (t > 0.0) ? (long)ceil(t / RK4_MAX_STEP) : 0;
-    const double h = (steps > 0) ? t / (double)steps : 0.0;
+    hg_real x[N_STATES + 1], k1[N_STATES + 1], k2[N_STATES + 1], k3[N_STATES + 1], k4[N_STATES + 1];
+    hg_real tmp[N_STATES + 1];
+    const long steps = (t > HG_R(0.0)) ? (long)hg_ceil(t / RK4_MAX_STEP) : 0;
+    const hg_real h = (steps > 0) ? t / (hg_real)steps : HG_R(0.0);
     long n;
     int i;
     for (i = 0; i < N_STATES; ++i) {
         x[i] = x0[i];
     }
-    x[N_STATES] = 0.0;
+    x[N_STATES] = HG_R(0.0);
     for (n = 0; n < steps; ++n) {
         f(x, p, k1);
-        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + 0.5 * h * k1[i];
+        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + HG_R(0.5) * h * k1[i];
         f(tmp, p, k2);
-        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + 0.5 * h * k2[i];
+        for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + HG_R(0.5) * h * k2[i];
         f(tmp, p, k3);
         for (i = 0; i <= N_STATES; ++i) tmp[i] = x[i] + h * k3[i];
         f(tmp, p, k4);
-        for (i = 0; i <= N_STATES; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        for (i = 0; i <= N_STATES; ++i) x[i] += h / HG_R(6.0) * (k1[i] + HG_R(2.0) * k2[i] + HG_R(2.0) * k3[i] + k4[i]);
     }
     for (i = 0; i < N_STATES; ++i) {
         x_out[i] = x[i];
@@ -406,7 +406,7 @@ static void hg_integrate_rk4(hg_rhs_fn f, const double *x0, double t, const hg_e
 #endif /* HG_WITH_RK4 */
 
 /* dst = src, one state. */
-static void hg_copy_state(double *dst, const double *src)
+static void hg_copy_state(hg_real *dst, const hg_real *src)
 {
     int k;
     for (k = 0; k < N_STATES; ++k) {
@@ -434,7 +434,7 @@ static void hg_budget_start(hg_workspace *ws, const hg_search_opts *opts)
 {
     ws->evals = 0;
     ws->expired = 0;
-    ws->stop_at = (opts->clock != NULL && opts->deadline > 0.0) ? opts->clock() + opts->deadline : INFINITY;
+    ws->stop_at = (opts->clock != NULL && opts->deadline > 0.0) ? opts->clock() + opts->deadline : (double)INFINITY;
 }
 
 /* Ask for n more state evaluations (n = 0: at a dwell segment); 1 when the call's budget is used
@@ -451,7 +451,7 @@ static int hg_budget_spent(hg_workspace *ws, const hg_search_opts *opts, int n)
     if (ws->evals > 0) {
         if (opts->max_evals > 0 && ws->evals + n > opts->max_evals) {
             ws->expired = 1;
-        } else if (opts->clock != NULL && ws->stop_at < INFINITY
+        } else if (opts->clock != NULL && ws->stop_at < (double)INFINITY
                    && (n == 0 || ws->evals / HG_CLOCK_EVERY != (ws->evals + n) / HG_CLOCK_EVERY)
                    && opts->clock() >= ws->stop_at) {
             ws->expired = 1;
@@ -475,17 +475,17 @@ static int hg_budget_spent(hg_workspace *ws, const hg_search_opts *opts, int n)
  * it is bracketed to TTV_TOL and its left end returned. The open intervals live in stack
  * (TTV_STACK of them); with a workspace, every evaluation is charged to its call's budget, and
  * PENDING means the budget ran out before the answer (t_hit and which are then meaningless). */
-static void hg_evaluate(int mode, const double *x0, double t, const hg_env *env, double *x, double *m,
-                        double *l)
+static void hg_evaluate(int mode, const hg_real *x0, hg_real t, const hg_env *env, hg_real *x, hg_real *m,
+                        hg_real *l)
 {
     flow_any(mode, x0, t, env, x);
     margins_any(mode, x, env, m);
     rates_any(mode, x, env->params, l);
 }
 
-static int hg_first_violation(int mode, const double *x0, double t_cap, double t_block, const hg_env *env,
+static int hg_first_violation(int mode, const hg_real *x0, hg_real t_cap, hg_real t_block, const hg_env *env,
                               hg_interval *stack, hg_workspace *ws, const hg_search_opts *opts,
-                              double *t_hit, int *which)
+                              hg_real *t_hit, int *which)
 {
     const int nm = N_MARGINS[mode];
     int top = 0, k;
@@ -498,24 +498,24 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
         ws->ttv_top = 0;
     } else {
         for (k = 0; k < MAX_MARGINS; ++k) {
-            stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = 0.0;
+            stack[0].ma[k] = stack[0].mb[k] = stack[0].la[k] = stack[0].lb[k] = HG_R(0.0);
         }
         hg_copy_state(stack[0].xa, x0);
         if (nm == 0) {
             return HG_OK;
         }
-        stack[0].a = 0.0;
+        stack[0].a = HG_R(0.0);
         stack[0].b = t_cap;
         margins_any(mode, x0, env, stack[0].ma);
         rates_any(mode, x0, env->params, stack[0].la);
         for (k = 0; k < nm; ++k) {
-            if (!(stack[0].ma[k] >= 0.0)) {
-                *t_hit = 0.0;
+            if (!(stack[0].ma[k] >= HG_R(0.0))) {
+                *t_hit = HG_R(0.0);
                 *which = k;
                 return HG_OK;
             }
         }
-        if (!(t_cap > 0.0)) {
+        if (!(t_cap > HG_R(0.0))) {
             return HG_OK;
         }
         if (hg_budget_spent(ws, opts, 2)) {  /* nothing done yet: the segment starts again */
@@ -532,23 +532,23 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
         }
         {
             const hg_interval iv = stack[--top];
-            const double w = iv.b - iv.a;
+            const hg_real w = iv.b - iv.a;
             int certified = 1, negative = -1;
 #if HG_WITH_BODY
             int swept = -1;  /* the sweep test, computed at most once per interval */
 #endif
             for (k = 0; k < nm; ++k) {
-                if (!(iv.mb[k] >= 0.0)) {
+                if (!(iv.mb[k] >= HG_R(0.0))) {
                     certified = 0;
                     if (negative < 0) {
                         negative = k;
                     }
-                } else if (iv.ma[k] + iv.mb[k] < fmax(iv.la[k], iv.lb[k]) * w) {
+                } else if (iv.ma[k] + iv.mb[k] < hg_fmax(iv.la[k], iv.lb[k]) * w) {
 #if HG_WITH_BODY
                     /* The Lipschitz test is blind to motion along a wall; the sweep test is not. */
                     if (COLLISION[mode][k]) {
                         if (swept < 0) {
-                            const double stray = 0.125 * w * w * fmax(accel_any(mode, iv.xa, env->params),
+                            const hg_real stray = HG_R(0.125) * w * w * hg_fmax(accel_any(mode, iv.xa, env->params),
                                                                       accel_any(mode, iv.xb, env->params));
                             swept = hg_sweep_is_clear(iv.xa, iv.xb, stray, env);
                         }
@@ -589,7 +589,7 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
             }
             {
                 hg_interval *right = &stack[top], *left = &stack[top + 1];
-                const double c = iv.a + 0.5 * w;
+                const hg_real c = iv.a + HG_R(0.5) * w;
                 right->a = c;
                 right->b = iv.b;
                 left->a = iv.a;
@@ -631,30 +631,30 @@ static int hg_first_violation(int mode, const double *x0, double t_cap, double t
 /* A lower bound of the cost over [t0, t1] s from state x: with g >= c |p - (a, b)|^2 and the pose
  * point p moving at most v m/s, the distance d from (a, b) is at least d(x) - v s after s seconds,
  * so the cost is at least F(t1) - F(t0), F(T) = ∫_0^T c max(0, d - v s)^2 ds = c (d^3 - max(0, d - v T)^3)
- * / (3 v) (c d^2 T for v = 0), shrunk by 1e-12 so that rounding never makes it exceed the cost. 0
+ * / (3 v) (c d^2 T for v = 0), shrunk by BOUND_SHRINK so that rounding never makes it exceed the cost. 0
  * without a bound (the model's cost is not of that form, or a weight is negative). */
-static double hg_rest_bound(const hg_workspace *ws, const double *x, double t0, double t1)
+static hg_real hg_rest_bound(const hg_workspace *ws, const hg_real *x, hg_real t0, hg_real t1)
 {
 #if HG_WITH_COST_BOUND
-    const double c = ws->cost_bound[0], v = ws->cost_bound[3];
-    double d, f0, f1;
-    if (!(c > 0.0) || !(t1 > t0)) {
-        return 0.0;
+    const hg_real c = ws->cost_bound[0], v = ws->cost_bound[3];
+    hg_real d, f0, f1;
+    if (!(c > HG_R(0.0)) || !(t1 > t0)) {
+        return HG_R(0.0);
     }
-    d = hypot(x[POSE_X] - ws->cost_bound[1], x[POSE_Y] - ws->cost_bound[2]);
-    if (v > 0.0) {
-        const double r0 = fmax(0.0, d - v * t0), r1 = fmax(0.0, d - v * t1);
+    d = hg_hypot(x[POSE_X] - ws->cost_bound[1], x[POSE_Y] - ws->cost_bound[2]);
+    if (v > HG_R(0.0)) {
+        const hg_real r0 = hg_fmax(HG_R(0.0), d - v * t0), r1 = hg_fmax(HG_R(0.0), d - v * t1);
         f0 = r0 * r0 * r0;
         f1 = r1 * r1 * r1;
-        return (1.0 - 1e-12) * c * (f0 - f1) / (3.0 * v);
+        return (HG_R(1.0) - BOUND_SHRINK) * c * (f0 - f1) / (HG_R(3.0) * v);
     }
-    return (1.0 - 1e-12) * c * d * d * (t1 - t0);
+    return (HG_R(1.0) - BOUND_SHRINK) * c * d * d * (t1 - t0);
 #else
     (void)ws;
     (void)x;
     (void)t0;
     (void)t1;
-    return 0.0;
+    return HG_R(0.0);
 #endif
 }
 
@@ -663,13 +663,13 @@ static void hg_rest_bound_setup(hg_workspace *ws, const hg_env *env)
 {
     int k;
     for (k = 0; k < 4; ++k) {
-        ws->cost_bound[k] = 0.0;
+        ws->cost_bound[k] = HG_R(0.0);
     }
 #if HG_WITH_COST_BOUND
     {
-        double t[5];
+        hg_real t[5];
         cost_bound_terms(env->params, t);
-        if (t[0] > 0.0 && t[4] >= 0.0 && t[3] >= 0.0 && isfinite(t[0]) && isfinite(t[1]) && isfinite(t[2])
+        if (t[0] > HG_R(0.0) && t[4] >= HG_R(0.0) && t[3] >= HG_R(0.0) && isfinite(t[0]) && isfinite(t[1]) && isfinite(t[2])
             && isfinite(t[3])) {
             for (k = 0; k < 4; ++k) {
                 ws->cost_bound[k] = t[k];
@@ -681,7 +681,7 @@ static void hg_rest_bound_setup(hg_workspace *ws, const hg_env *env)
 #endif
 }
 
-static void hg_frame_enter(hg_workspace *ws, int prev, int forced, const double *x, double elapsed, double cost)
+static void hg_frame_enter(hg_workspace *ws, int prev, int forced, const hg_real *x, hg_real elapsed, hg_real cost)
 {
     hg_frame *f = &ws->frames[ws->depth++];
     f->prev = prev;
@@ -711,8 +711,8 @@ static int hg_on_hint(const hg_workspace *ws, int d)
 /* The successors of frame f at depth d, with their lower bounds, in the order they are tried. */
 static void hg_frame_list(hg_workspace *ws, hg_frame *f, int d, const hg_env *env, const hg_search_opts *o)
 {
-    const double cap = fmin(o->t_max, o->horizon - f->elapsed);
-    const double shortest = fmin(o->t_min, cap);
+    const hg_real cap = hg_fmin(o->t_max, o->horizon - f->elapsed);
+    const hg_real shortest = hg_fmin(o->t_min, cap);
     hg_trace *best = &ws->best;
     int list[N_MODES + 1];
     int n = 0, nc = 0, i, k;
@@ -779,10 +779,10 @@ static int hg_search_run(hg_workspace *ws, const hg_env *env, const hg_search_op
     while (ws->depth > 0) {
         const int d = ws->depth - 1;
         hg_frame *f = &ws->frames[d];
-        const double cap = fmin(o->t_max, o->horizon - f->elapsed);
-        const double shortest = fmin(o->t_min, cap);
+        const hg_real cap = hg_fmin(o->t_max, o->horizon - f->elapsed);
+        const hg_real shortest = hg_fmin(o->t_min, cap);
         const hg_candidate *c;
-        double t_hit, dwell, total;
+        hg_real t_hit, dwell, total;
         int which, status, next_forced = -1, q;
         if (f->n < 0) {
             hg_frame_list(ws, f, d, env, o);
@@ -841,10 +841,10 @@ static int hg_search_run(hg_workspace *ws, const hg_env *env, const hg_search_op
                 }
             }
         } else if (d + 1 < MAX_SEGMENTS) {
-            double xn[N_STATES];
+            hg_real xn[N_STATES];
             flow_any(q, c->xr, dwell, env, xn);
             if (o->bound > 1 && best->n_segments > 0
-                && total + hg_rest_bound(ws, xn, 0.0, o->horizon - f->elapsed - dwell) >= best->cost) {
+                && total + hg_rest_bound(ws, xn, HG_R(0.0), o->horizon - f->elapsed - dwell) >= best->cost) {
                 best->pruned += 1;  /* what is still to come costs too much */
                 continue;
             }
@@ -864,11 +864,11 @@ static int hg_check_env(const hg_env *env)
     if (env->n_walls < 0 || (env->n_walls > 0 && env->walls == NULL)) {
         return HG_ERR_ARG;
     }
-    if (!(env->safety >= 0.0) || !(env->clearance_cap > 0.0) || !isfinite(env->safety)
+    if (!(env->safety >= HG_R(0.0)) || !(env->clearance_cap > HG_R(0.0)) || !isfinite(env->safety)
         || !isfinite(env->clearance_cap)) {
         return HG_ERR_ARG;
     }
-    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > 0.0)
+    if (env->field != NULL && (env->field_nx < 2 || env->field_ny < 2 || !(env->field_h > HG_R(0.0))
                                || !isfinite(env->field_h) || env->field_nx > HG_INT_LIMIT / env->field_ny
                                || !isfinite(env->field_x0) || !isfinite(env->field_y0))) {
         return HG_ERR_ARG;
@@ -877,14 +877,14 @@ static int hg_check_env(const hg_env *env)
      * finite (an infinite origin or cell size would hide every wall) */
     if (env->cell_start != NULL && (env->cell_walls == NULL || env->grid_nx <= 0 || env->grid_ny <= 0
                                     || env->grid_nx > (HG_INT_LIMIT - 1) / env->grid_ny
-                                    || !(env->grid_cell > 0.0) || !isfinite(env->grid_cell)
+                                    || !(env->grid_cell > HG_R(0.0)) || !isfinite(env->grid_cell)
                                     || !isfinite(env->grid_x0) || !isfinite(env->grid_y0))) {
         return HG_ERR_ARG;
     }
     return HG_OK;
 }
 
-static int hg_check_state(const double *x)
+static int hg_check_state(const hg_real *x)
 {
     int i;
     if (x == NULL) {
@@ -898,18 +898,18 @@ static int hg_check_state(const double *x)
     return HG_OK;
 }
 
-static int hg_check_time(double t)
+static int hg_check_time(hg_real t)
 {
     if (!isfinite(t)) {
         return HG_ERR_NONFINITE;
     }
-    if (t < 0.0 || t > T_LIMIT || t / RK4_MAX_STEP > RK4_MAX_STEPS) {
+    if (t < HG_R(0.0) || t > T_LIMIT || t / RK4_MAX_STEP > RK4_MAX_STEPS) {
         return HG_ERR_ARG;
     }
     return HG_OK;
 }
 
-static int hg_check_call(int mode, const double *x, double t, const hg_env *env)
+static int hg_check_call(int mode, const hg_real *x, hg_real t, const hg_env *env)
 {
     int status;
     if (mode < 0 || mode >= N_MODES) {
@@ -932,7 +932,7 @@ static int hg_n_margins(int mode)
 }
 
 /* x = flow of mode from x0 after t seconds. */
-static int hg_flow(int mode, const double *x0, double t, const hg_env *env, double *x)
+static int hg_flow(int mode, const hg_real *x0, hg_real t, const hg_env *env, hg_real *x)
 {
     const int status = hg_check_call(mode, x0, t, env);
     if (status != HG_OK) {
@@ -946,9 +946,9 @@ static int hg_flow(int mode, const double *x0, double t, const hg_env *env, doub
 }
 
 /* m[0 .. n_margins(mode)) = margins of the invariants of mode at x (>= 0 holds). */
-static int hg_margins(int mode, const double *x, const hg_env *env, double *m)
+static int hg_margins(int mode, const hg_real *x, const hg_env *env, hg_real *m)
 {
-    const int status = hg_check_call(mode, x, 0.0, env);
+    const int status = hg_check_call(mode, x, HG_R(0.0), env);
     if (status != HG_OK) {
         return status;
     }
@@ -963,8 +963,8 @@ static int hg_margins(int mode, const double *x, const hg_env *env, double *m)
  * the last time it provably holds (within TTV_TOL of the crossing) and which the failing margin;
  * which = -1 and t_hit = t_cap when it holds throughout. Returns UNRESOLVED when the evaluation
  * budget ran out; t_hit is then a conservative early stop. */
-static int hg_time_to_violation(int mode, const double *x0, double t_cap, const hg_env *env,
-                                double *t_hit, int *which)
+static int hg_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const hg_env *env,
+                                hg_real *t_hit, int *which)
 {
     const int status = hg_check_call(mode, x0, t_cap, env);
     if (status != HG_OK) {
@@ -975,12 +975,12 @@ static int hg_time_to_violation(int mode, const double *x0, double t_cap, const 
     }
     {
         hg_interval stack[TTV_STACK];
-        return hg_first_violation(mode, x0, t_cap, 0.0, env, stack, NULL, NULL, t_hit, which);
+        return hg_first_violation(mode, x0, t_cap, HG_R(0.0), env, stack, NULL, NULL, t_hit, which);
     }
 }
 
 /* J = ∫_0^t g(x(s), cf(x(s))) ds along the flow of mode from x0. */
-static int hg_segment_cost(int mode, const double *x0, double t, const hg_env *env, double *J)
+static int hg_segment_cost(int mode, const hg_real *x0, hg_real t, const hg_env *env, hg_real *J)
 {
     const int status = hg_check_call(mode, x0, t, env);
     if (status != HG_OK) {
@@ -995,9 +995,9 @@ static int hg_segment_cost(int mode, const double *x0, double t, const hg_env *e
 
 /* x_out = A(from, to)(x); returns 1 when the transition is in delta and its extra guard holds,
  * 0 when it is not enabled, or a negative error. The target invariant is not checked here. */
-static int hg_transition(int from, int to, const double *x, const hg_env *env, double *x_out)
+static int hg_transition(int from, int to, const hg_real *x, const hg_env *env, hg_real *x_out)
 {
-    int i, status = hg_check_call(from, x, 0.0, env);
+    int i, status = hg_check_call(from, x, HG_R(0.0), env);
     if (status != HG_OK) {
         return status;
     }
@@ -1021,9 +1021,9 @@ static int hg_check_opts(const hg_search_opts *opts)
     if (opts == NULL) {
         return HG_ERR_NULL;
     }
-    if (!(opts->t_min > 0.0) || !(opts->t_max >= opts->t_min) || !(opts->horizon > 0.0)
+    if (!(opts->t_min > HG_R(0.0)) || !(opts->t_max >= opts->t_min) || !(opts->horizon > HG_R(0.0))
         || !isfinite(opts->horizon) || !isfinite(opts->t_max)
-        || opts->horizon / opts->t_min > (double)MAX_HORIZON_DWELLS || opts->max_nodes <= 0
+        || opts->horizon / opts->t_min > (hg_real)MAX_HORIZON_DWELLS || opts->max_nodes <= 0
         || opts->max_evals < 0 || !(opts->deadline >= 0.0) || !isfinite(opts->deadline)
         || hg_check_time(opts->t_max) != HG_OK) {  /* every dwell is at most t_max */
         return HG_ERR_ARG;
@@ -1034,10 +1034,10 @@ static int hg_check_opts(const hg_search_opts *opts)
 /* Start a search for the least-cost restricted H-predictive trace from mode at x0 (forced >= 0:
  * the first mode must be that one) in ws; hint (n_hint modes, or NULL) is a trace tried first,
  * e.g. the rest of the previous decision's. Nothing is evaluated until hg_search_resume. */
-static int hg_search_begin(hg_workspace *ws, int mode, int forced, const double *x0, const hg_env *env,
+static int hg_search_begin(hg_workspace *ws, int mode, int forced, const hg_real *x0, const hg_env *env,
                            const hg_search_opts *opts, const int *hint, int n_hint)
 {
-    int status = hg_check_call(mode, x0, 0.0, env), k;
+    int status = hg_check_call(mode, x0, HG_R(0.0), env), k;
     if (status == HG_OK) {
         status = hg_check_opts(opts);
     }
@@ -1063,7 +1063,7 @@ static int hg_search_begin(hg_workspace *ws, int mode, int forced, const double 
     ws->ttv_top = 0;
     ws->ttv_evals = 0;
     hg_rest_bound_setup(ws, env);
-    hg_frame_enter(ws, mode, forced, x0, 0.0, 0.0);
+    hg_frame_enter(ws, mode, forced, x0, HG_R(0.0), HG_R(0.0));
     return HG_OK;
 }
 
@@ -1097,7 +1097,7 @@ static int hg_search_resume(hg_workspace *ws, const hg_env *env, const hg_search
 
 /* The least-cost restricted H-predictive trace from mode at x0, in one call: begin, then resume
  * once. Returns TRUNCATED when a budget ran out (best is then the best trace found so far). */
-static int hg_search(int mode, int forced, const double *x0, const hg_env *env, const hg_search_opts *opts,
+static int hg_search(int mode, int forced, const hg_real *x0, const hg_env *env, const hg_search_opts *opts,
                      hg_workspace *ws, hg_trace *best)
 {
     int status = hg_search_begin(ws, mode, forced, x0, env, opts, NULL, 0);
@@ -1111,7 +1111,7 @@ static int hg_search(int mode, int forced, const double *x0, const hg_env *env, 
 }
 
 /* Batched forms: n calls with rows of x0 (n x N_STATES) and per-row times; stop at the first error. */
-static int hg_flow_batch(int mode, int n, const double *x0, const double *t, const hg_env *env, double *x)
+static int hg_flow_batch(int mode, int n, const hg_real *x0, const hg_real *t, const hg_env *env, hg_real *x)
 {
     int i, status = HG_OK;
     if (n < 0 || (n > 0 && (x0 == NULL || t == NULL || x == NULL))) {
@@ -1123,7 +1123,7 @@ static int hg_flow_batch(int mode, int n, const double *x0, const double *t, con
     return status;
 }
 
-static int hg_margins_batch(int mode, int n, const double *x, const hg_env *env, double *m)
+static int hg_margins_batch(int mode, int n, const hg_real *x, const hg_env *env, hg_real *m)
 {
     int i, status = HG_OK;
     if (n < 0 || (n > 0 && (x == NULL || m == NULL))) {
@@ -1135,8 +1135,8 @@ static int hg_margins_batch(int mode, int n, const double *x, const hg_env *env,
     return status;
 }
 
-static int hg_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                      const hg_env *env, double *t_hit, int *which)
+static int hg_time_to_violation_batch(int mode, int n, const hg_real *x0, const hg_real *t_cap,
+                                      const hg_env *env, hg_real *t_hit, int *which)
 {
     int i, status = HG_OK;
     if (n < 0 || (n > 0 && (x0 == NULL || t_cap == NULL || t_hit == NULL || which == NULL))) {
@@ -1148,8 +1148,8 @@ static int hg_time_to_violation_batch(int mode, int n, const double *x0, const d
     return status;
 }
 
-static int hg_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                 const hg_env *env, double *J)
+static int hg_segment_cost_batch(int mode, int n, const hg_real *x0, const hg_real *t,
+                                 const hg_env *env, hg_real *J)
 {
     int i, status = HG_OK;
     if (n < 0 || (n > 0 && (x0 == NULL || t == NULL || J == NULL))) {
@@ -1186,7 +1186,7 @@ static int hg_controller_init(hg_controller *ctrl, const hg_env *env, const hg_c
     if (status != HG_OK) {
         return status;
     }
-    if (!(opts->t_run >= 0.0) || !(opts->t_run <= opts->search.t_min) || opts->safe_mode < -1
+    if (!(opts->t_run >= HG_R(0.0)) || !(opts->t_run <= opts->search.t_min) || opts->safe_mode < -1
         || opts->safe_mode >= N_MODES) {
         return HG_ERR_ARG;
     }
@@ -1195,7 +1195,7 @@ static int hg_controller_init(hg_controller *ctrl, const hg_env *env, const hg_c
     ctrl->ws = ws;
     ctrl->last_to = -1;
     ctrl->last_now = 0.0;
-    ctrl->last_dwell = 0.0;
+    ctrl->last_dwell = HG_R(0.0);
     ctrl->last_forced_next = -1;
     ctrl->plan_start = 0.0;
     hg_trace_clear(&ctrl->plan);
@@ -1210,20 +1210,20 @@ static int hg_controller_forced(const hg_controller *ctrl, double now, int mode)
     if (ctrl->last_to < 0 || mode != ctrl->last_to || ctrl->last_forced_next < 0) {
         return -1;
     }
-    return (now >= ctrl->last_now + ctrl->last_dwell - 1e-9) ? ctrl->last_forced_next : -1;
+    return (now >= ctrl->last_now + (double)ctrl->last_dwell - (double)TIME_TIE) ? ctrl->last_forced_next : -1;
 }
 
 /* The rest of the plan from its time s (s after its start), as a trace in rest (first segment cut). */
-static void hg_plan_rest(const hg_trace *plan, double s, hg_trace *rest)
+static void hg_plan_rest(const hg_trace *plan, hg_real s, hg_trace *rest)
 {
-    double begin = 0.0;
+    hg_real begin = HG_R(0.0);
     int k;
     hg_trace_clear(rest);
     for (k = 0; k < plan->n_segments; ++k) {
-        const double end = begin + plan->dwells[k];
+        const hg_real end = begin + plan->dwells[k];
         if (end > s + DWELL_EPS) {
             rest->modes[rest->n_segments] = plan->modes[k];
-            rest->dwells[rest->n_segments] = end - fmax(begin, s);
+            rest->dwells[rest->n_segments] = end - hg_fmax(begin, s);
             rest->n_segments += 1;
         }
         begin = end;
@@ -1232,7 +1232,7 @@ static void hg_plan_rest(const hg_trace *plan, double s, hg_trace *rest)
 }
 
 /* cmd commands to_mode until dwell s after the step, with this status and forced successor. */
-static void hg_command_set(hg_command *cmd, int status, int to_mode, double dwell, int forced_next)
+static void hg_command_set(hg_command *cmd, int status, int to_mode, hg_real dwell, int forced_next)
 {
     cmd->status = status;
     cmd->to_mode = to_mode;
@@ -1243,10 +1243,10 @@ static void hg_command_set(hg_command *cmd, int status, int to_mode, double dwel
 /* The fallback: the next segment of rest (the last trace from the switch on), entered from mode at
  * the predicted state xs and certified again (the walls may be new), cut where its invariant now
  * fails. 1 when cmd follows it, 0 when nothing of it can be followed. */
-static int hg_controller_fall_back(hg_controller *ctrl, int mode, int forced, const double *xs, const hg_trace *rest,
+static int hg_controller_fall_back(hg_controller *ctrl, int mode, int forced, const hg_real *xs, const hg_trace *rest,
                                    hg_command *cmd)
 {
-    double xr[N_STATES], t_hit;
+    hg_real xr[N_STATES], t_hit;
     int which, q;
     if (rest->n_segments == 0 || (forced >= 0 && rest->modes[0] != forced)) {
         return 0;
@@ -1257,7 +1257,7 @@ static int hg_controller_fall_back(hg_controller *ctrl, int mode, int forced, co
     } else if (!transition_any(mode, q, xs, ctrl->env->params, xr)) {
         return 0;
     }
-    if (hg_first_violation(q, xr, rest->dwells[0], 0.0, ctrl->env, ctrl->ws->intervals, NULL, NULL, &t_hit,
+    if (hg_first_violation(q, xr, rest->dwells[0], HG_R(0.0), ctrl->env, ctrl->ws->intervals, NULL, NULL, &t_hit,
                            &which) < 0 || !(t_hit > DWELL_EPS)) {
         return 0;
     }
@@ -1273,10 +1273,10 @@ static int hg_controller_fall_back(hg_controller *ctrl, int mode, int forced, co
 }
 
 /* Decide without committing: cmd for the plant in mode at x at time now (s). */
-static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const double *x, hg_command *cmd)
+static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const hg_real *x, hg_command *cmd)
 {
     const hg_controller_opts *o;
-    double xs[N_STATES];
+    hg_real xs[N_STATES];
     hg_trace rest;
     int status, forced;
     if (ctrl == NULL || cmd == NULL) {
@@ -1293,12 +1293,12 @@ static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const
     forced = hg_controller_forced(ctrl, now, mode);
     cmd->from_mode = mode;
     cmd->forced = forced >= 0;
-    if (o->t_run > 0.0) {
+    if (o->t_run > HG_R(0.0)) {
         flow_any(mode, x, o->t_run, ctrl->env, xs);
     } else {
         hg_copy_state(xs, x);
     }
-    hg_plan_rest(&ctrl->plan, now + o->t_run - ctrl->plan_start, &rest);
+    hg_plan_rest(&ctrl->plan, (hg_real)(now + (double)o->t_run - ctrl->plan_start), &rest);
     status = hg_search_begin(ctrl->ws, mode, forced, xs, ctrl->env, &o->search, rest.modes, rest.n_segments);
     if (status == HG_OK) {
         status = hg_search_resume(ctrl->ws, ctrl->env, &o->search, &cmd->trace);
@@ -1310,13 +1310,13 @@ static int hg_controller_decide(hg_controller *ctrl, double now, int mode, const
     if (cmd->trace.n_segments > 0) {
         hg_command_set(cmd, HG_CMD_DECIDED, cmd->trace.modes[0], cmd->trace.dwells[0], cmd->trace.forced_next);
     } else if (!cmd->truncated) {
-        hg_command_set(cmd, HG_CMD_BLOCKED, -1, 0.0, -1);
+        hg_command_set(cmd, HG_CMD_BLOCKED, -1, HG_R(0.0), -1);
     } else if (!hg_controller_fall_back(ctrl, mode, forced, xs, &rest, cmd)) {
         hg_trace_clear(&cmd->trace);
         if (o->safe_mode >= 0) {
             hg_command_set(cmd, HG_CMD_SAFE, o->safe_mode, o->t_run + o->search.t_min, -1);
         } else {
-            hg_command_set(cmd, HG_CMD_BLOCKED, -1, 0.0, -1);
+            hg_command_set(cmd, HG_CMD_BLOCKED, -1, HG_R(0.0), -1);
         }
     }
     return HG_OK;
@@ -1330,7 +1330,7 @@ static int hg_controller_commit(hg_controller *ctrl, double now, const hg_comman
         return HG_ERR_NULL;
     }
     if (!isfinite(now) || cmd->to_mode < -1 || cmd->to_mode >= N_MODES || cmd->trace.n_segments < 0
-        || cmd->trace.n_segments > MAX_SEGMENTS || !(cmd->dwell >= 0.0)) {
+        || cmd->trace.n_segments > MAX_SEGMENTS || !(cmd->dwell >= HG_R(0.0))) {
         return HG_ERR_ARG;
     }
     ctrl->steps += 1;
@@ -1342,12 +1342,12 @@ static int hg_controller_commit(hg_controller *ctrl, double now, const hg_comman
     ctrl->last_dwell = cmd->dwell;
     ctrl->last_forced_next = cmd->forced_next;
     ctrl->plan = cmd->trace;
-    ctrl->plan_start = now + ctrl->opts->t_run;
+    ctrl->plan_start = now + (double)ctrl->opts->t_run;
     return HG_OK;
 }
 
 /* decide, then commit: one control move. */
-static int hg_controller_step(hg_controller *ctrl, double now, int mode, const double *x, hg_command *cmd)
+static int hg_controller_step(hg_controller *ctrl, double now, int mode, const hg_real *x, hg_command *cmd)
 {
     const int status = hg_controller_decide(ctrl, now, mode, x, cmd);
     return (status == HG_OK) ? hg_controller_commit(ctrl, now, cmd) : status;

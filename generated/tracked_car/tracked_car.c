@@ -9,10 +9,10 @@
  * Conventions: a margin m >= 0 means its invariant holds (touching counts as holding); states are
  * in the order of tracked_car.h; times are seconds from the start of the dwell.
  */
-#include <math.h>
 #include <stddef.h>
 
 #include "tracked_car.h"
+#define HG_REAL_FLOAT TRACKED_CAR_REAL_FLOAT  /* the real type of tracked_car.h: hg_math.h defines hg_real */
 #include "hg_math.h"
 
 /* The model as hg_runtime.c sees it (hg_runtime.h lists what it reads). */
@@ -30,7 +30,9 @@ typedef tracked_car_controller hg_controller;
 #define N_PARAMS TRACKED_CAR_N_PARAMS
 #define N_MODES TRACKED_CAR_N_MODES
 #define MAX_MARGINS TRACKED_CAR_MAX_MARGINS
-#define RK4_MAX_STEP 0.001  /* s */
+#define MAX_SEGMENTS TRACKED_CAR_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
+#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
+#define RK4_MAX_STEP HG_R(0.001)  /* s */
 #define HG_WITH_BODY 1
 #define HG_WITH_RK4 0
 #define HG_WITH_QUADRATURE 1
@@ -42,11 +44,11 @@ typedef tracked_car_controller hg_controller;
 #define POSE_X 0
 #define POSE_Y 1
 #define POSE_THETA 2
-static const double X_BACK = -0.2;
-static const double X_FRONT = 0.5;
-static const double Y_RIGHT = -0.2;
-static const double Y_LEFT = 0.2;
-static const double BODY_RADIUS = 0.5385164807134504;  /* farthest corner from the pose point (m) */
+static const hg_real X_BACK = -0.2;
+static const hg_real X_FRONT = 0.5;
+static const hg_real Y_RIGHT = -0.2;
+static const hg_real Y_LEFT = 0.2;
+static const hg_real BODY_RADIUS = HG_R(0.5385164807134504);  /* farthest corner from the pose point (m) */
 
 #include "hg_runtime.h"
 
@@ -63,17 +65,17 @@ static const double BODY_RADIUS = 0.5385164807134504;  /* farthest corner from t
  * y(t) = t*sin(t + theta0)*sinc(t) + y0
  * theta(t) = 2*t + theta0
  */
-static void flow_forward_left(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_forward_left(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const double hg_c0 = t + theta;
-    const double hg_c1 = t*hg_sinc(t);
+    const hg_real hg_c0 = t + theta;
+    const hg_real hg_c1 = t*hg_sinc(t);
     /* outputs (11 operations) */
     hg_out[0] = hg_c1*cos(hg_c0) + x;
     hg_out[1] = hg_c1*sin(hg_c0) + y;
@@ -83,7 +85,7 @@ static void flow_forward_left(const double *hg_x0, double t, const tracked_car_e
 /* Margins of the invariants of forward_left (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_forward_left(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_forward_left(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -92,7 +94,7 @@ static void margins_forward_left(const double *hg_x, const tracked_car_env *env,
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1 + sqrt(29)/5
  */
-static void rates_forward_left(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_forward_left(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -103,9 +105,9 @@ static void rates_forward_left(const double *hg_x, const double *hg_p, double *h
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 2 + 2*sqrt(29)/5
  */
-static double accel_forward_left(const double *hg_x, const double *hg_p)
+static hg_real accel_forward_left(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (5 operations) */
@@ -117,34 +119,34 @@ static double accel_forward_left(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_forward_left(const double *hg_x, const tracked_car_env *env)
+static hg_real running_cost_forward_left(const hg_real *hg_x, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_forward_left(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_forward_left(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_forward_left(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_forward_left(x, env);
+            flow_forward_left(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_forward_left(x, env);
         }
     }
     return J;
@@ -163,14 +165,14 @@ static double segment_cost_forward_left(const double *hg_x0, double t, const tra
  * y(t) = t*sin(theta0) + y0
  * theta(t) = theta0
  */
-static void flow_forward_straight(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_forward_straight(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* outputs (6 operations) */
     hg_out[0] = t*cos(theta) + x;
     hg_out[1] = t*sin(theta) + y;
@@ -180,7 +182,7 @@ static void flow_forward_straight(const double *hg_x0, double t, const tracked_c
 /* Margins of the invariants of forward_straight (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_forward_straight(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_forward_straight(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -189,7 +191,7 @@ static void margins_forward_straight(const double *hg_x, const tracked_car_env *
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1
  */
-static void rates_forward_straight(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_forward_straight(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -200,9 +202,9 @@ static void rates_forward_straight(const double *hg_x, const double *hg_p, doubl
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 0
  */
-static double accel_forward_straight(const double *hg_x, const double *hg_p)
+static hg_real accel_forward_straight(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (0 operations) */
@@ -214,34 +216,34 @@ static double accel_forward_straight(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_forward_straight(const double *hg_x, const tracked_car_env *env)
+static hg_real running_cost_forward_straight(const hg_real *hg_x, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_forward_straight(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_forward_straight(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_forward_straight(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_forward_straight(x, env);
+            flow_forward_straight(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_forward_straight(x, env);
         }
     }
     return J;
@@ -260,18 +262,18 @@ static double segment_cost_forward_straight(const double *hg_x0, double t, const
  * y(t) = -t*sin(t - theta0)*sinc(t) + y0
  * theta(t) = -2*t + theta0
  */
-static void flow_forward_right(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_forward_right(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const double hg_c0 = -theta;
-    const double hg_c1 = hg_c0 + t;
-    const double hg_c2 = t*hg_sinc(t);
+    const hg_real hg_c0 = -theta;
+    const hg_real hg_c1 = hg_c0 + t;
+    const hg_real hg_c2 = t*hg_sinc(t);
     /* outputs (13 operations) */
     hg_out[0] = hg_c2*cos(hg_c1) + x;
     hg_out[1] = -hg_c2*sin(hg_c1) + y;
@@ -281,7 +283,7 @@ static void flow_forward_right(const double *hg_x0, double t, const tracked_car_
 /* Margins of the invariants of forward_right (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_forward_right(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_forward_right(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -290,7 +292,7 @@ static void margins_forward_right(const double *hg_x, const tracked_car_env *env
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1 + sqrt(29)/5
  */
-static void rates_forward_right(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_forward_right(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -301,9 +303,9 @@ static void rates_forward_right(const double *hg_x, const double *hg_p, double *
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 2 + 2*sqrt(29)/5
  */
-static double accel_forward_right(const double *hg_x, const double *hg_p)
+static hg_real accel_forward_right(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (5 operations) */
@@ -315,34 +317,34 @@ static double accel_forward_right(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_forward_right(const double *hg_x, const tracked_car_env *env)
+static hg_real running_cost_forward_right(const hg_real *hg_x, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_forward_right(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_forward_right(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_forward_right(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_forward_right(x, env);
+            flow_forward_right(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_forward_right(x, env);
         }
     }
     return J;
@@ -361,18 +363,18 @@ static double segment_cost_forward_right(const double *hg_x0, double t, const tr
  * y(t) = t*sin(t - theta0)*sinc(t) + y0
  * theta(t) = -2*t + theta0
  */
-static void flow_reverse_left(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_reverse_left(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const double hg_c0 = -theta;
-    const double hg_c1 = hg_c0 + t;
-    const double hg_c2 = t*hg_sinc(t);
+    const hg_real hg_c0 = -theta;
+    const hg_real hg_c1 = hg_c0 + t;
+    const hg_real hg_c2 = t*hg_sinc(t);
     /* outputs (13 operations) */
     hg_out[0] = -hg_c2*cos(hg_c1) + x;
     hg_out[1] = hg_c2*sin(hg_c1) + y;
@@ -382,7 +384,7 @@ static void flow_reverse_left(const double *hg_x0, double t, const tracked_car_e
 /* Margins of the invariants of reverse_left (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_reverse_left(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_reverse_left(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -391,7 +393,7 @@ static void margins_reverse_left(const double *hg_x, const tracked_car_env *env,
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1 + sqrt(29)/5
  */
-static void rates_reverse_left(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_reverse_left(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -402,9 +404,9 @@ static void rates_reverse_left(const double *hg_x, const double *hg_p, double *h
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 2 + 2*sqrt(29)/5
  */
-static double accel_reverse_left(const double *hg_x, const double *hg_p)
+static hg_real accel_reverse_left(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (5 operations) */
@@ -416,34 +418,34 @@ static double accel_reverse_left(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_reverse_left(const double *hg_x, const tracked_car_env *env)
+static hg_real running_cost_reverse_left(const hg_real *hg_x, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_reverse_left(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_reverse_left(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_reverse_left(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_reverse_left(x, env);
+            flow_reverse_left(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_reverse_left(x, env);
         }
     }
     return J;
@@ -462,14 +464,14 @@ static double segment_cost_reverse_left(const double *hg_x0, double t, const tra
  * y(t) = -t*sin(theta0) + y0
  * theta(t) = theta0
  */
-static void flow_reverse_straight(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_reverse_straight(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* outputs (6 operations) */
     hg_out[0] = -t*cos(theta) + x;
     hg_out[1] = -t*sin(theta) + y;
@@ -479,7 +481,7 @@ static void flow_reverse_straight(const double *hg_x0, double t, const tracked_c
 /* Margins of the invariants of reverse_straight (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_reverse_straight(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_reverse_straight(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -488,7 +490,7 @@ static void margins_reverse_straight(const double *hg_x, const tracked_car_env *
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1
  */
-static void rates_reverse_straight(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_reverse_straight(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -499,9 +501,9 @@ static void rates_reverse_straight(const double *hg_x, const double *hg_p, doubl
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 0
  */
-static double accel_reverse_straight(const double *hg_x, const double *hg_p)
+static hg_real accel_reverse_straight(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (0 operations) */
@@ -513,34 +515,34 @@ static double accel_reverse_straight(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_reverse_straight(const double *hg_x, const tracked_car_env *env)
+static hg_real running_cost_reverse_straight(const hg_real *hg_x, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_reverse_straight(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_reverse_straight(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_reverse_straight(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_reverse_straight(x, env);
+            flow_reverse_straight(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_reverse_straight(x, env);
         }
     }
     return J;
@@ -559,17 +561,17 @@ static double segment_cost_reverse_straight(const double *hg_x0, double t, const
  * y(t) = -t*sin(t + theta0)*sinc(t) + y0
  * theta(t) = 2*t + theta0
  */
-static void flow_reverse_right(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_reverse_right(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const double hg_c0 = t + theta;
-    const double hg_c1 = t*hg_sinc(t);
+    const hg_real hg_c0 = t + theta;
+    const hg_real hg_c1 = t*hg_sinc(t);
     /* outputs (11 operations) */
     hg_out[0] = -hg_c1*cos(hg_c0) + x;
     hg_out[1] = -hg_c1*sin(hg_c0) + y;
@@ -579,7 +581,7 @@ static void flow_reverse_right(const double *hg_x0, double t, const tracked_car_
 /* Margins of the invariants of reverse_right (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_reverse_right(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_reverse_right(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -588,7 +590,7 @@ static void margins_reverse_right(const double *hg_x, const tracked_car_env *env
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 1 + sqrt(29)/5
  */
-static void rates_reverse_right(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_reverse_right(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -599,9 +601,9 @@ static void rates_reverse_right(const double *hg_x, const double *hg_p, double *
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 2 + 2*sqrt(29)/5
  */
-static double accel_reverse_right(const double *hg_x, const double *hg_p)
+static hg_real accel_reverse_right(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (5 operations) */
@@ -613,34 +615,34 @@ static double accel_reverse_right(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_reverse_right(const double *hg_x, const tracked_car_env *env)
+static hg_real running_cost_reverse_right(const hg_real *hg_x, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_reverse_right(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_reverse_right(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_reverse_right(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_reverse_right(x, env);
+            flow_reverse_right(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_reverse_right(x, env);
         }
     }
     return J;
@@ -659,15 +661,15 @@ static double segment_cost_reverse_right(const double *hg_x0, double t, const tr
  * y(t) = y0
  * theta(t) = theta0
  */
-static void flow_stop(const double *hg_x0, double t, const tracked_car_env *env, double *hg_out)
+static void flow_stop(const hg_real *hg_x0, hg_real t, const tracked_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     (void)t;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
     /* outputs (0 operations) */
     hg_out[0] = x;
     hg_out[1] = y;
@@ -677,7 +679,7 @@ static void flow_stop(const double *hg_x0, double t, const tracked_car_env *env,
 /* Margins of the invariants of stop (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 36)
  */
-static void margins_stop(const double *hg_x, const tracked_car_env *env, double *hg_out)
+static void margins_stop(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -686,7 +688,7 @@ static void margins_stop(const double *hg_x, const tracked_car_env *env, double 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 0
  */
-static void rates_stop(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_stop(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -697,9 +699,9 @@ static void rates_stop(const double *hg_x, const double *hg_p, double *hg_out)
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 0
  */
-static double accel_stop(const double *hg_x, const double *hg_p)
+static hg_real accel_stop(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (0 operations) */
@@ -712,20 +714,20 @@ static double accel_stop(const double *hg_x, const double *hg_p)
  *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
  *     3*sin(theta0)/20)**2)
  */
-static double segment_cost_stop(const double *hg_x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_stop(const hg_real *hg_x0, hg_real t, const tracked_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* intermediate terms */
-    const double hg_c0 = 2.0*w_goal;
+    const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
     hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
@@ -757,7 +759,7 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop (line 51) */
 };
 
-static void flow_any(int mode, const double *x0, double t, const tracked_car_env *env, double *out)
+static void flow_any(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: flow_forward_left(x0, t, env, out); break;
@@ -771,7 +773,7 @@ static void flow_any(int mode, const double *x0, double t, const tracked_car_env
     }
 }
 
-static void margins_any(int mode, const double *x, const tracked_car_env *env, double *out)
+static void margins_any(int mode, const hg_real *x, const tracked_car_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: margins_forward_left(x, env, out); break;
@@ -785,7 +787,7 @@ static void margins_any(int mode, const double *x, const tracked_car_env *env, d
     }
 }
 
-static void rates_any(int mode, const double *x, const double *p, double *out)
+static void rates_any(int mode, const hg_real *x, const hg_real *p, hg_real *out)
 {
     switch (mode) {
     case 0: rates_forward_left(x, p, out); break;
@@ -799,7 +801,7 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
-static double accel_any(int mode, const double *x, const double *p)
+static hg_real accel_any(int mode, const hg_real *x, const hg_real *p)
 {
     switch (mode) {
     case 0: return accel_forward_left(x, p);
@@ -828,13 +830,13 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
  * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most 1 m/s
  *     in every mode.
  * hg_out: c, a, b, the speed bound (m/s) and the least residual weight. */
-static void cost_bound_terms(const double *hg_p, double *hg_out)
+static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
 {
     /* inputs */
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (0 operations) */
     hg_out[0] = w_goal;
     hg_out[1] = goal_x;
@@ -843,7 +845,7 @@ static void cost_bound_terms(const double *hg_p, double *hg_out)
     hg_out[4] = w_path;
 }
 
-static double segment_cost_any(int mode, const double *x0, double t, const tracked_car_env *env)
+static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env)
 {
     switch (mode) {
     case 0: return segment_cost_forward_left(x0, t, env);
@@ -860,7 +862,7 @@ static double segment_cost_any(int mode, const double *x0, double t, const track
 /* Guard and action A of a transition from -> to (not the self transition): writes the state
  * after the action to out and returns 1 when the guard holds. Guards beyond the target's
  * invariant (which the caller checks) are listed here. */
-static int transition_any(int from, int to, const double *hg_x, const double *hg_p, double *hg_out)
+static int transition_any(int from, int to, const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     int i;
     for (i = 0; i < N_STATES; ++i) {
@@ -882,39 +884,39 @@ int tracked_car_n_margins(int mode)
     return hg_n_margins(mode);
 }
 
-int tracked_car_flow(int mode, const double *x0, double t, const tracked_car_env *env, double *x)
+int tracked_car_flow(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env, hg_real *x)
 {
     return hg_flow(mode, x0, t, env, x);
 }
 
-int tracked_car_margins(int mode, const double *x, const tracked_car_env *env, double *m)
+int tracked_car_margins(int mode, const hg_real *x, const tracked_car_env *env, hg_real *m)
 {
     return hg_margins(mode, x, env, m);
 }
 
-int tracked_car_time_to_violation(int mode, const double *x0, double t_cap, const tracked_car_env *env,
-                                 double *t_hit, int *which)
+int tracked_car_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const tracked_car_env *env,
+                                 hg_real *t_hit, int *which)
 {
     return hg_time_to_violation(mode, x0, t_cap, env, t_hit, which);
 }
 
-int tracked_car_segment_cost(int mode, const double *x0, double t, const tracked_car_env *env, double *J)
+int tracked_car_segment_cost(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
 }
 
-int tracked_car_transition(int from, int to, const double *x, const tracked_car_env *env, double *x_out)
+int tracked_car_transition(int from, int to, const hg_real *x, const tracked_car_env *env, hg_real *x_out)
 {
     return hg_transition(from, to, x, env, x_out);
 }
 
-int tracked_car_search(int mode, int forced, const double *x0, const tracked_car_env *env,
+int tracked_car_search(int mode, int forced, const hg_real *x0, const tracked_car_env *env,
                       const tracked_car_search_opts *opts, tracked_car_workspace *ws, tracked_car_trace *best)
 {
     return hg_search(mode, forced, x0, env, opts, ws, best);
 }
 
-int tracked_car_search_begin(tracked_car_workspace *ws, int mode, int forced, const double *x0,
+int tracked_car_search_begin(tracked_car_workspace *ws, int mode, int forced, const hg_real *x0,
                             const tracked_car_env *env, const tracked_car_search_opts *opts, const int *hint,
                             int n_hint)
 {
@@ -927,25 +929,25 @@ int tracked_car_search_resume(tracked_car_workspace *ws, const tracked_car_env *
     return hg_search_resume(ws, env, opts, best);
 }
 
-int tracked_car_flow_batch(int mode, int n, const double *x0, const double *t, const tracked_car_env *env,
-                          double *x)
+int tracked_car_flow_batch(int mode, int n, const hg_real *x0, const hg_real *t, const tracked_car_env *env,
+                          hg_real *x)
 {
     return hg_flow_batch(mode, n, x0, t, env, x);
 }
 
-int tracked_car_margins_batch(int mode, int n, const double *x, const tracked_car_env *env, double *m)
+int tracked_car_margins_batch(int mode, int n, const hg_real *x, const tracked_car_env *env, hg_real *m)
 {
     return hg_margins_batch(mode, n, x, env, m);
 }
 
-int tracked_car_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const tracked_car_env *env, double *t_hit, int *which)
+int tracked_car_time_to_violation_batch(int mode, int n, const hg_real *x0, const hg_real *t_cap,
+                                       const tracked_car_env *env, hg_real *t_hit, int *which)
 {
     return hg_time_to_violation_batch(mode, n, x0, t_cap, env, t_hit, which);
 }
 
-int tracked_car_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const tracked_car_env *env, double *J)
+int tracked_car_segment_cost_batch(int mode, int n, const hg_real *x0, const hg_real *t,
+                                  const tracked_car_env *env, hg_real *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
 }
@@ -956,13 +958,13 @@ int tracked_car_controller_init(tracked_car_controller *ctrl, const tracked_car_
     return hg_controller_init(ctrl, env, opts, ws);
 }
 
-int tracked_car_controller_step(tracked_car_controller *ctrl, double now, int mode, const double *x,
+int tracked_car_controller_step(tracked_car_controller *ctrl, double now, int mode, const hg_real *x,
                                tracked_car_command *cmd)
 {
     return hg_controller_step(ctrl, now, mode, x, cmd);
 }
 
-int tracked_car_controller_decide(tracked_car_controller *ctrl, double now, int mode, const double *x,
+int tracked_car_controller_decide(tracked_car_controller *ctrl, double now, int mode, const hg_real *x,
                                  tracked_car_command *cmd)
 {
     return hg_controller_decide(ctrl, now, mode, x, cmd);

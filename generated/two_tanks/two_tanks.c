@@ -9,10 +9,10 @@
  * Conventions: a margin m >= 0 means its invariant holds (touching counts as holding); states are
  * in the order of two_tanks.h; times are seconds from the start of the dwell.
  */
-#include <math.h>
 #include <stddef.h>
 
 #include "two_tanks.h"
+#define HG_REAL_FLOAT TWO_TANKS_REAL_FLOAT  /* the real type of two_tanks.h: hg_math.h defines hg_real */
 #include "hg_math.h"
 
 /* The model as hg_runtime.c sees it (hg_runtime.h lists what it reads). */
@@ -30,7 +30,9 @@ typedef two_tanks_controller hg_controller;
 #define N_PARAMS TWO_TANKS_N_PARAMS
 #define N_MODES TWO_TANKS_N_MODES
 #define MAX_MARGINS TWO_TANKS_MAX_MARGINS
-#define RK4_MAX_STEP 0.005  /* s */
+#define MAX_SEGMENTS TWO_TANKS_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
+#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
+#define RK4_MAX_STEP HG_R(0.005)  /* s */
 #define HG_WITH_BODY 0
 #define HG_WITH_RK4 1
 #define HG_WITH_QUADRATURE 0
@@ -47,26 +49,26 @@ typedef two_tanks_controller hg_controller;
  */
 
 /* No closed form found: x' = f(x) and J' = g(x) are integrated by RK4 (step <= 0.005 s). */
-static void rhs_open(const double *hg_x, const two_tanks_env *env, double *hg_dx)
+static void rhs_open(const hg_real *hg_x, const two_tanks_env *env, hg_real *hg_dx)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     /* inputs */
-    const double h1 = hg_x[0];
-    const double h2 = hg_x[1];
-    const double k1 = hg_p[0];
-    const double k2 = hg_p[1];
-    const double level = hg_p[2];
+    const hg_real h1 = hg_x[0];
+    const hg_real h2 = hg_x[1];
+    const hg_real k1 = hg_p[0];
+    const hg_real k2 = hg_p[1];
+    const hg_real level = hg_p[2];
     /* intermediate terms */
-    const double hg_c0 = sqrt(h1)*k1;
+    const hg_real hg_c0 = sqrt(h1)*k1;
     /* outputs (11 operations) */
     hg_dx[0] = 0.6 - hg_c0;
     hg_dx[1] = -sqrt(h2)*k2 + hg_c0;
     hg_dx[2] = pow(h2 - level, 2.0);
 }
 
-static void flow_open(const double *hg_x0, double t, const two_tanks_env *env, double *hg_out)
+static void flow_open(const hg_real *hg_x0, hg_real t, const two_tanks_env *env, hg_real *hg_out)
 {
-    double J;
+    hg_real J;
     hg_integrate_rk4(rhs_open, hg_x0, t, env, hg_out, &J);
 }
 
@@ -75,12 +77,12 @@ static void flow_open(const double *hg_x0, double t, const two_tanks_env *env, d
  * [1] h2 - 1/100 >= 0  (invariants[1], line 28)
  * [2] 2 - h1 >= 0  (invariants[2], line 29)
  */
-static void margins_open(const double *hg_x, const two_tanks_env *env, double *hg_out)
+static void margins_open(const hg_real *hg_x, const two_tanks_env *env, hg_real *hg_out)
 {
     (void)env;
     /* inputs */
-    const double h1 = hg_x[0];
-    const double h2 = hg_x[1];
+    const hg_real h1 = hg_x[0];
+    const hg_real h2 = hg_x[1];
     /* outputs (5 operations) */
     hg_out[0] = h1 - 0.01;
     hg_out[1] = h2 - 0.01;
@@ -92,16 +94,16 @@ static void margins_open(const double *hg_x, const two_tanks_env *env, double *h
  * [1] Abs(sqrt(h1)*k1 - sqrt(h2)*k2)
  * [2] Abs(sqrt(h1)*k1 - 3/5)
  */
-static void rates_open(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_open(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     /* inputs */
-    const double h1 = hg_x[0];
-    const double h2 = hg_x[1];
-    const double k1 = hg_p[0];
-    const double k2 = hg_p[1];
+    const hg_real h1 = hg_x[0];
+    const hg_real h2 = hg_x[1];
+    const hg_real k1 = hg_p[0];
+    const hg_real k2 = hg_p[1];
     /* intermediate terms */
-    const double hg_c0 = sqrt(h1)*k1;
-    const double hg_c1 = fabs(hg_c0 - 0.6);
+    const hg_real hg_c0 = sqrt(h1)*k1;
+    const hg_real hg_c1 = fabs(hg_c0 - 0.6);
     /* outputs (11 operations) */
     hg_out[0] = hg_c1;
     hg_out[1] = fabs(sqrt(h2)*k2 - hg_c0);
@@ -109,9 +111,9 @@ static void rates_open(const double *hg_x, const double *hg_p, double *hg_out)
 }
 
 /* Running cost over a dwell, J = ∫_0^t g dt, integrated together with the flow. */
-static double segment_cost_open(const double *hg_x0, double t, const two_tanks_env *env)
+static hg_real segment_cost_open(const hg_real *hg_x0, hg_real t, const two_tanks_env *env)
 {
-    double x[N_STATES], J;
+    hg_real x[N_STATES], J;
     hg_integrate_rk4(rhs_open, hg_x0, t, env, x, &J);
     return J;
 }
@@ -124,26 +126,26 @@ static double segment_cost_open(const double *hg_x0, double t, const two_tanks_e
  */
 
 /* No closed form found: x' = f(x) and J' = g(x) are integrated by RK4 (step <= 0.005 s). */
-static void rhs_shut(const double *hg_x, const two_tanks_env *env, double *hg_dx)
+static void rhs_shut(const hg_real *hg_x, const two_tanks_env *env, hg_real *hg_dx)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     /* inputs */
-    const double h1 = hg_x[0];
-    const double h2 = hg_x[1];
-    const double k1 = hg_p[0];
-    const double k2 = hg_p[1];
-    const double level = hg_p[2];
+    const hg_real h1 = hg_x[0];
+    const hg_real h2 = hg_x[1];
+    const hg_real k1 = hg_p[0];
+    const hg_real k2 = hg_p[1];
+    const hg_real level = hg_p[2];
     /* intermediate terms */
-    const double hg_c0 = sqrt(h1)*k1;
+    const hg_real hg_c0 = sqrt(h1)*k1;
     /* outputs (10 operations) */
     hg_dx[0] = -hg_c0;
     hg_dx[1] = -sqrt(h2)*k2 + hg_c0;
     hg_dx[2] = pow(h2 - level, 2.0);
 }
 
-static void flow_shut(const double *hg_x0, double t, const two_tanks_env *env, double *hg_out)
+static void flow_shut(const hg_real *hg_x0, hg_real t, const two_tanks_env *env, hg_real *hg_out)
 {
-    double J;
+    hg_real J;
     hg_integrate_rk4(rhs_shut, hg_x0, t, env, hg_out, &J);
 }
 
@@ -152,12 +154,12 @@ static void flow_shut(const double *hg_x0, double t, const two_tanks_env *env, d
  * [1] h2 - 1/100 >= 0  (invariants[1], line 28)
  * [2] 2 - h1 >= 0  (invariants[2], line 29)
  */
-static void margins_shut(const double *hg_x, const two_tanks_env *env, double *hg_out)
+static void margins_shut(const hg_real *hg_x, const two_tanks_env *env, hg_real *hg_out)
 {
     (void)env;
     /* inputs */
-    const double h1 = hg_x[0];
-    const double h2 = hg_x[1];
+    const hg_real h1 = hg_x[0];
+    const hg_real h2 = hg_x[1];
     /* outputs (5 operations) */
     hg_out[0] = h1 - 0.01;
     hg_out[1] = h2 - 0.01;
@@ -169,16 +171,16 @@ static void margins_shut(const double *hg_x, const two_tanks_env *env, double *h
  * [1] Abs(sqrt(h1)*k1 - sqrt(h2)*k2)
  * [2] Abs(sqrt(h1)*k1)
  */
-static void rates_shut(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_shut(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     /* inputs */
-    const double h1 = hg_x[0];
-    const double h2 = hg_x[1];
-    const double k1 = hg_p[0];
-    const double k2 = hg_p[1];
+    const hg_real h1 = hg_x[0];
+    const hg_real h2 = hg_x[1];
+    const hg_real k1 = hg_p[0];
+    const hg_real k2 = hg_p[1];
     /* intermediate terms */
-    const double hg_c0 = sqrt(h1)*k1;
-    const double hg_c1 = fabs(hg_c0);
+    const hg_real hg_c0 = sqrt(h1)*k1;
+    const hg_real hg_c1 = fabs(hg_c0);
     /* outputs (9 operations) */
     hg_out[0] = hg_c1;
     hg_out[1] = fabs(sqrt(h2)*k2 - hg_c0);
@@ -186,9 +188,9 @@ static void rates_shut(const double *hg_x, const double *hg_p, double *hg_out)
 }
 
 /* Running cost over a dwell, J = ∫_0^t g dt, integrated together with the flow. */
-static double segment_cost_shut(const double *hg_x0, double t, const two_tanks_env *env)
+static hg_real segment_cost_shut(const hg_real *hg_x0, hg_real t, const two_tanks_env *env)
 {
-    double x[N_STATES], J;
+    hg_real x[N_STATES], J;
     hg_integrate_rk4(rhs_shut, hg_x0, t, env, x, &J);
     return J;
 }
@@ -209,7 +211,7 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 1, 0, -1 },  /* shut (line 40) */
 };
 
-static void flow_any(int mode, const double *x0, double t, const two_tanks_env *env, double *out)
+static void flow_any(int mode, const hg_real *x0, hg_real t, const two_tanks_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: flow_open(x0, t, env, out); break;
@@ -218,7 +220,7 @@ static void flow_any(int mode, const double *x0, double t, const two_tanks_env *
     }
 }
 
-static void margins_any(int mode, const double *x, const two_tanks_env *env, double *out)
+static void margins_any(int mode, const hg_real *x, const two_tanks_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: margins_open(x, env, out); break;
@@ -227,7 +229,7 @@ static void margins_any(int mode, const double *x, const two_tanks_env *env, dou
     }
 }
 
-static void rates_any(int mode, const double *x, const double *p, double *out)
+static void rates_any(int mode, const hg_real *x, const hg_real *p, hg_real *out)
 {
     switch (mode) {
     case 0: rates_open(x, p, out); break;
@@ -236,7 +238,7 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
-static double segment_cost_any(int mode, const double *x0, double t, const two_tanks_env *env)
+static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const two_tanks_env *env)
 {
     switch (mode) {
     case 0: return segment_cost_open(x0, t, env);
@@ -248,7 +250,7 @@ static double segment_cost_any(int mode, const double *x0, double t, const two_t
 /* Guard and action A of a transition from -> to (not the self transition): writes the state
  * after the action to out and returns 1 when the guard holds. Guards beyond the target's
  * invariant (which the caller checks) are listed here. */
-static int transition_any(int from, int to, const double *hg_x, const double *hg_p, double *hg_out)
+static int transition_any(int from, int to, const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     int i;
     for (i = 0; i < N_STATES; ++i) {
@@ -270,39 +272,39 @@ int two_tanks_n_margins(int mode)
     return hg_n_margins(mode);
 }
 
-int two_tanks_flow(int mode, const double *x0, double t, const two_tanks_env *env, double *x)
+int two_tanks_flow(int mode, const hg_real *x0, hg_real t, const two_tanks_env *env, hg_real *x)
 {
     return hg_flow(mode, x0, t, env, x);
 }
 
-int two_tanks_margins(int mode, const double *x, const two_tanks_env *env, double *m)
+int two_tanks_margins(int mode, const hg_real *x, const two_tanks_env *env, hg_real *m)
 {
     return hg_margins(mode, x, env, m);
 }
 
-int two_tanks_time_to_violation(int mode, const double *x0, double t_cap, const two_tanks_env *env,
-                                 double *t_hit, int *which)
+int two_tanks_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const two_tanks_env *env,
+                                 hg_real *t_hit, int *which)
 {
     return hg_time_to_violation(mode, x0, t_cap, env, t_hit, which);
 }
 
-int two_tanks_segment_cost(int mode, const double *x0, double t, const two_tanks_env *env, double *J)
+int two_tanks_segment_cost(int mode, const hg_real *x0, hg_real t, const two_tanks_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
 }
 
-int two_tanks_transition(int from, int to, const double *x, const two_tanks_env *env, double *x_out)
+int two_tanks_transition(int from, int to, const hg_real *x, const two_tanks_env *env, hg_real *x_out)
 {
     return hg_transition(from, to, x, env, x_out);
 }
 
-int two_tanks_search(int mode, int forced, const double *x0, const two_tanks_env *env,
+int two_tanks_search(int mode, int forced, const hg_real *x0, const two_tanks_env *env,
                       const two_tanks_search_opts *opts, two_tanks_workspace *ws, two_tanks_trace *best)
 {
     return hg_search(mode, forced, x0, env, opts, ws, best);
 }
 
-int two_tanks_search_begin(two_tanks_workspace *ws, int mode, int forced, const double *x0,
+int two_tanks_search_begin(two_tanks_workspace *ws, int mode, int forced, const hg_real *x0,
                             const two_tanks_env *env, const two_tanks_search_opts *opts, const int *hint,
                             int n_hint)
 {
@@ -315,25 +317,25 @@ int two_tanks_search_resume(two_tanks_workspace *ws, const two_tanks_env *env,
     return hg_search_resume(ws, env, opts, best);
 }
 
-int two_tanks_flow_batch(int mode, int n, const double *x0, const double *t, const two_tanks_env *env,
-                          double *x)
+int two_tanks_flow_batch(int mode, int n, const hg_real *x0, const hg_real *t, const two_tanks_env *env,
+                          hg_real *x)
 {
     return hg_flow_batch(mode, n, x0, t, env, x);
 }
 
-int two_tanks_margins_batch(int mode, int n, const double *x, const two_tanks_env *env, double *m)
+int two_tanks_margins_batch(int mode, int n, const hg_real *x, const two_tanks_env *env, hg_real *m)
 {
     return hg_margins_batch(mode, n, x, env, m);
 }
 
-int two_tanks_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const two_tanks_env *env, double *t_hit, int *which)
+int two_tanks_time_to_violation_batch(int mode, int n, const hg_real *x0, const hg_real *t_cap,
+                                       const two_tanks_env *env, hg_real *t_hit, int *which)
 {
     return hg_time_to_violation_batch(mode, n, x0, t_cap, env, t_hit, which);
 }
 
-int two_tanks_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const two_tanks_env *env, double *J)
+int two_tanks_segment_cost_batch(int mode, int n, const hg_real *x0, const hg_real *t,
+                                  const two_tanks_env *env, hg_real *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
 }
@@ -344,13 +346,13 @@ int two_tanks_controller_init(two_tanks_controller *ctrl, const two_tanks_env *e
     return hg_controller_init(ctrl, env, opts, ws);
 }
 
-int two_tanks_controller_step(two_tanks_controller *ctrl, double now, int mode, const double *x,
+int two_tanks_controller_step(two_tanks_controller *ctrl, double now, int mode, const hg_real *x,
                                two_tanks_command *cmd)
 {
     return hg_controller_step(ctrl, now, mode, x, cmd);
 }
 
-int two_tanks_controller_decide(two_tanks_controller *ctrl, double now, int mode, const double *x,
+int two_tanks_controller_decide(two_tanks_controller *ctrl, double now, int mode, const hg_real *x,
                                  two_tanks_command *cmd)
 {
     return hg_controller_decide(ctrl, now, mode, x, cmd);

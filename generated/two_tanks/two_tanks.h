@@ -13,6 +13,10 @@
 extern "C" {
 #endif
 
+/* The real type of every state, time and margin (double; `hybridgen compile --real`). Clock
+ * readings and the controller's times (now) stay double: a float would count 400 s in steps of 30 us. */
+typedef double two_tanks_real;
+#define TWO_TANKS_REAL_FLOAT 0
 #define TWO_TANKS_N_STATES 2
 #define TWO_TANKS_N_PARAMS 3
 #define TWO_TANKS_N_MODES 2
@@ -36,34 +40,34 @@ extern "C" {
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const double *params;    /* TWO_TANKS_N_PARAMS values: k1, k2, level */
-    const double *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
+    const two_tanks_real *params;    /* TWO_TANKS_N_PARAMS values: k1, k2, level */
+    const two_tanks_real *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
-    double safety;           /* clearance kept from every wall (m), >= 0 */
-    double clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
+    two_tanks_real safety;           /* clearance kept from every wall (m), >= 0 */
+    two_tanks_real clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
     const int *cell_start;   /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
     const int *cell_walls;   /* wall indices, cell by cell */
     int grid_nx;
     int grid_ny;
-    double grid_x0;          /* lower-left corner of the grid (m) */
-    double grid_y0;
-    double grid_cell;        /* cell side (m) */
-    const double *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+    two_tanks_real grid_x0;          /* lower-left corner of the grid (m) */
+    two_tanks_real grid_y0;
+    two_tanks_real grid_cell;        /* cell side (m) */
+    const two_tanks_real *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
                                 (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
     int field_nx;
     int field_ny;
-    double field_x0;         /* position of value 0, 0 (m) */
-    double field_y0;
-    double field_h;          /* grid step (m) */
+    two_tanks_real field_x0;         /* position of value 0, 0 (m) */
+    two_tanks_real field_y0;
+    two_tanks_real field_h;          /* grid step (m) */
 } two_tanks_env;
 
 /* Options of the trace search (the paper's Definition 4.2) and the budget of one call. A call
  * stops early when it has evaluated max_evals states or when deadline seconds have passed on
  * clock (both 0 / NULL: no limit); the search can then be resumed where it stopped. */
 typedef struct {
-    double horizon;          /* H (s) */
-    double t_min;            /* minimal dwell (s) */
-    double t_max;            /* maximal dwell (s) */
+    two_tanks_real horizon;          /* H (s) */
+    two_tanks_real t_min;            /* minimal dwell (s) */
+    two_tanks_real t_max;            /* maximal dwell (s) */
     long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
     int bound;               /* 2: branch and bound on the running cost and the cost to come (a lower
                                 bound, where the model's cost allows one); 1: on the running cost;
@@ -77,9 +81,9 @@ typedef struct {
 typedef struct {
     int n_segments;                              /* 0: no trace exists (all blocked) */
     int modes[TWO_TANKS_MAX_SEGMENTS];
-    double dwells[TWO_TANKS_MAX_SEGMENTS];      /* s */
+    two_tanks_real dwells[TWO_TANKS_MAX_SEGMENTS];      /* s */
     int forced_next;                             /* mode forced after the first dwell, or -1 */
-    double cost;                                 /* J of the trace */
+    two_tanks_real cost;                                 /* J of the trace */
     long explored;                               /* traces that reached the horizon */
     long blocked;                                /* branches cut as blocked */
     long pruned;                                 /* branches cut by the bound */
@@ -91,8 +95,8 @@ typedef struct {
  * the ones documented. */
 typedef struct {
     int q;                                       /* mode of the successor */
-    double lower;                                /* running cost after its shortest dwell (bound) */
-    double xr[TWO_TANKS_N_STATES];                  /* state after the transition's action */
+    two_tanks_real lower;                                /* running cost after its shortest dwell (bound) */
+    two_tanks_real xr[TWO_TANKS_N_STATES];                  /* state after the transition's action */
 } two_tanks_candidate;
 
 typedef struct {
@@ -100,16 +104,16 @@ typedef struct {
     int forced;                                  /* the only successor allowed, or -1 */
     int n;                                       /* successors listed (-1: not yet listed) */
     int next;                                    /* the next successor to try */
-    double elapsed;                              /* time since the trace began (s) */
-    double cost;                                 /* running cost so far */
-    double x[TWO_TANKS_N_STATES];
+    two_tanks_real elapsed;                              /* time since the trace began (s) */
+    two_tanks_real cost;                                 /* running cost so far */
+    two_tanks_real x[TWO_TANKS_N_STATES];
     two_tanks_candidate cand[TWO_TANKS_N_MODES + 1];
 } two_tanks_frame;
 
 typedef struct {
-    double a, b;                                 /* s */
-    double xa[TWO_TANKS_N_STATES], xb[TWO_TANKS_N_STATES];
-    double ma[TWO_TANKS_MAX_MARGINS], mb[TWO_TANKS_MAX_MARGINS], la[TWO_TANKS_MAX_MARGINS], lb[TWO_TANKS_MAX_MARGINS];
+    two_tanks_real a, b;                                 /* s */
+    two_tanks_real xa[TWO_TANKS_N_STATES], xb[TWO_TANKS_N_STATES];
+    two_tanks_real ma[TWO_TANKS_MAX_MARGINS], mb[TWO_TANKS_MAX_MARGINS], la[TWO_TANKS_MAX_MARGINS], lb[TWO_TANKS_MAX_MARGINS];
 } two_tanks_interval;
 
 typedef struct {
@@ -117,7 +121,7 @@ typedef struct {
     two_tanks_interval intervals[TWO_TANKS_TTV_STACK];
     int depth;                                   /* frames in use: 0 when the search is over */
     int modes[TWO_TANKS_MAX_SEGMENTS];              /* the path being explored */
-    double dwells[TWO_TANKS_MAX_SEGMENTS];
+    two_tanks_real dwells[TWO_TANKS_MAX_SEGMENTS];
     int forced_first;
     int hint[TWO_TANKS_MAX_SEGMENTS];               /* modes tried first at each depth */
     int n_hint;
@@ -126,14 +130,14 @@ typedef struct {
     long evals;                                  /* states evaluated in the current call */
     int expired;                                 /* the current call's budget is used up */
     double stop_at;                              /* clock reading at which the call stops (s) */
-    double cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
+    two_tanks_real cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
     two_tanks_trace best;                       /* the least-cost complete trace so far */
 } two_tanks_workspace;
 
 /* A controller's options: the search's (with the budget of one step) and the computing time. */
 typedef struct {
     two_tanks_search_opts search;
-    double t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
+    two_tanks_real t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
     int safe_mode;                               /* mode to stop in when no trace is left, or -1 */
 } two_tanks_controller_opts;
 
@@ -142,7 +146,7 @@ typedef struct {
     int status;                                  /* TWO_TANKS_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
     int from_mode;
     int to_mode;                                 /* -1 when BLOCKED */
-    double dwell;                                /* s from the step */
+    two_tanks_real dwell;                                /* s from the step */
     int forced;                                  /* 1: from_mode's last dwell forced to_mode's choice */
     int forced_next;                             /* the mode forced after this dwell, or -1 */
     int truncated;                               /* 1: the step's budget ran out before the search ended */
@@ -157,7 +161,7 @@ typedef struct {
     two_tanks_workspace *ws;
     int last_to;                                 /* the last command's mode, or -1 */
     double last_now;                             /* when it was commanded (s) */
-    double last_dwell;                           /* s */
+    two_tanks_real last_dwell;                           /* s */
     int last_forced_next;
     double plan_start;                           /* when the plan's first segment began (s) */
     two_tanks_trace plan;                       /* the last trace committed */
@@ -165,34 +169,34 @@ typedef struct {
 } two_tanks_controller;
 
 int two_tanks_n_margins(int mode);
-int two_tanks_flow(int mode, const double *x0, double t, const two_tanks_env *env, double *x);
-int two_tanks_margins(int mode, const double *x, const two_tanks_env *env, double *m);
-int two_tanks_time_to_violation(int mode, const double *x0, double t_cap, const two_tanks_env *env,
-                                 double *t_hit, int *which);
-int two_tanks_segment_cost(int mode, const double *x0, double t, const two_tanks_env *env, double *J);
-int two_tanks_transition(int from, int to, const double *x, const two_tanks_env *env, double *x_out);
-int two_tanks_search(int mode, int forced, const double *x0, const two_tanks_env *env,
+int two_tanks_flow(int mode, const two_tanks_real *x0, two_tanks_real t, const two_tanks_env *env, two_tanks_real *x);
+int two_tanks_margins(int mode, const two_tanks_real *x, const two_tanks_env *env, two_tanks_real *m);
+int two_tanks_time_to_violation(int mode, const two_tanks_real *x0, two_tanks_real t_cap, const two_tanks_env *env,
+                                 two_tanks_real *t_hit, int *which);
+int two_tanks_segment_cost(int mode, const two_tanks_real *x0, two_tanks_real t, const two_tanks_env *env, two_tanks_real *J);
+int two_tanks_transition(int from, int to, const two_tanks_real *x, const two_tanks_env *env, two_tanks_real *x_out);
+int two_tanks_search(int mode, int forced, const two_tanks_real *x0, const two_tanks_env *env,
                       const two_tanks_search_opts *opts, two_tanks_workspace *ws, two_tanks_trace *best);
-int two_tanks_search_begin(two_tanks_workspace *ws, int mode, int forced, const double *x0,
+int two_tanks_search_begin(two_tanks_workspace *ws, int mode, int forced, const two_tanks_real *x0,
                             const two_tanks_env *env, const two_tanks_search_opts *opts, const int *hint,
                             int n_hint);
 int two_tanks_search_resume(two_tanks_workspace *ws, const two_tanks_env *env,
                              const two_tanks_search_opts *opts, two_tanks_trace *best);
 int two_tanks_controller_init(two_tanks_controller *ctrl, const two_tanks_env *env,
                                const two_tanks_controller_opts *opts, two_tanks_workspace *ws);
-int two_tanks_controller_step(two_tanks_controller *ctrl, double now, int mode, const double *x,
+int two_tanks_controller_step(two_tanks_controller *ctrl, double now, int mode, const two_tanks_real *x,
                                two_tanks_command *cmd);
-int two_tanks_controller_decide(two_tanks_controller *ctrl, double now, int mode, const double *x,
+int two_tanks_controller_decide(two_tanks_controller *ctrl, double now, int mode, const two_tanks_real *x,
                                  two_tanks_command *cmd);
 int two_tanks_controller_commit(two_tanks_controller *ctrl, double now, const two_tanks_command *cmd);
 int two_tanks_controller_forced(const two_tanks_controller *ctrl, double now, int mode);
-int two_tanks_flow_batch(int mode, int n, const double *x0, const double *t, const two_tanks_env *env,
-                          double *x);
-int two_tanks_margins_batch(int mode, int n, const double *x, const two_tanks_env *env, double *m);
-int two_tanks_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const two_tanks_env *env, double *t_hit, int *which);
-int two_tanks_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const two_tanks_env *env, double *J);
+int two_tanks_flow_batch(int mode, int n, const two_tanks_real *x0, const two_tanks_real *t, const two_tanks_env *env,
+                          two_tanks_real *x);
+int two_tanks_margins_batch(int mode, int n, const two_tanks_real *x, const two_tanks_env *env, two_tanks_real *m);
+int two_tanks_time_to_violation_batch(int mode, int n, const two_tanks_real *x0, const two_tanks_real *t_cap,
+                                       const two_tanks_env *env, two_tanks_real *t_hit, int *which);
+int two_tanks_segment_cost_batch(int mode, int n, const two_tanks_real *x0, const two_tanks_real *t,
+                                  const two_tanks_env *env, two_tanks_real *J);
 
 #ifdef __cplusplus
 }

@@ -20,41 +20,55 @@
 #define HG_CMD_SAFE 2
 #define HG_CMD_BLOCKED 3
 
-#define MAX_SEGMENTS 64  /* longest trace the search returns (dwell segments) */
-#define MAX_HORIZON_DWELLS 63  /* horizon / t_min may be at most this */
-#define T_LIMIT 1000000.0  /* longest dwell a kernel accepts (s) */
-#define RK4_MAX_STEPS 10000000.0  /* RK4 steps one dwell may take */
-#define DWELL_EPS 1e-12  /* s: a dwell this close to t_min or to the horizon reaches it */
-#define TTV_TOL 1e-10  /* width of the final bracket around a violation (s) */
+#define T_LIMIT HG_R(1000000.0)  /* longest dwell a kernel accepts (s) */
+#define RK4_MAX_STEPS HG_R(10000000.0)  /* RK4 steps one dwell may take */
 #define TTV_MAX_EVALS 3000  /* state evaluations before time_to_violation gives up (conservatively) */
 #define TTV_STACK 80  /* open intervals; the bisection depth stays below 64 */
-#define QUAD_PANEL 0.5  /* Gauss-Legendre panel length (s) */
+#define QUAD_PANEL HG_R(0.5)  /* Gauss-Legendre panel length (s) */
 #define QUAD_NODES 8  /* Gauss-Legendre points per panel */
-/* 4 DBL_EPSILON: a clearance within TOUCH_EPS times the size of the coordinates it comes from is
- * rounding, and counts as touching (0) */
-#define TOUCH_EPS 8.881784197001252e-16
+
+/* The tolerances that scale with the real type (hg_real of hg_math.h; constants.py says why):
+ *   DWELL_EPS     s: a dwell this close to t_min or to the horizon reaches it
+ *   TTV_TOL       s: width of the final bracket around a violation
+ *   TIME_TIE      s: a controller step this close to the end of the last dwell is at its end
+ *   BOUND_SHRINK  the cost-to-come lower bound is shrunk by this (relative) against rounding
+ *   TOUCH_EPS     4 epsilon: a clearance within TOUCH_EPS times the size of the coordinates it
+ *                 comes from is rounding, and counts as touching (0) */
+#if HG_REAL_FLOAT
+#define DWELL_EPS HG_R(4e-06)
+#define TTV_TOL HG_R(2e-05)
+#define TIME_TIE HG_R(1e-05)
+#define BOUND_SHRINK HG_R(1e-05)
+#define TOUCH_EPS HG_R(4.76837158203125e-07)
+#else
+#define DWELL_EPS HG_R(1e-12)
+#define TTV_TOL HG_R(1e-10)
+#define TIME_TIE HG_R(1e-09)
+#define BOUND_SHRINK HG_R(1e-12)
+#define TOUCH_EPS HG_R(8.881784197001252e-16)
+#endif
 
 #if HG_WITH_QUADRATURE  /* set by the model's C: a mode integrates its cost by quadrature */
 /* Gauss-Legendre nodes and weights on [-1, 1] (8 points). */
-static const double HG_GL_NODE[QUAD_NODES] = {
-    -0.9602898564975362,
-    -0.7966664774136267,
-    -0.525532409916329,
-    -0.18343464249564978,
-    0.18343464249564978,
-    0.525532409916329,
-    0.7966664774136267,
-    0.9602898564975362,
+static const hg_real HG_GL_NODE[QUAD_NODES] = {
+    HG_R(-0.9602898564975362),
+    HG_R(-0.7966664774136267),
+    HG_R(-0.525532409916329),
+    HG_R(-0.18343464249564978),
+    HG_R(0.18343464249564978),
+    HG_R(0.525532409916329),
+    HG_R(0.7966664774136267),
+    HG_R(0.9602898564975362),
 };
-static const double HG_GL_WEIGHT[QUAD_NODES] = {
-    0.10122853629037706,
-    0.22238103445337443,
-    0.3137066458778869,
-    0.36268378337836166,
-    0.36268378337836166,
-    0.3137066458778869,
-    0.22238103445337443,
-    0.10122853629037706,
+static const hg_real HG_GL_WEIGHT[QUAD_NODES] = {
+    HG_R(0.10122853629037706),
+    HG_R(0.22238103445337443),
+    HG_R(0.3137066458778869),
+    HG_R(0.36268378337836166),
+    HG_R(0.36268378337836166),
+    HG_R(0.3137066458778869),
+    HG_R(0.22238103445337443),
+    HG_R(0.10122853629037706),
 };
 #endif
 

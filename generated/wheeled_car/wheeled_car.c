@@ -9,10 +9,10 @@
  * Conventions: a margin m >= 0 means its invariant holds (touching counts as holding); states are
  * in the order of wheeled_car.h; times are seconds from the start of the dwell.
  */
-#include <math.h>
 #include <stddef.h>
 
 #include "wheeled_car.h"
+#define HG_REAL_FLOAT WHEELED_CAR_REAL_FLOAT  /* the real type of wheeled_car.h: hg_math.h defines hg_real */
 #include "hg_math.h"
 
 /* The model as hg_runtime.c sees it (hg_runtime.h lists what it reads). */
@@ -30,7 +30,9 @@ typedef wheeled_car_controller hg_controller;
 #define N_PARAMS WHEELED_CAR_N_PARAMS
 #define N_MODES WHEELED_CAR_N_MODES
 #define MAX_MARGINS WHEELED_CAR_MAX_MARGINS
-#define RK4_MAX_STEP 0.001  /* s */
+#define MAX_SEGMENTS WHEELED_CAR_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
+#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
+#define RK4_MAX_STEP HG_R(0.001)  /* s */
 #define HG_WITH_BODY 1
 #define HG_WITH_RK4 0
 #define HG_WITH_QUADRATURE 1
@@ -42,11 +44,11 @@ typedef wheeled_car_controller hg_controller;
 #define POSE_X 0
 #define POSE_Y 1
 #define POSE_THETA 2
-static const double X_BACK = -0.2;
-static const double X_FRONT = 0.5;
-static const double Y_RIGHT = -0.2;
-static const double Y_LEFT = 0.2;
-static const double BODY_RADIUS = 0.5385164807134504;  /* farthest corner from the pose point (m) */
+static const hg_real X_BACK = -0.2;
+static const hg_real X_FRONT = 0.5;
+static const hg_real Y_RIGHT = -0.2;
+static const hg_real Y_LEFT = 0.2;
+static const hg_real BODY_RADIUS = HG_R(0.5385164807134504);  /* farthest corner from the pose point (m) */
 
 #include "hg_runtime.h"
 
@@ -69,28 +71,28 @@ static const double BODY_RADIUS = 0.5385164807134504;  /* farthest corner from t
  * theta(t) = 5*t**2/2 + t*u0 + theta0
  * u(t) = 5*t + u0
  */
-static void flow_steer_left_fwd(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_steer_left_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* intermediate terms */
-    const double hg_c0 = theta - 0.1*pow(u, 2.0);
-    const double hg_c1 = cos(hg_c0);
-    const double hg_c2 = (0.2)*u;
-    const double hg_c3 = sqrt(5.0);
-    const double hg_c4 = sqrt(3.141592653589793);
-    const double hg_c5 = hg_c3/hg_c4;
-    const double hg_c6 = hg_c2*hg_c5;
-    const double hg_c7 = hg_c5*(hg_c2 + t);
-    const double hg_c8 = -hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
-    const double hg_c9 = sin(hg_c0);
-    const double hg_c10 = -hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
-    const double hg_c11 = (0.2)*hg_c3*hg_c4;
+    const hg_real hg_c0 = theta - 0.1*pow(u, 2.0);
+    const hg_real hg_c1 = cos(hg_c0);
+    const hg_real hg_c2 = (0.2)*u;
+    const hg_real hg_c3 = sqrt(5.0);
+    const hg_real hg_c4 = sqrt(3.141592653589793);
+    const hg_real hg_c5 = hg_c3/hg_c4;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(hg_c2 + t);
+    const hg_real hg_c8 = -hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = -hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.2)*hg_c3*hg_c4;
     /* outputs (40 operations) */
     hg_out[0] = hg_c11*(hg_c1*hg_c8 - hg_c10*hg_c9) + x;
     hg_out[1] = hg_c11*(hg_c1*hg_c10 + hg_c8*hg_c9) + y;
@@ -102,11 +104,11 @@ static void flow_steer_left_fwd(const double *hg_x0, double t, const wheeled_car
  * [0] body vs walls  (invariants[0], line 34)
  * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_fwd
  */
-static void margins_steer_left_fwd(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_steer_left_fwd(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (1 operations) */
     hg_out[1] = 3.0 - u;
 }
@@ -115,11 +117,11 @@ static void margins_steer_left_fwd(const double *hg_x, const wheeled_car_env *en
  * [0] sqrt(29)*Abs(u)/10 + 1
  * [1] 5
  */
-static void rates_steer_left_fwd(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_steer_left_fwd(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (6 operations) */
     hg_out[0] = (0.1)*sqrt(29.0)*fabs(u) + 1.0;
     hg_out[1] = 5.0;
@@ -128,12 +130,12 @@ static void rates_steer_left_fwd(const double *hg_x, const double *hg_p, double 
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= sqrt(29)*(u**2 + 5)/10 + Abs(u)
  */
-static double accel_steer_left_fwd(const double *hg_x, const double *hg_p)
+static hg_real accel_steer_left_fwd(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (8 operations) */
     hg_a = (0.1)*sqrt(29.0)*(pow(u, 2.0) + 5.0) + fabs(u);
     return hg_a;
@@ -143,34 +145,34 @@ static double accel_steer_left_fwd(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_steer_left_fwd(const double *hg_x, const wheeled_car_env *env)
+static hg_real running_cost_steer_left_fwd(const hg_real *hg_x, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_steer_left_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_steer_left_fwd(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_left_fwd(x, env);
+            flow_steer_left_fwd(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_steer_left_fwd(x, env);
         }
     }
     return J;
@@ -191,15 +193,15 @@ static double segment_cost_steer_left_fwd(const double *hg_x0, double t, const w
  * theta(t) = theta0
  * u(t) = 5*t + u0
  */
-static void flow_steer_left_stop(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_steer_left_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* outputs (2 operations) */
     hg_out[0] = x;
     hg_out[1] = y;
@@ -211,11 +213,11 @@ static void flow_steer_left_stop(const double *hg_x0, double t, const wheeled_ca
  * [0] body vs walls  (invariants[0], line 34)
  * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_stop
  */
-static void margins_steer_left_stop(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_steer_left_stop(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (1 operations) */
     hg_out[1] = 3.0 - u;
 }
@@ -224,7 +226,7 @@ static void margins_steer_left_stop(const double *hg_x, const wheeled_car_env *e
  * [0] 0
  * [1] 5
  */
-static void rates_steer_left_stop(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_steer_left_stop(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -236,9 +238,9 @@ static void rates_steer_left_stop(const double *hg_x, const double *hg_p, double
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 0
  */
-static double accel_steer_left_stop(const double *hg_x, const double *hg_p)
+static hg_real accel_steer_left_stop(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (0 operations) */
@@ -251,20 +253,20 @@ static double accel_steer_left_stop(const double *hg_x, const double *hg_p)
  *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
  *     3*sin(theta0)/20)**2)
  */
-static double segment_cost_steer_left_stop(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_steer_left_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* intermediate terms */
-    const double hg_c0 = 2.0*w_goal;
+    const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
     hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
@@ -289,28 +291,28 @@ static double segment_cost_steer_left_stop(const double *hg_x0, double t, const 
  * theta(t) = -5*t**2/2 - t*u0 + theta0
  * u(t) = 5*t + u0
  */
-static void flow_steer_left_rev(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_steer_left_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* intermediate terms */
-    const double hg_c0 = theta + (0.1)*pow(u, 2.0);
-    const double hg_c1 = cos(hg_c0);
-    const double hg_c2 = (0.2)*u;
-    const double hg_c3 = sqrt(5.0);
-    const double hg_c4 = sqrt(3.141592653589793);
-    const double hg_c5 = hg_c3/hg_c4;
-    const double hg_c6 = hg_c2*hg_c5;
-    const double hg_c7 = hg_c5*(hg_c2 + t);
-    const double hg_c8 = -hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
-    const double hg_c9 = sin(hg_c0);
-    const double hg_c10 = -hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
-    const double hg_c11 = (0.2)*hg_c3*hg_c4;
+    const hg_real hg_c0 = theta + (0.1)*pow(u, 2.0);
+    const hg_real hg_c1 = cos(hg_c0);
+    const hg_real hg_c2 = (0.2)*u;
+    const hg_real hg_c3 = sqrt(5.0);
+    const hg_real hg_c4 = sqrt(3.141592653589793);
+    const hg_real hg_c5 = hg_c3/hg_c4;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(hg_c2 + t);
+    const hg_real hg_c8 = -hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = -hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.2)*hg_c3*hg_c4;
     /* outputs (40 operations) */
     hg_out[0] = -hg_c11*(hg_c1*hg_c8 + hg_c10*hg_c9) + x;
     hg_out[1] = hg_c11*(hg_c1*hg_c10 - hg_c8*hg_c9) + y;
@@ -322,11 +324,11 @@ static void flow_steer_left_rev(const double *hg_x0, double t, const wheeled_car
  * [0] body vs walls  (invariants[0], line 34)
  * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_rev
  */
-static void margins_steer_left_rev(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_steer_left_rev(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (1 operations) */
     hg_out[1] = 3.0 - u;
 }
@@ -335,11 +337,11 @@ static void margins_steer_left_rev(const double *hg_x, const wheeled_car_env *en
  * [0] sqrt(29)*Abs(u)/10 + 1
  * [1] 5
  */
-static void rates_steer_left_rev(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_steer_left_rev(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (6 operations) */
     hg_out[0] = (0.1)*sqrt(29.0)*fabs(u) + 1.0;
     hg_out[1] = 5.0;
@@ -348,12 +350,12 @@ static void rates_steer_left_rev(const double *hg_x, const double *hg_p, double 
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= sqrt(29)*(u**2 + 5)/10 + Abs(u)
  */
-static double accel_steer_left_rev(const double *hg_x, const double *hg_p)
+static hg_real accel_steer_left_rev(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (8 operations) */
     hg_a = (0.1)*sqrt(29.0)*(pow(u, 2.0) + 5.0) + fabs(u);
     return hg_a;
@@ -363,34 +365,34 @@ static double accel_steer_left_rev(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_steer_left_rev(const double *hg_x, const wheeled_car_env *env)
+static hg_real running_cost_steer_left_rev(const hg_real *hg_x, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_left_rev(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_steer_left_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_steer_left_rev(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_left_rev(x, env);
+            flow_steer_left_rev(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_steer_left_rev(x, env);
         }
     }
     return J;
@@ -411,20 +413,20 @@ static double segment_cost_steer_left_rev(const double *hg_x0, double t, const w
  * theta(t) = t*u0 + theta0
  * u(t) = u0
  */
-static void flow_hold_fwd(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_hold_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* intermediate terms */
-    const double hg_c0 = t*u;
-    const double hg_c1 = (0.5)*hg_c0;
-    const double hg_c2 = hg_c1 + theta;
-    const double hg_c3 = t*hg_sinc(hg_c1);
+    const hg_real hg_c0 = t*u;
+    const hg_real hg_c1 = (0.5)*hg_c0;
+    const hg_real hg_c2 = hg_c1 + theta;
+    const hg_real hg_c3 = t*hg_sinc(hg_c1);
     /* outputs (12 operations) */
     hg_out[0] = hg_c3*cos(hg_c2) + x;
     hg_out[1] = hg_c3*sin(hg_c2) + y;
@@ -435,7 +437,7 @@ static void flow_hold_fwd(const double *hg_x0, double t, const wheeled_car_env *
 /* Margins of the invariants of hold_fwd (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 34)
  */
-static void margins_hold_fwd(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_hold_fwd(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -444,11 +446,11 @@ static void margins_hold_fwd(const double *hg_x, const wheeled_car_env *env, dou
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] sqrt(29)*Abs(u)/10 + 1
  */
-static void rates_hold_fwd(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_hold_fwd(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (6 operations) */
     hg_out[0] = (0.1)*sqrt(29.0)*fabs(u) + 1.0;
 }
@@ -456,12 +458,12 @@ static void rates_hold_fwd(const double *hg_x, const double *hg_p, double *hg_ou
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= sqrt(29)*u**2/10 + Abs(u)
  */
-static double accel_hold_fwd(const double *hg_x, const double *hg_p)
+static hg_real accel_hold_fwd(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (7 operations) */
     hg_a = (0.1)*sqrt(29.0)*pow(u, 2.0) + fabs(u);
     return hg_a;
@@ -471,34 +473,34 @@ static double accel_hold_fwd(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_hold_fwd(const double *hg_x, const wheeled_car_env *env)
+static hg_real running_cost_hold_fwd(const hg_real *hg_x, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_hold_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_hold_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_hold_fwd(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_hold_fwd(x, env);
+            flow_hold_fwd(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_hold_fwd(x, env);
         }
     }
     return J;
@@ -519,16 +521,16 @@ static double segment_cost_hold_fwd(const double *hg_x0, double t, const wheeled
  * theta(t) = theta0
  * u(t) = u0
  */
-static void flow_hold_stop(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_hold_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     (void)t;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* outputs (0 operations) */
     hg_out[0] = x;
     hg_out[1] = y;
@@ -539,7 +541,7 @@ static void flow_hold_stop(const double *hg_x0, double t, const wheeled_car_env 
 /* Margins of the invariants of hold_stop (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 34)
  */
-static void margins_hold_stop(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_hold_stop(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -548,7 +550,7 @@ static void margins_hold_stop(const double *hg_x, const wheeled_car_env *env, do
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] 0
  */
-static void rates_hold_stop(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_hold_stop(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -559,9 +561,9 @@ static void rates_hold_stop(const double *hg_x, const double *hg_p, double *hg_o
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 0
  */
-static double accel_hold_stop(const double *hg_x, const double *hg_p)
+static hg_real accel_hold_stop(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (0 operations) */
@@ -574,20 +576,20 @@ static double accel_hold_stop(const double *hg_x, const double *hg_p)
  *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
  *     3*sin(theta0)/20)**2)
  */
-static double segment_cost_hold_stop(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_hold_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* intermediate terms */
-    const double hg_c0 = 2.0*w_goal;
+    const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
     hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
@@ -608,21 +610,21 @@ static double segment_cost_hold_stop(const double *hg_x0, double t, const wheele
  * theta(t) = -t*u0 + theta0
  * u(t) = u0
  */
-static void flow_hold_rev(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_hold_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* intermediate terms */
-    const double hg_c0 = -theta;
-    const double hg_c1 = t*u;
-    const double hg_c2 = (0.5)*hg_c1;
-    const double hg_c3 = hg_c0 + hg_c2;
-    const double hg_c4 = t*hg_sinc(hg_c2);
+    const hg_real hg_c0 = -theta;
+    const hg_real hg_c1 = t*u;
+    const hg_real hg_c2 = (0.5)*hg_c1;
+    const hg_real hg_c3 = hg_c0 + hg_c2;
+    const hg_real hg_c4 = t*hg_sinc(hg_c2);
     /* outputs (14 operations) */
     hg_out[0] = -hg_c4*cos(hg_c3) + x;
     hg_out[1] = hg_c4*sin(hg_c3) + y;
@@ -633,7 +635,7 @@ static void flow_hold_rev(const double *hg_x0, double t, const wheeled_car_env *
 /* Margins of the invariants of hold_rev (>= 0 holds):
  * [0] body vs walls  (invariants[0], line 34)
  */
-static void margins_hold_rev(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_hold_rev(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* outputs (0 operations) */
@@ -642,11 +644,11 @@ static void margins_hold_rev(const double *hg_x, const wheeled_car_env *env, dou
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
  * [0] sqrt(29)*Abs(u)/10 + 1
  */
-static void rates_hold_rev(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_hold_rev(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (6 operations) */
     hg_out[0] = (0.1)*sqrt(29.0)*fabs(u) + 1.0;
 }
@@ -654,12 +656,12 @@ static void rates_hold_rev(const double *hg_x, const double *hg_p, double *hg_ou
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= sqrt(29)*u**2/10 + Abs(u)
  */
-static double accel_hold_rev(const double *hg_x, const double *hg_p)
+static hg_real accel_hold_rev(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (7 operations) */
     hg_a = (0.1)*sqrt(29.0)*pow(u, 2.0) + fabs(u);
     return hg_a;
@@ -669,34 +671,34 @@ static double accel_hold_rev(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_hold_rev(const double *hg_x, const wheeled_car_env *env)
+static hg_real running_cost_hold_rev(const hg_real *hg_x, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_hold_rev(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_hold_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_hold_rev(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_hold_rev(x, env);
+            flow_hold_rev(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_hold_rev(x, env);
         }
     }
     return J;
@@ -721,28 +723,28 @@ static double segment_cost_hold_rev(const double *hg_x0, double t, const wheeled
  * theta(t) = -5*t**2/2 + t*u0 + theta0
  * u(t) = -5*t + u0
  */
-static void flow_steer_right_fwd(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_steer_right_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* intermediate terms */
-    const double hg_c0 = theta + (0.1)*pow(u, 2.0);
-    const double hg_c1 = cos(hg_c0);
-    const double hg_c2 = (0.2)*u;
-    const double hg_c3 = sqrt(5.0);
-    const double hg_c4 = sqrt(3.141592653589793);
-    const double hg_c5 = hg_c3/hg_c4;
-    const double hg_c6 = hg_c2*hg_c5;
-    const double hg_c7 = hg_c5*(-hg_c2 + t);
-    const double hg_c8 = hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
-    const double hg_c9 = sin(hg_c0);
-    const double hg_c10 = hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
-    const double hg_c11 = (0.2)*hg_c3*hg_c4;
+    const hg_real hg_c0 = theta + (0.1)*pow(u, 2.0);
+    const hg_real hg_c1 = cos(hg_c0);
+    const hg_real hg_c2 = (0.2)*u;
+    const hg_real hg_c3 = sqrt(5.0);
+    const hg_real hg_c4 = sqrt(3.141592653589793);
+    const hg_real hg_c5 = hg_c3/hg_c4;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(-hg_c2 + t);
+    const hg_real hg_c8 = hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.2)*hg_c3*hg_c4;
     /* outputs (40 operations) */
     hg_out[0] = hg_c11*(hg_c1*hg_c8 + hg_c10*hg_c9) + x;
     hg_out[1] = hg_c11*(-hg_c1*hg_c10 + hg_c8*hg_c9) + y;
@@ -754,11 +756,11 @@ static void flow_steer_right_fwd(const double *hg_x0, double t, const wheeled_ca
  * [0] body vs walls  (invariants[0], line 34)
  * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_fwd
  */
-static void margins_steer_right_fwd(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_steer_right_fwd(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (1 operations) */
     hg_out[1] = u + 3.0;
 }
@@ -767,11 +769,11 @@ static void margins_steer_right_fwd(const double *hg_x, const wheeled_car_env *e
  * [0] sqrt(29)*Abs(u)/10 + 1
  * [1] 5
  */
-static void rates_steer_right_fwd(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_steer_right_fwd(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (6 operations) */
     hg_out[0] = (0.1)*sqrt(29.0)*fabs(u) + 1.0;
     hg_out[1] = 5.0;
@@ -780,12 +782,12 @@ static void rates_steer_right_fwd(const double *hg_x, const double *hg_p, double
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= sqrt(29)*(u**2 + 5)/10 + Abs(u)
  */
-static double accel_steer_right_fwd(const double *hg_x, const double *hg_p)
+static hg_real accel_steer_right_fwd(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (8 operations) */
     hg_a = (0.1)*sqrt(29.0)*(pow(u, 2.0) + 5.0) + fabs(u);
     return hg_a;
@@ -795,34 +797,34 @@ static double accel_steer_right_fwd(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_steer_right_fwd(const double *hg_x, const wheeled_car_env *env)
+static hg_real running_cost_steer_right_fwd(const hg_real *hg_x, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_steer_right_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_steer_right_fwd(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_right_fwd(x, env);
+            flow_steer_right_fwd(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_steer_right_fwd(x, env);
         }
     }
     return J;
@@ -843,15 +845,15 @@ static double segment_cost_steer_right_fwd(const double *hg_x0, double t, const 
  * theta(t) = theta0
  * u(t) = -5*t + u0
  */
-static void flow_steer_right_stop(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_steer_right_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* outputs (2 operations) */
     hg_out[0] = x;
     hg_out[1] = y;
@@ -863,11 +865,11 @@ static void flow_steer_right_stop(const double *hg_x0, double t, const wheeled_c
  * [0] body vs walls  (invariants[0], line 34)
  * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_stop
  */
-static void margins_steer_right_stop(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_steer_right_stop(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (1 operations) */
     hg_out[1] = u + 3.0;
 }
@@ -876,7 +878,7 @@ static void margins_steer_right_stop(const double *hg_x, const wheeled_car_env *
  * [0] 0
  * [1] 5
  */
-static void rates_steer_right_stop(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_steer_right_stop(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
@@ -888,9 +890,9 @@ static void rates_steer_right_stop(const double *hg_x, const double *hg_p, doubl
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= 0
  */
-static double accel_steer_right_stop(const double *hg_x, const double *hg_p)
+static hg_real accel_steer_right_stop(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     (void)hg_x;
     /* outputs (0 operations) */
@@ -903,20 +905,20 @@ static double accel_steer_right_stop(const double *hg_x, const double *hg_p)
  *     w_goal*x0**2 + w_goal*y0**2 + w_path*cost_to_go(x0 + 3*cos(theta0)/20, y0 +
  *     3*sin(theta0)/20)**2)
  */
-static double segment_cost_steer_right_stop(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_steer_right_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_J;
+    const hg_real *hg_p = env->params;
+    hg_real hg_J;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* intermediate terms */
-    const double hg_c0 = 2.0*w_goal;
+    const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
     hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
     return hg_J;
@@ -941,28 +943,28 @@ static double segment_cost_steer_right_stop(const double *hg_x0, double t, const
  * theta(t) = 5*t**2/2 - t*u0 + theta0
  * u(t) = -5*t + u0
  */
-static void flow_steer_right_rev(const double *hg_x0, double t, const wheeled_car_env *env, double *hg_out)
+static void flow_steer_right_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env, hg_real *hg_out)
 {
-    const double *hg_p = env->params;
+    const hg_real *hg_p = env->params;
     (void)hg_p;
     /* inputs */
-    const double x = hg_x0[0];
-    const double y = hg_x0[1];
-    const double theta = hg_x0[2];
-    const double u = hg_x0[3];
+    const hg_real x = hg_x0[0];
+    const hg_real y = hg_x0[1];
+    const hg_real theta = hg_x0[2];
+    const hg_real u = hg_x0[3];
     /* intermediate terms */
-    const double hg_c0 = theta - 0.1*pow(u, 2.0);
-    const double hg_c1 = cos(hg_c0);
-    const double hg_c2 = (0.2)*u;
-    const double hg_c3 = sqrt(5.0);
-    const double hg_c4 = sqrt(3.141592653589793);
-    const double hg_c5 = hg_c3/hg_c4;
-    const double hg_c6 = hg_c2*hg_c5;
-    const double hg_c7 = hg_c5*(-hg_c2 + t);
-    const double hg_c8 = hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
-    const double hg_c9 = sin(hg_c0);
-    const double hg_c10 = hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
-    const double hg_c11 = (0.2)*hg_c3*hg_c4;
+    const hg_real hg_c0 = theta - 0.1*pow(u, 2.0);
+    const hg_real hg_c1 = cos(hg_c0);
+    const hg_real hg_c2 = (0.2)*u;
+    const hg_real hg_c3 = sqrt(5.0);
+    const hg_real hg_c4 = sqrt(3.141592653589793);
+    const hg_real hg_c5 = hg_c3/hg_c4;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(-hg_c2 + t);
+    const hg_real hg_c8 = hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.2)*hg_c3*hg_c4;
     /* outputs (40 operations) */
     hg_out[0] = -hg_c11*(hg_c1*hg_c8 - hg_c10*hg_c9) + x;
     hg_out[1] = -hg_c11*(hg_c1*hg_c10 + hg_c8*hg_c9) + y;
@@ -974,11 +976,11 @@ static void flow_steer_right_rev(const double *hg_x0, double t, const wheeled_ca
  * [0] body vs walls  (invariants[0], line 34)
  * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_rev
  */
-static void margins_steer_right_rev(const double *hg_x, const wheeled_car_env *env, double *hg_out)
+static void margins_steer_right_rev(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
     hg_out[0] = hg_body_margin(hg_x, env);
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (1 operations) */
     hg_out[1] = u + 3.0;
 }
@@ -987,11 +989,11 @@ static void margins_steer_right_rev(const double *hg_x, const wheeled_car_env *e
  * [0] sqrt(29)*Abs(u)/10 + 1
  * [1] 5
  */
-static void rates_steer_right_rev(const double *hg_x, const double *hg_p, double *hg_out)
+static void rates_steer_right_rev(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (6 operations) */
     hg_out[0] = (0.1)*sqrt(29.0)*fabs(u) + 1.0;
     hg_out[1] = 5.0;
@@ -1000,12 +1002,12 @@ static void rates_steer_right_rev(const double *hg_x, const double *hg_p, double
 /* Bound on the acceleration of every body point (m/s^2):
  * |a| <= sqrt(29)*(u**2 + 5)/10 + Abs(u)
  */
-static double accel_steer_right_rev(const double *hg_x, const double *hg_p)
+static hg_real accel_steer_right_rev(const hg_real *hg_x, const hg_real *hg_p)
 {
-    double hg_a;
+    hg_real hg_a;
     (void)hg_p;
     /* inputs */
-    const double u = hg_x[3];
+    const hg_real u = hg_x[3];
     /* outputs (8 operations) */
     hg_a = (0.1)*sqrt(29.0)*(pow(u, 2.0) + 5.0) + fabs(u);
     return hg_a;
@@ -1015,34 +1017,34 @@ static double accel_steer_right_rev(const double *hg_x, const double *hg_p)
  * g = w_goal*((-goal_x + x)**2 + (-goal_y + y)**2) + w_path*cost_to_go(x + 3*cos(theta)/20, y +
  *     3*sin(theta)/20)**2
  */
-static double running_cost_steer_right_rev(const double *hg_x, const wheeled_car_env *env)
+static hg_real running_cost_steer_right_rev(const hg_real *hg_x, const wheeled_car_env *env)
 {
-    const double *hg_p = env->params;
-    double hg_g;
+    const hg_real *hg_p = env->params;
+    hg_real hg_g;
     /* inputs */
-    const double x = hg_x[0];
-    const double y = hg_x[1];
-    const double theta = hg_x[2];
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
     hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
     return hg_g;
 }
 
 /* J = ∫_0^t g(flow(s)) ds by Gauss-Legendre quadrature on panels of at most QUAD_PANEL s. */
-static double segment_cost_steer_right_rev(const double *hg_x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_steer_right_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env *env)
 {
-    const int panels = (t > QUAD_PANEL) ? (int)ceil(t / QUAD_PANEL) : 1;
-    const double h = t / panels;
-    double x[N_STATES], J = 0.0;
+    const int panels = (t > QUAD_PANEL) ? (int)hg_ceil(t / QUAD_PANEL) : 1;
+    const hg_real h = t / panels;
+    hg_real x[N_STATES], J = HG_R(0.0);
     int i, k;
     for (i = 0; i < panels; ++i) {
         for (k = 0; k < QUAD_NODES; ++k) {
-            flow_steer_right_rev(hg_x0, h * (i + 0.5 + 0.5 * HG_GL_NODE[k]), env, x);
-            J += 0.5 * h * HG_GL_WEIGHT[k] * running_cost_steer_right_rev(x, env);
+            flow_steer_right_rev(hg_x0, h * (i + HG_R(0.5) + HG_R(0.5) * HG_GL_NODE[k]), env, x);
+            J += HG_R(0.5) * h * HG_GL_WEIGHT[k] * running_cost_steer_right_rev(x, env);
         }
     }
     return J;
@@ -1078,7 +1080,7 @@ static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
     { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 53) */
 };
 
-static void flow_any(int mode, const double *x0, double t, const wheeled_car_env *env, double *out)
+static void flow_any(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: flow_steer_left_fwd(x0, t, env, out); break;
@@ -1094,7 +1096,7 @@ static void flow_any(int mode, const double *x0, double t, const wheeled_car_env
     }
 }
 
-static void margins_any(int mode, const double *x, const wheeled_car_env *env, double *out)
+static void margins_any(int mode, const hg_real *x, const wheeled_car_env *env, hg_real *out)
 {
     switch (mode) {
     case 0: margins_steer_left_fwd(x, env, out); break;
@@ -1110,7 +1112,7 @@ static void margins_any(int mode, const double *x, const wheeled_car_env *env, d
     }
 }
 
-static void rates_any(int mode, const double *x, const double *p, double *out)
+static void rates_any(int mode, const hg_real *x, const hg_real *p, hg_real *out)
 {
     switch (mode) {
     case 0: rates_steer_left_fwd(x, p, out); break;
@@ -1126,7 +1128,7 @@ static void rates_any(int mode, const double *x, const double *p, double *out)
     }
 }
 
-static double accel_any(int mode, const double *x, const double *p)
+static hg_real accel_any(int mode, const hg_real *x, const hg_real *p)
 {
     switch (mode) {
     case 0: return accel_steer_left_fwd(x, p);
@@ -1159,13 +1161,13 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
  * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most 1 m/s
  *     in every mode.
  * hg_out: c, a, b, the speed bound (m/s) and the least residual weight. */
-static void cost_bound_terms(const double *hg_p, double *hg_out)
+static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
 {
     /* inputs */
-    const double goal_x = hg_p[0];
-    const double goal_y = hg_p[1];
-    const double w_goal = hg_p[2];
-    const double w_path = hg_p[3];
+    const hg_real goal_x = hg_p[0];
+    const hg_real goal_y = hg_p[1];
+    const hg_real w_goal = hg_p[2];
+    const hg_real w_path = hg_p[3];
     /* outputs (0 operations) */
     hg_out[0] = w_goal;
     hg_out[1] = goal_x;
@@ -1174,7 +1176,7 @@ static void cost_bound_terms(const double *hg_p, double *hg_out)
     hg_out[4] = w_path;
 }
 
-static double segment_cost_any(int mode, const double *x0, double t, const wheeled_car_env *env)
+static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env)
 {
     switch (mode) {
     case 0: return segment_cost_steer_left_fwd(x0, t, env);
@@ -1193,7 +1195,7 @@ static double segment_cost_any(int mode, const double *x0, double t, const wheel
 /* Guard and action A of a transition from -> to (not the self transition): writes the state
  * after the action to out and returns 1 when the guard holds. Guards beyond the target's
  * invariant (which the caller checks) are listed here. */
-static int transition_any(int from, int to, const double *hg_x, const double *hg_p, double *hg_out)
+static int transition_any(int from, int to, const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     int i;
     for (i = 0; i < N_STATES; ++i) {
@@ -1215,39 +1217,39 @@ int wheeled_car_n_margins(int mode)
     return hg_n_margins(mode);
 }
 
-int wheeled_car_flow(int mode, const double *x0, double t, const wheeled_car_env *env, double *x)
+int wheeled_car_flow(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env, hg_real *x)
 {
     return hg_flow(mode, x0, t, env, x);
 }
 
-int wheeled_car_margins(int mode, const double *x, const wheeled_car_env *env, double *m)
+int wheeled_car_margins(int mode, const hg_real *x, const wheeled_car_env *env, hg_real *m)
 {
     return hg_margins(mode, x, env, m);
 }
 
-int wheeled_car_time_to_violation(int mode, const double *x0, double t_cap, const wheeled_car_env *env,
-                                 double *t_hit, int *which)
+int wheeled_car_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const wheeled_car_env *env,
+                                 hg_real *t_hit, int *which)
 {
     return hg_time_to_violation(mode, x0, t_cap, env, t_hit, which);
 }
 
-int wheeled_car_segment_cost(int mode, const double *x0, double t, const wheeled_car_env *env, double *J)
+int wheeled_car_segment_cost(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
 }
 
-int wheeled_car_transition(int from, int to, const double *x, const wheeled_car_env *env, double *x_out)
+int wheeled_car_transition(int from, int to, const hg_real *x, const wheeled_car_env *env, hg_real *x_out)
 {
     return hg_transition(from, to, x, env, x_out);
 }
 
-int wheeled_car_search(int mode, int forced, const double *x0, const wheeled_car_env *env,
+int wheeled_car_search(int mode, int forced, const hg_real *x0, const wheeled_car_env *env,
                       const wheeled_car_search_opts *opts, wheeled_car_workspace *ws, wheeled_car_trace *best)
 {
     return hg_search(mode, forced, x0, env, opts, ws, best);
 }
 
-int wheeled_car_search_begin(wheeled_car_workspace *ws, int mode, int forced, const double *x0,
+int wheeled_car_search_begin(wheeled_car_workspace *ws, int mode, int forced, const hg_real *x0,
                             const wheeled_car_env *env, const wheeled_car_search_opts *opts, const int *hint,
                             int n_hint)
 {
@@ -1260,25 +1262,25 @@ int wheeled_car_search_resume(wheeled_car_workspace *ws, const wheeled_car_env *
     return hg_search_resume(ws, env, opts, best);
 }
 
-int wheeled_car_flow_batch(int mode, int n, const double *x0, const double *t, const wheeled_car_env *env,
-                          double *x)
+int wheeled_car_flow_batch(int mode, int n, const hg_real *x0, const hg_real *t, const wheeled_car_env *env,
+                          hg_real *x)
 {
     return hg_flow_batch(mode, n, x0, t, env, x);
 }
 
-int wheeled_car_margins_batch(int mode, int n, const double *x, const wheeled_car_env *env, double *m)
+int wheeled_car_margins_batch(int mode, int n, const hg_real *x, const wheeled_car_env *env, hg_real *m)
 {
     return hg_margins_batch(mode, n, x, env, m);
 }
 
-int wheeled_car_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const wheeled_car_env *env, double *t_hit, int *which)
+int wheeled_car_time_to_violation_batch(int mode, int n, const hg_real *x0, const hg_real *t_cap,
+                                       const wheeled_car_env *env, hg_real *t_hit, int *which)
 {
     return hg_time_to_violation_batch(mode, n, x0, t_cap, env, t_hit, which);
 }
 
-int wheeled_car_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const wheeled_car_env *env, double *J)
+int wheeled_car_segment_cost_batch(int mode, int n, const hg_real *x0, const hg_real *t,
+                                  const wheeled_car_env *env, hg_real *J)
 {
     return hg_segment_cost_batch(mode, n, x0, t, env, J);
 }
@@ -1289,13 +1291,13 @@ int wheeled_car_controller_init(wheeled_car_controller *ctrl, const wheeled_car_
     return hg_controller_init(ctrl, env, opts, ws);
 }
 
-int wheeled_car_controller_step(wheeled_car_controller *ctrl, double now, int mode, const double *x,
+int wheeled_car_controller_step(wheeled_car_controller *ctrl, double now, int mode, const hg_real *x,
                                wheeled_car_command *cmd)
 {
     return hg_controller_step(ctrl, now, mode, x, cmd);
 }
 
-int wheeled_car_controller_decide(wheeled_car_controller *ctrl, double now, int mode, const double *x,
+int wheeled_car_controller_decide(wheeled_car_controller *ctrl, double now, int mode, const hg_real *x,
                                  wheeled_car_command *cmd)
 {
     return hg_controller_decide(ctrl, now, mode, x, cmd);

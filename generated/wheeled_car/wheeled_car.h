@@ -13,6 +13,10 @@
 extern "C" {
 #endif
 
+/* The real type of every state, time and margin (double; `hybridgen compile --real`). Clock
+ * readings and the controller's times (now) stay double: a float would count 400 s in steps of 30 us. */
+typedef double wheeled_car_real;
+#define WHEELED_CAR_REAL_FLOAT 0
 #define WHEELED_CAR_N_STATES 4
 #define WHEELED_CAR_N_PARAMS 4
 #define WHEELED_CAR_N_MODES 9
@@ -36,34 +40,34 @@ extern "C" {
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const double *params;    /* WHEELED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
-    const double *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
+    const wheeled_car_real *params;    /* WHEELED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
+    const wheeled_car_real *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
-    double safety;           /* clearance kept from every wall (m), >= 0 */
-    double clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
+    wheeled_car_real safety;           /* clearance kept from every wall (m), >= 0 */
+    wheeled_car_real clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
     const int *cell_start;   /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
     const int *cell_walls;   /* wall indices, cell by cell */
     int grid_nx;
     int grid_ny;
-    double grid_x0;          /* lower-left corner of the grid (m) */
-    double grid_y0;
-    double grid_cell;        /* cell side (m) */
-    const double *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+    wheeled_car_real grid_x0;          /* lower-left corner of the grid (m) */
+    wheeled_car_real grid_y0;
+    wheeled_car_real grid_cell;        /* cell side (m) */
+    const wheeled_car_real *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
                                 (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
     int field_nx;
     int field_ny;
-    double field_x0;         /* position of value 0, 0 (m) */
-    double field_y0;
-    double field_h;          /* grid step (m) */
+    wheeled_car_real field_x0;         /* position of value 0, 0 (m) */
+    wheeled_car_real field_y0;
+    wheeled_car_real field_h;          /* grid step (m) */
 } wheeled_car_env;
 
 /* Options of the trace search (the paper's Definition 4.2) and the budget of one call. A call
  * stops early when it has evaluated max_evals states or when deadline seconds have passed on
  * clock (both 0 / NULL: no limit); the search can then be resumed where it stopped. */
 typedef struct {
-    double horizon;          /* H (s) */
-    double t_min;            /* minimal dwell (s) */
-    double t_max;            /* maximal dwell (s) */
+    wheeled_car_real horizon;          /* H (s) */
+    wheeled_car_real t_min;            /* minimal dwell (s) */
+    wheeled_car_real t_max;            /* maximal dwell (s) */
     long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
     int bound;               /* 2: branch and bound on the running cost and the cost to come (a lower
                                 bound, where the model's cost allows one); 1: on the running cost;
@@ -77,9 +81,9 @@ typedef struct {
 typedef struct {
     int n_segments;                              /* 0: no trace exists (all blocked) */
     int modes[WHEELED_CAR_MAX_SEGMENTS];
-    double dwells[WHEELED_CAR_MAX_SEGMENTS];      /* s */
+    wheeled_car_real dwells[WHEELED_CAR_MAX_SEGMENTS];      /* s */
     int forced_next;                             /* mode forced after the first dwell, or -1 */
-    double cost;                                 /* J of the trace */
+    wheeled_car_real cost;                                 /* J of the trace */
     long explored;                               /* traces that reached the horizon */
     long blocked;                                /* branches cut as blocked */
     long pruned;                                 /* branches cut by the bound */
@@ -91,8 +95,8 @@ typedef struct {
  * the ones documented. */
 typedef struct {
     int q;                                       /* mode of the successor */
-    double lower;                                /* running cost after its shortest dwell (bound) */
-    double xr[WHEELED_CAR_N_STATES];                  /* state after the transition's action */
+    wheeled_car_real lower;                                /* running cost after its shortest dwell (bound) */
+    wheeled_car_real xr[WHEELED_CAR_N_STATES];                  /* state after the transition's action */
 } wheeled_car_candidate;
 
 typedef struct {
@@ -100,16 +104,16 @@ typedef struct {
     int forced;                                  /* the only successor allowed, or -1 */
     int n;                                       /* successors listed (-1: not yet listed) */
     int next;                                    /* the next successor to try */
-    double elapsed;                              /* time since the trace began (s) */
-    double cost;                                 /* running cost so far */
-    double x[WHEELED_CAR_N_STATES];
+    wheeled_car_real elapsed;                              /* time since the trace began (s) */
+    wheeled_car_real cost;                                 /* running cost so far */
+    wheeled_car_real x[WHEELED_CAR_N_STATES];
     wheeled_car_candidate cand[WHEELED_CAR_N_MODES + 1];
 } wheeled_car_frame;
 
 typedef struct {
-    double a, b;                                 /* s */
-    double xa[WHEELED_CAR_N_STATES], xb[WHEELED_CAR_N_STATES];
-    double ma[WHEELED_CAR_MAX_MARGINS], mb[WHEELED_CAR_MAX_MARGINS], la[WHEELED_CAR_MAX_MARGINS], lb[WHEELED_CAR_MAX_MARGINS];
+    wheeled_car_real a, b;                                 /* s */
+    wheeled_car_real xa[WHEELED_CAR_N_STATES], xb[WHEELED_CAR_N_STATES];
+    wheeled_car_real ma[WHEELED_CAR_MAX_MARGINS], mb[WHEELED_CAR_MAX_MARGINS], la[WHEELED_CAR_MAX_MARGINS], lb[WHEELED_CAR_MAX_MARGINS];
 } wheeled_car_interval;
 
 typedef struct {
@@ -117,7 +121,7 @@ typedef struct {
     wheeled_car_interval intervals[WHEELED_CAR_TTV_STACK];
     int depth;                                   /* frames in use: 0 when the search is over */
     int modes[WHEELED_CAR_MAX_SEGMENTS];              /* the path being explored */
-    double dwells[WHEELED_CAR_MAX_SEGMENTS];
+    wheeled_car_real dwells[WHEELED_CAR_MAX_SEGMENTS];
     int forced_first;
     int hint[WHEELED_CAR_MAX_SEGMENTS];               /* modes tried first at each depth */
     int n_hint;
@@ -126,14 +130,14 @@ typedef struct {
     long evals;                                  /* states evaluated in the current call */
     int expired;                                 /* the current call's budget is used up */
     double stop_at;                              /* clock reading at which the call stops (s) */
-    double cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
+    wheeled_car_real cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
     wheeled_car_trace best;                       /* the least-cost complete trace so far */
 } wheeled_car_workspace;
 
 /* A controller's options: the search's (with the budget of one step) and the computing time. */
 typedef struct {
     wheeled_car_search_opts search;
-    double t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
+    wheeled_car_real t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
     int safe_mode;                               /* mode to stop in when no trace is left, or -1 */
 } wheeled_car_controller_opts;
 
@@ -142,7 +146,7 @@ typedef struct {
     int status;                                  /* WHEELED_CAR_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
     int from_mode;
     int to_mode;                                 /* -1 when BLOCKED */
-    double dwell;                                /* s from the step */
+    wheeled_car_real dwell;                                /* s from the step */
     int forced;                                  /* 1: from_mode's last dwell forced to_mode's choice */
     int forced_next;                             /* the mode forced after this dwell, or -1 */
     int truncated;                               /* 1: the step's budget ran out before the search ended */
@@ -157,7 +161,7 @@ typedef struct {
     wheeled_car_workspace *ws;
     int last_to;                                 /* the last command's mode, or -1 */
     double last_now;                             /* when it was commanded (s) */
-    double last_dwell;                           /* s */
+    wheeled_car_real last_dwell;                           /* s */
     int last_forced_next;
     double plan_start;                           /* when the plan's first segment began (s) */
     wheeled_car_trace plan;                       /* the last trace committed */
@@ -165,34 +169,34 @@ typedef struct {
 } wheeled_car_controller;
 
 int wheeled_car_n_margins(int mode);
-int wheeled_car_flow(int mode, const double *x0, double t, const wheeled_car_env *env, double *x);
-int wheeled_car_margins(int mode, const double *x, const wheeled_car_env *env, double *m);
-int wheeled_car_time_to_violation(int mode, const double *x0, double t_cap, const wheeled_car_env *env,
-                                 double *t_hit, int *which);
-int wheeled_car_segment_cost(int mode, const double *x0, double t, const wheeled_car_env *env, double *J);
-int wheeled_car_transition(int from, int to, const double *x, const wheeled_car_env *env, double *x_out);
-int wheeled_car_search(int mode, int forced, const double *x0, const wheeled_car_env *env,
+int wheeled_car_flow(int mode, const wheeled_car_real *x0, wheeled_car_real t, const wheeled_car_env *env, wheeled_car_real *x);
+int wheeled_car_margins(int mode, const wheeled_car_real *x, const wheeled_car_env *env, wheeled_car_real *m);
+int wheeled_car_time_to_violation(int mode, const wheeled_car_real *x0, wheeled_car_real t_cap, const wheeled_car_env *env,
+                                 wheeled_car_real *t_hit, int *which);
+int wheeled_car_segment_cost(int mode, const wheeled_car_real *x0, wheeled_car_real t, const wheeled_car_env *env, wheeled_car_real *J);
+int wheeled_car_transition(int from, int to, const wheeled_car_real *x, const wheeled_car_env *env, wheeled_car_real *x_out);
+int wheeled_car_search(int mode, int forced, const wheeled_car_real *x0, const wheeled_car_env *env,
                       const wheeled_car_search_opts *opts, wheeled_car_workspace *ws, wheeled_car_trace *best);
-int wheeled_car_search_begin(wheeled_car_workspace *ws, int mode, int forced, const double *x0,
+int wheeled_car_search_begin(wheeled_car_workspace *ws, int mode, int forced, const wheeled_car_real *x0,
                             const wheeled_car_env *env, const wheeled_car_search_opts *opts, const int *hint,
                             int n_hint);
 int wheeled_car_search_resume(wheeled_car_workspace *ws, const wheeled_car_env *env,
                              const wheeled_car_search_opts *opts, wheeled_car_trace *best);
 int wheeled_car_controller_init(wheeled_car_controller *ctrl, const wheeled_car_env *env,
                                const wheeled_car_controller_opts *opts, wheeled_car_workspace *ws);
-int wheeled_car_controller_step(wheeled_car_controller *ctrl, double now, int mode, const double *x,
+int wheeled_car_controller_step(wheeled_car_controller *ctrl, double now, int mode, const wheeled_car_real *x,
                                wheeled_car_command *cmd);
-int wheeled_car_controller_decide(wheeled_car_controller *ctrl, double now, int mode, const double *x,
+int wheeled_car_controller_decide(wheeled_car_controller *ctrl, double now, int mode, const wheeled_car_real *x,
                                  wheeled_car_command *cmd);
 int wheeled_car_controller_commit(wheeled_car_controller *ctrl, double now, const wheeled_car_command *cmd);
 int wheeled_car_controller_forced(const wheeled_car_controller *ctrl, double now, int mode);
-int wheeled_car_flow_batch(int mode, int n, const double *x0, const double *t, const wheeled_car_env *env,
-                          double *x);
-int wheeled_car_margins_batch(int mode, int n, const double *x, const wheeled_car_env *env, double *m);
-int wheeled_car_time_to_violation_batch(int mode, int n, const double *x0, const double *t_cap,
-                                       const wheeled_car_env *env, double *t_hit, int *which);
-int wheeled_car_segment_cost_batch(int mode, int n, const double *x0, const double *t,
-                                  const wheeled_car_env *env, double *J);
+int wheeled_car_flow_batch(int mode, int n, const wheeled_car_real *x0, const wheeled_car_real *t, const wheeled_car_env *env,
+                          wheeled_car_real *x);
+int wheeled_car_margins_batch(int mode, int n, const wheeled_car_real *x, const wheeled_car_env *env, wheeled_car_real *m);
+int wheeled_car_time_to_violation_batch(int mode, int n, const wheeled_car_real *x0, const wheeled_car_real *t_cap,
+                                       const wheeled_car_env *env, wheeled_car_real *t_hit, int *which);
+int wheeled_car_segment_cost_batch(int mode, int n, const wheeled_car_real *x0, const wheeled_car_real *t,
+                                  const wheeled_car_env *env, wheeled_car_real *J);
 
 #ifdef __cplusplus
 }

@@ -11,6 +11,7 @@ includes, with ``hg_constants.h`` rendered from :mod:`hybridgen.codegen.constant
 emitted beside the model's files, so ``generated/<name>/`` compiles on its own.
 """
 
+import functools
 import math
 import re
 import textwrap
@@ -18,11 +19,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import jinja2
+import numpy as np
 import sympy as sp
+from sympy.codegen.ast import float32
+from sympy.codegen.ast import real as real_type
 from sympy.printing.c import C99CodePrinter
 
 from hybridgen import __version__
-from hybridgen.codegen.constants import COMMAND, MAX_SEGMENTS, STATUS, c_literals, gauss_legendre
+from hybridgen.codegen.constants import COMMAND, MAX_SEGMENTS, REALS, STATUS, c_literals, gauss_legendre
 from hybridgen.model.system import TIME
 from hybridgen.resources import TEMPLATE_DIR
 from hybridgen.solve.bound import cost_bound
@@ -75,13 +79,29 @@ class _Printer(C99CodePrinter):
         return super()._print_Function(expr)
 
 
-_PRINTER = _Printer()
-_PRINTER.math_macros = {}  # no M_PI_4 and friends: they are not C99
+class _FloatPrinter(_Printer):
+    """The printer for float C: every number the nearest float, with its ``f`` suffix, and the
+    float functions of <math.h> (``sinf``...)."""
+
+    def __init__(self):
+        super().__init__({"type_aliases": {real_type: float32}})
+
+    def _number(self, value):
+        text = super()._number(value)
+        single = str(np.float32(float(text)))
+        if not np.isfinite(np.float32(float(text))):
+            raise ValueError(f"constant {value} does not fit a float")
+        return (single if ("." in single or "e" in single) else single + ".0") + "f"
 
 
-def c_expression(expr):
-    """Give the C99 text of a SymPy expression."""
-    return _PRINTER.doprint(expr)
+_PRINTERS = {"double": _Printer(), "float": _FloatPrinter()}
+for _printer in _PRINTERS.values():
+    _printer.math_macros = {}  # no M_PI_4 and friends: they are not C99
+
+
+def c_expression(expr, real="double"):
+    """Give the C99 text of a SymPy expression, its numbers in the real type ``real``."""
+    return _PRINTERS[real].doprint(expr)
 
 
 def formula(expr, initial=()):
@@ -113,12 +133,13 @@ class Body:
     unused: list
 
 
-def function_body(outputs, targets, unpack, out="hg_out", arrays=("hg_p",)):
+def _function_body(outputs, targets, unpack, out="hg_out", arrays=("hg_p",), real="double"):
     """Print ``targets[i] = outputs[i]`` with common subexpressions eliminated.
 
     ``unpack`` maps each symbol that may appear to the C expression that reads it
     (e.g. ``x -> hg_x0[0]``); only the symbols used are unpacked. ``arrays`` names arrays the
-    function has even when ``unpack`` reads none of them (a model without parameters).
+    function has even when ``unpack`` reads none of them (a model without parameters); ``real``
+    is the type of the numbers (``double`` or ``float``).
     """
     outputs = [sp.sympify(e) for e in outputs]
     temps, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("hg_c"), optimizations=None,
@@ -132,13 +153,13 @@ def function_body(outputs, targets, unpack, out="hg_out", arrays=("hg_p",)):
     inputs = [s for s in unpack if s in used and unpack[s] != s.name]
     if inputs:
         lines.append("/* inputs */")
-        lines.extend(f"const double {s.name} = {unpack[s]};" for s in inputs)
+        lines.extend(f"const hg_real {s.name} = {unpack[s]};" for s in inputs)
     if temps:
         lines.append("/* intermediate terms */")
-        lines.extend(f"const double {sym.name} = {c_expression(e)};" for sym, e in temps)
+        lines.extend(f"const hg_real {sym.name} = {c_expression(e, real)};" for sym, e in temps)
     ops = int(sum(sp.count_ops(e) for _, e in temps) + sum(sp.count_ops(e) for e in reduced))
     lines.append(f"/* outputs ({ops} operations) */")
-    lines.extend(f"{target} = {c_expression(e)};" for target, e in zip(targets, reduced))
+    lines.extend(f"{target} = {c_expression(e, real)};" for target, e in zip(targets, reduced))
     sources = sorted({unpack[s].split("[")[0] for s in unpack} | set(arrays))
     read = {unpack[s].split("[")[0] for s in inputs} | ({"t"} if any(s.name == "t" for s in used) else set())
     unused = [f"(void){name};" for name in sources if name not in read]
@@ -147,10 +168,10 @@ def function_body(outputs, targets, unpack, out="hg_out", arrays=("hg_p",)):
     return Body(unused + lines, ops, unused)
 
 
-def _margin_body(rows, scalar_exprs, scalar_targets, read_x, params):
+def _margin_body(rows, scalar_exprs, scalar_targets, read_x, params, real):
     """The body of ``margins_<mode>(hg_x, env, hg_out)``: wall clearances, then scalar margins."""
     read_env_p = {p: f"env->params[{i}]" for i, p in enumerate(params)}
-    scalar = function_body(scalar_exprs, scalar_targets, {**read_x, **read_env_p}, arrays=())
+    scalar = _function_body(scalar_exprs, scalar_targets, {**read_x, **read_env_p}, arrays=(), real=real)
     collision = [f"hg_out[{r['k']}] = hg_body_margin(hg_x, env);" for r in rows if r["collision"]]
     lines = [ln for ln in scalar.lines if not ln.startswith("(void)")]
     voids = []
@@ -177,8 +198,12 @@ def _safe_filename(path):
     return re.sub(r"[^A-Za-z0-9_.-]", "?", Path(path).name)
 
 
-def emit_model(solution):
+def emit_model(solution, real="double", max_segments=MAX_SEGMENTS):
     """Render the C sources of a solved model.
+
+    ``real`` is the C type of states, times and margins (``double`` or ``float``: the tolerances
+    of hg_constants.h follow it); ``max_segments`` the longest trace the search returns
+    (:func:`~hybridgen.codegen.constants.max_segments_for` gives it for a horizon and t_min).
 
     Returns
     -------
@@ -190,7 +215,10 @@ def emit_model(solution):
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
                              trim_blocks=True, lstrip_blocks=True, autoescape=False)
-    env.filters["c"] = c_expression
+    if real not in REALS:
+        raise ValueError(f"real must be one of {', '.join(REALS)}, not {real!r}")
+    env.filters["c"] = functools.partial(c_expression, real=real)
+    function_body = functools.partial(_function_body, real=real)
     states = model.state_symbols
     params = model.parameter_symbols
     read_x0 = {s: f"hg_x0[{i}]" for i, s in enumerate(states)}
@@ -230,7 +258,7 @@ def emit_model(solution):
                 scalar_exprs.append(m)
                 scalar_targets.append(f"hg_out[{k}]")
         info["margins"] = margin_rows
-        info["margin_body"] = _margin_body(margin_rows, scalar_exprs, scalar_targets, read_x, params)
+        info["margin_body"] = _margin_body(margin_rows, scalar_exprs, scalar_targets, read_x, params, real)
         info["rate_body"] = function_body(list(ms.rates), [f"hg_out[{k}]" for k in range(len(ms.rates))],
                                           {**read_x, **read_p})
         if ms.sweep_accel is not None:
@@ -276,8 +304,8 @@ def emit_model(solution):
         corners = body.exact_corners
         geometry = {
             "pose": [index[nm] for nm in body.pose], "pose_names": list(body.pose),
-            "x_back": c_expression(corners[0][0]), "x_front": c_expression(corners[1][0]),
-            "y_right": c_expression(corners[0][1]), "y_left": c_expression(corners[2][1]),
+            "x_back": c_expression(corners[0][0], real), "x_front": c_expression(corners[1][0], real),
+            "y_right": c_expression(corners[0][1], real), "y_left": c_expression(corners[2][1], real),
             "length": repr(body.length), "width": repr(body.width), "rear": repr(body.rear_offset),
             "radius": repr(float(sp.sqrt(max(cx ** 2 + cy ** 2 for cx, cy in corners)))),
         }
@@ -298,7 +326,7 @@ def emit_model(solution):
         "name": model.name, "NAME": model.name.upper(), "version": __version__,
         "cost_lower": cost_lower,
         "source": _safe_filename(model.path), "n_states": n, "n_params": len(params),
-        "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": MAX_SEGMENTS,
+        "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": max_segments, "real": real,
         "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],
         "modes": modes, "successors": successors, "successor_lines": successor_lines, "special": special,
         "geometry": geometry,

@@ -31,7 +31,8 @@ from hybridgen.resources import PACKAGE_DIR, TEMPLATE_DIR
 __all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_sources", "find_cached",
            "write_generated", "write_sources"]
 
-STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
+# -Wdouble-promotion: a float build computes in float throughout (no literal or call promotes to double)
+STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Werror"]
 MODULE_FLAGS = ["-O2", "-std=c99"]
 # The host's monotonic clock, compiled into the cffi module only (the emitted C takes a clock as
 # an argument, so it needs no POSIX): the search deadline of a Python run reads it.
@@ -98,10 +99,12 @@ def _compiler_id():
     return _COMPILER_IDS[cc]
 
 
-def build_key(model_path, extra_flags=()):
-    """Give the cache key of a model file: a SHA-256 over everything the build depends on."""
+def build_key(model_path, extra_flags=(), real="double", max_segments=None):
+    """Give the cache key of a model file and its code options (real type, trace length; None:
+    the default): a SHA-256 over everything the build depends on."""
     h = hashlib.sha256()
     h.update(f"hybridgen {__version__}\n".encode())
+    h.update(f"real={real} max_segments={max_segments}\n".encode())
     h.update(Path(model_path).read_bytes())
     sources = sorted(f for f in TEMPLATE_DIR.iterdir() if f.is_file())
     for part in SHAPING:
@@ -115,13 +118,13 @@ def build_key(model_path, extra_flags=()):
     return h.hexdigest()
 
 
-def find_cached(model_path):
-    """Give the :class:`BuildResult` of an unchanged, already built model file (its module not
-    loaded), or None.
+def find_cached(model_path, real="double", max_segments=None):
+    """Give the :class:`BuildResult` of an unchanged, already built model file with these code
+    options (its module not loaded), or None.
 
     Only hashes files, so a warm ``hybridgen compile`` needs neither SymPy nor the compiler.
     """
-    key = build_key(model_path)
+    key = build_key(model_path, real=real, max_segments=max_segments)
     hits = [d for d in cache_root().glob(f"*-{key[:20]}") if d.is_dir() and any(d.glob("_hg_*.so"))]
     if len(hits) != 1:
         return None
@@ -135,21 +138,23 @@ def export_sources(build, generated_dir):
     write_generated(sources, Path(generated_dir) / build.name)
 
 
-def write_sources(model_path, generated_dir, progress=None):
+def write_sources(model_path, generated_dir, progress=None, real="double", max_segments=None):
     """Write a model's emitted C into ``generated_dir/<name>/``, as ``hybridgen compile`` does.
 
     An unchanged model's sources are copied from the cache (no SymPy, no compiler); otherwise the
     model is solved, emitted and built (:func:`build_model`). Gives ``(BuildResult, Model)``, the
-    Model None when the cache served the sources.
+    Model None when the cache served the sources. ``real`` and ``max_segments`` as for
+    :func:`build_model`.
     """
-    build = find_cached(model_path)
+    build = find_cached(model_path, real, max_segments)
     if build is not None:
         export_sources(build, generated_dir)
         return build, None
     from hybridgen.model.system import load_model  # SymPy: only when the model must be read
 
     model = load_model(model_path)
-    return build_model(model, generated_dir=generated_dir, progress=progress), model
+    return build_model(model, generated_dir=generated_dir, progress=progress, real=real,
+                       max_segments=max_segments), model
 
 
 def write_generated(code, out_dir):
@@ -220,7 +225,7 @@ def _load(directory, module_name):
     return module
 
 
-def build_model(model_or_path, generated_dir=None, progress=None):
+def build_model(model_or_path, generated_dir=None, progress=None, real="double", max_segments=None):
     """Compile a model's kernels, or take them from the cache.
 
     Parameters
@@ -231,6 +236,11 @@ def build_model(model_or_path, generated_dir=None, progress=None):
         Also write the emitted C there (``generated/<name>/``).
     progress : callable, optional
         Called with a short message before each stage.
+    real : {"double", "float"}
+        The C type of states, times and margins.
+    max_segments : int, optional
+        The longest trace the search returns (default
+        :data:`~hybridgen.codegen.constants.MAX_SEGMENTS`); it sizes the workspace.
 
     Returns
     -------
@@ -242,7 +252,7 @@ def build_model(model_or_path, generated_dir=None, progress=None):
     from hybridgen.model.system import load_model  # SymPy: only when the model must be read
 
     model = model_or_path if hasattr(model_or_path, "modes") else load_model(path)
-    key = build_key(path)
+    key = build_key(path, real=real, max_segments=max_segments)
     root = cache_root()
     root.mkdir(parents=True, exist_ok=True)
     final = root / f"{model.name}-{key[:20]}"
@@ -256,7 +266,7 @@ def build_model(model_or_path, generated_dir=None, progress=None):
                 # Holding the lock of this key: any build folder of it is left by a killed build.
                 for stale in root.glob(f".build-{final.name}-*"):
                     shutil.rmtree(stale, ignore_errors=True)
-                _build_into(model, final, module_name, timings, say)
+                _build_into(model, final, module_name, timings, say, real, max_segments)
                 module = _load(final, module_name)
     cached = sum(timings.values()) == 0.0
     if module is None:
@@ -267,9 +277,10 @@ def build_model(model_or_path, generated_dir=None, progress=None):
     return result
 
 
-def _build_into(model, final, module_name, timings, say):
+def _build_into(model, final, module_name, timings, say, real, max_segments):
     import cffi  # imported here: only a real build needs these
 
+    from hybridgen.codegen.constants import MAX_SEGMENTS
     from hybridgen.codegen.emit import emit_model
     from hybridgen.solve.cascade import solve_model
 
@@ -278,7 +289,7 @@ def _build_into(model, final, module_name, timings, say):
     solution = solve_model(model)
     t1 = time.perf_counter()
     say("emitting C")
-    code = emit_model(solution)
+    code = emit_model(solution, real=real, max_segments=max_segments or MAX_SEGMENTS)
     t2 = time.perf_counter()
     timings["solve"], timings["emit"] = t1 - t0, t2 - t1
     work = Path(tempfile.mkdtemp(prefix=f".build-{final.name}-", dir=final.parent))

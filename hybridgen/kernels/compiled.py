@@ -59,14 +59,15 @@ class Environment:
                  clearance_cap=DEFAULT_CLEARANCE_CAP, grid=None, field=None):
         ffi = kernels.ffi
         model = kernels.model
-        self.walls = np.ascontiguousarray(np.zeros((0, 4)) if walls is None else walls, dtype=np.float64)
+        real = kernels.real
+        self.walls = np.ascontiguousarray(np.zeros((0, 4)) if walls is None else walls, dtype=real)
         if self.walls.ndim != 2 or self.walls.shape[1] != 4:
             raise KernelError(f"walls must be an n x 4 array, got shape {self.walls.shape}")
         if not np.all(np.isfinite(self.walls)):
             raise KernelError("walls must be finite numbers")
         if params is None or isinstance(params, dict):
             params = model.parameter_values(params)
-        self.params = np.ascontiguousarray(params, dtype=np.float64).reshape(-1)
+        self.params = np.ascontiguousarray(params, dtype=real).reshape(-1)
         if self.params.size != len(model.parameters):
             raise KernelError(f"expected {len(model.parameters)} parameter values, got {self.params.size}")
         self.safety = float(safety)
@@ -74,8 +75,8 @@ class Environment:
         use_grid = len(self.walls) >= GRID_MIN_WALLS if grid is None else bool(grid)
         c = ffi.new(f"{model.name}_env *")
         self._keep = [self.walls, self.params]
-        c.params = ffi.cast("double *", ffi.from_buffer(self.params)) if self.params.size else ffi.NULL
-        c.walls = ffi.cast("double *", ffi.from_buffer(self.walls)) if len(self.walls) else ffi.NULL
+        c.params = kernels._ptr(self.params) if self.params.size else ffi.NULL
+        c.walls = kernels._ptr(self.walls) if len(self.walls) else ffi.NULL
         c.n_walls = len(self.walls)
         c.safety = self.safety
         c.clearance_cap = self.clearance_cap
@@ -90,11 +91,11 @@ class Environment:
         c.field = ffi.NULL
         if field is not None:
             values, (fx0, fy0), step = field
-            values = np.ascontiguousarray(values, dtype=np.float64)
+            values = np.ascontiguousarray(values, dtype=real)
             if values.ndim != 2 or min(values.shape) < 2 or not np.all(np.isfinite(values)):
                 raise KernelError("field must be a finite nx x ny array with nx, ny >= 2")
             self._keep.append(values)
-            c.field = ffi.cast("double *", ffi.from_buffer(values))
+            c.field = kernels._ptr(values)
             c.field_nx, c.field_ny = values.shape
             c.field_x0, c.field_y0, c.field_h = float(fx0), float(fy0), float(step)
         self.c = c
@@ -149,6 +150,10 @@ class Kernels:
         self.build = build
         self.n_states = len(model.states)
         self.max_margins = getattr(self.lib, f"{model.name.upper()}_MAX_MARGINS")
+        self.max_segments = getattr(self.lib, f"{model.name.upper()}_MAX_SEGMENTS")
+        # the C's real type (hybridgen compile --real): arrays handed to it are of this dtype
+        self.real = np.dtype(np.float32 if getattr(self.lib, f"{model.name.upper()}_REAL_FLOAT") else np.float64)
+        self._real_ptr = "float *" if self.real == np.float32 else "double *"
         self.mode_names = tuple(m.name for m in model.modes)
         self._fn = {op: getattr(self.lib, f"{model.name}_{op}") for op in (
             "flow_batch", "margins_batch", "time_to_violation_batch", "segment_cost_batch",
@@ -187,13 +192,13 @@ class Kernels:
         return self.environment(walls)
 
     def _states(self, x):
-        x = np.ascontiguousarray(x, dtype=np.float64)
+        x = np.ascontiguousarray(x, dtype=self.real)
         if x.shape[-1:] != (self.n_states,):
             raise KernelError(f"states must have {self.n_states} entries on the last axis, got shape {x.shape}")
         return x.reshape(-1, self.n_states), x.ndim == 1
 
     def _times(self, t, n):
-        t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=np.float64), (n,)))
+        t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=self.real), (n,)))
         return t
 
     def _check(self, status, what):
@@ -201,8 +206,9 @@ class Kernels:
             raise KernelError(f"{self.model.name}_{what} failed: {self._errors.get(status, status)}")
         return status
 
-    def _ptr(self, array, ctype="double *"):
-        return self.ffi.cast(ctype, self.ffi.from_buffer(array))
+    def _ptr(self, array, ctype=None):
+        """A C pointer to ``array``'s data: ``ctype``, or the real type's pointer."""
+        return self.ffi.cast(ctype or self._real_ptr, self.ffi.from_buffer(array))
 
     # ---- kernels -----------------------------------------------------------------------------
     def flow(self, mode: str | int, x0: ArrayLike, t: ArrayLike, walls: ArrayLike | "Environment" | None = None
@@ -224,7 +230,7 @@ class Kernels:
         env = self._env(walls)
         index = self.mode_index(mode)
         x, single = self._states(x)
-        out = np.empty((len(x), self.max_margins))
+        out = np.empty((len(x), self.max_margins), dtype=self.real)
         self._check(self._fn["margins_batch"](index, len(x), self._ptr(x), env.c, self._ptr(out)), "margins")
         out = out[:, : self.n_margins(index)]
         return out[0] if single else out
@@ -238,7 +244,7 @@ class Kernels:
         env = self._env(walls)
         x0, single = self._states(x0)
         t_cap = self._times(t_cap, len(x0))
-        t_hit = np.empty(len(x0))
+        t_hit = np.empty(len(x0), dtype=self.real)
         which = np.empty(len(x0), dtype=np.intc)
         self._check(self._fn["time_to_violation_batch"](
             self.mode_index(mode), len(x0), self._ptr(x0), self._ptr(t_cap), env.c, self._ptr(t_hit),
@@ -253,7 +259,7 @@ class Kernels:
         env = self._env(walls)
         x0, single = self._states(x0)
         t = self._times(t, len(x0))
-        out = np.empty(len(x0))
+        out = np.empty(len(x0), dtype=self.real)
         self._check(self._fn["segment_cost_batch"](self.mode_index(mode), len(x0), self._ptr(x0), self._ptr(t),
                                                    env.c, self._ptr(out)), "segment_cost")
         return float(out[0]) if single else out
@@ -263,7 +269,7 @@ class Kernels:
         """Give the state after the action of ``source -> target``, or None when it is not enabled."""
         env = self._env(walls)
         x, _ = self._states(x)
-        out = np.empty(self.n_states)
+        out = np.empty(self.n_states, dtype=self.real)
         status = self._check(self._fn["transition"](self.mode_index(source), self.mode_index(target),
                                                     self._ptr(x[0]), env.c, self._ptr(out)), "transition")
         return out if status == 1 else None
@@ -385,11 +391,13 @@ class Search:
 
 
 def compile_model(model_or_path: "Model | str | PathLike[str]", generated_dir: str | PathLike[str] | None = None,
-                  progress: Callable[[str], None] | None = None) -> "Kernels":
-    """Give the :class:`Kernels` of a model (a Model or a path), building them if needed."""
+                  progress: Callable[[str], None] | None = None, real: str = "double",
+                  max_segments: int | None = None) -> "Kernels":
+    """Give the :class:`Kernels` of a model (a Model or a path), building them if needed; ``real``
+    (``double`` or ``float``) and ``max_segments`` as for :func:`hybridgen.compiler.build.build_model`."""
     from hybridgen.compiler.build import build_model
     from hybridgen.model.system import load_model
 
     model = model_or_path if hasattr(model_or_path, "modes") else load_model(model_or_path)
-    result = build_model(model, generated_dir=generated_dir, progress=progress)
+    result = build_model(model, generated_dir=generated_dir, progress=progress, real=real, max_segments=max_segments)
     return Kernels(model, result.module, result)
