@@ -11,8 +11,8 @@ Writes the markdown section "On a microcontroller" to ``bench/mcu.md`` (and the 
 - where the time goes: the program counter sampled every 10,040 instructions (bench/mcu_profile.c);
 - whether the board's decisions are the host's;
 - code size (text, data, bss) of the model's library and of the whole example program;
-- stack: each function's frame (gcc ``-fstack-usage``), the worst case the call graph gives with
-  a recursion (the search has none now) bounded by MAX_SEGMENTS levels and by ``H / t_min + 1``, and
+- memory: the workspace, controller and command sizes; each function's frame (gcc
+  ``-fstack-usage``), the worst case the call graph gives (the search does not recurse), and
   the high-water mark measured on the board (the stack painted before each decision and scanned
   after it).
 
@@ -35,15 +35,17 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from hybridgen.export import export_model  # noqa: E402  (after the path: runs as a script)
+from hybridgen.compiler.footprint import deepest_path, parse_callgraph  # noqa: E402  (after the path)
+from hybridgen.export import BOARDS as EXPORT_BOARDS  # noqa: E402
+from hybridgen.export import export_model  # noqa: E402
 from hybridgen.simulate.scenario import load_scenario  # noqa: E402
 
-__all__ = ["run", "markdown", "profile", "worst_stack", "parse_callgraph", "BOARDS", "CARS"]
+__all__ = ["run", "markdown", "profile", "BOARDS", "CARS"]
 
 CARS = {"tracked_car": "paper_tracked.yaml", "wheeled_car": "paper_wheeled.yaml"}
 # board -> (core, clock assumed for the estimate in Hz, what its FPU does with doubles)
-BOARDS = {"mps2-an386": ("Cortex-M4F", 168e6, "single-precision FPU: doubles in software"),
-          "mps2-an500": ("Cortex-M7", 480e6, "double-precision FPU")}
+CLOCK_HZ = {"mps2-an386": 168e6, "mps2-an500": 480e6}
+BOARDS = {board: (b["core"], CLOCK_HZ[board], b["fpu"]) for board, b in EXPORT_BOARDS.items()}
 CFLAGS = "-O2 -fstack-usage -fcallgraph-info=su"
 QEMU = ["qemu-system-arm", "-nographic", "-semihosting-config", "enable=on,target=native", "-icount", "shift=0"]
 QEMU_TIMEOUT_S = 3600
@@ -80,76 +82,6 @@ def _percentile(values, q):
     return ordered[max(0, math.ceil(q / 100 * len(ordered)) - 1)]
 
 
-# -- the static stack ---------------------------------------------------------------------------
-_NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"\\]+)\\n[^"\\]*(?:\\n(\d+) bytes \((\w+)[^"]*)?"')
-_EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
-
-
-def parse_callgraph(texts):
-    """Give (frames, calls) from gcc ``-fcallgraph-info=su`` files: frames maps a function's title
-    to (name, bytes or None for a function compiled elsewhere, qualifier); calls maps a title to the
-    set of titles it calls. A title is the function's name, prefixed by its file when static."""
-    frames, calls = {}, {}
-    for text in texts:
-        for title, name, size, qualifier in _NODE.findall(text):
-            if size or title not in frames:
-                frames[title] = (name, int(size) if size else None, qualifier or "external")
-        for src, dst in _EDGE.findall(text):
-            calls.setdefault(src, set()).add(dst)
-    return frames, calls
-
-
-def worst_stack(frames, calls, entry, levels):
-    """Give the deepest stack (B) of a call from ``entry``: the largest sum of frames along a call
-    path, each cycle of recursion (a strongly connected set of functions) counted ``levels`` times
-    over the sum of its frames. Functions compiled elsewhere count 0; they are listed in the second
-    value (sorted names). A static function called but given no frame was inlined: it counts 0."""
-    index, low, on_stack, stack, component, counter = {}, {}, set(), [], {}, [0]
-
-    def connect(v):  # Tarjan's strongly connected components
-        index[v] = low[v] = counter[0]
-        counter[0] += 1
-        stack.append(v)
-        on_stack.add(v)
-        for w in calls.get(v, ()):
-            if w not in index:
-                connect(w)
-                low[v] = min(low[v], low[w])
-            elif w in on_stack:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            members = set()
-            while True:
-                w = stack.pop()
-                on_stack.discard(w)
-                members.add(w)
-                if w == v:
-                    break
-            for w in members:
-                component[w] = frozenset(members)
-
-    sys.setrecursionlimit(max(10_000, sys.getrecursionlimit()))
-    connect(entry)
-    unknown, memo = set(), {}
-
-    def deepest(group):
-        if group in memo:
-            return memo[group]
-        own = 0
-        for v in group:
-            size = frames.get(v, (v, None, ""))[1]
-            if size is None and ":" not in v:  # a static function with no frame of its own was inlined
-                unknown.add(frames.get(v, (v,))[0])
-            own += size or 0
-        recursive = len(group) > 1 or any(v in calls.get(v, ()) for v in group)
-        below = max((deepest(component[w]) for v in group for w in calls.get(v, ()) if component[w] != group),
-                    default=0)
-        memo[group] = own * (levels if recursive else 1) + below
-        return memo[group]
-
-    return deepest(component[entry]), sorted(unknown)
-
-
 # -- where the time goes ------------------------------------------------------------------------
 _PROFILE = re.compile(r"^# profile 0x([0-9a-f]+) (\d+)$", re.M)
 # Where a function comes from, by the library that defines it (the board's multilib of each).
@@ -158,8 +90,7 @@ _LIBRARIES = (("software double (libgcc)", "-print-libgcc-file-name"), ("libm", 
 
 
 def _cpu_flags(board):
-    return {"mps2-an386": ["-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16"],
-            "mps2-an500": ["-mcpu=cortex-m7", "-mfpu=fpv5-d16"]}[board] + ["-mthumb", "-mfloat-abi=hard"]
+    return EXPORT_BOARDS[board]["cpu"].split()
 
 
 def _defined(path, cwd):
@@ -221,7 +152,13 @@ def _sizes(folder, board, name):
     return {"library": dict(zip(keys, map(int, rows[0][:3]))), "program": dict(zip(keys, map(int, rows[1][:3])))}
 
 
-def _board_run(folder, board, name, decisions, levels):
+def _memory(out):
+    """The sizes (B) the example prints of its workspace, controller and command."""
+    found = re.search(r"# memory: workspace (\d+) B, controller (\d+) B, command (\d+) B", out)
+    return dict(zip(("workspace", "controller", "command"), map(int, found.groups())))
+
+
+def _board_run(folder, board, name, decisions):
     _run(["make", "-s", f"BOARD={board}", f"CFLAGS={CFLAGS}", f"DECISIONS={decisions}"], folder)
     start = time.perf_counter()
     out = _run(QEMU + ["-M", board, "-kernel", f"build/{board}/example.elf"], folder, timeout=QEMU_TIMEOUT_S)
@@ -232,9 +169,7 @@ def _board_run(folder, board, name, decisions, levels):
                            for line in su if line.strip()), key=lambda r: -r[1])
     frames, calls = parse_callgraph([(folder / "build" / board / f"{stem}.ci").read_text()
                                      for stem in (name, "main")])
-    static = {}
-    for label, depth in (("max_segments", levels["max_segments"]), ("scenario", levels["scenario"])):
-        static[label], external = worst_stack(frames, calls, f"{name}_controller_decide", depth)
+    static, _path, external = deepest_path(frames, calls, f"{name}_controller_decide")
     hw = re.search(r"# stack: decision (\d+) B, high-water (\d+) B of (\d+) B", out)
     instructions = [r["instructions"] for r in rows]
     end = next(line for line in out.splitlines() if line.startswith("# end"))
@@ -243,7 +178,7 @@ def _board_run(folder, board, name, decisions, levels):
                              "worst": max(instructions)},
             "stack": {"decision": int(hw.group(1)), "high_water": int(hw.group(2)), "size": int(hw.group(3)),
                       "static": static, "external": external, "per_function": per_function[:8],
-                      "recursive_frame": next((b for f, b, _ in per_function if f.startswith("hg_expand")), None)},
+                      "memory": _memory(out)},
             "size": _sizes(folder, board, name)}
 
 
@@ -271,9 +206,7 @@ def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), reals=REALS, 
         scenario_file = ROOT / "examples" / "scenarios" / CARS[car]
         scenario = load_scenario(scenario_file)
         # the export sizes traces for the scenario: MAX_SEGMENTS = H / t_min + 1
-        segments = max_segments_for(scenario.horizon, scenario.t_min)
-        levels = {"max_segments": segments, "scenario": segments}
-        results["max_segments"] = segments
+        results["max_segments"] = max_segments_for(scenario.horizon, scenario.t_min)
         key = car if real == "double" else f"{car} (float)"
         progress(f"{key}: export")
         folder = export_model(ROOT / "examples" / "models" / f"{car}.yaml", work / f"{car}_{real}", scenario_file,
@@ -283,11 +216,11 @@ def run(work, decisions=0, cars=tuple(CARS), boards=tuple(BOARDS), reals=REALS, 
         if real == "double":
             double_host[car] = host
         host = double_host.get(car, host)
-        entry = {"model": car, "real": real, "scenario": CARS[car], "levels": levels, "host_decisions": len(host),
+        entry = {"model": car, "real": real, "scenario": CARS[car], "host_decisions": len(host),
                  "boards": {}}
         for board in boards:
             progress(f"{car}: {board} under QEMU")
-            measured = _board_run(folder, board, car, decisions, levels)
+            measured = _board_run(folder, board, car, decisions)
             measured["agreement"] = _agreement(measured["decisions"], host)
             measured["profile"] = profile(folder, board, car, decisions, measured["stack"]["external"])
             progress(f"  {len(measured['decisions'])} decisions, mean {measured['instructions']['mean'] / 1e6:.2f} M "
@@ -396,31 +329,29 @@ def markdown(r):
                      f"{prog['text']} / {prog['data']} / {prog['bss']}"))
     out += _table(["car", "board", "library text / data / bss", "example program text / data / bss"], rows)
 
-    out += ["", "**Stack.** The static figure is the call graph's deepest path from `<car>_controller_decide` "
-            "(gcc `-fcallgraph-info=su`, frames from `-fstack-usage`); a recursion would count "
-            f"MAX_SEGMENTS = {r['max_segments']} levels (what the C allows) or `H / t_min + 1` levels (what the "
-            "scenario allows), and the search has none since it keeps its path in the caller's workspace. "
-            "libm and libgcc routines are compiled elsewhere and count 0 in it. Measured: the stack painted "
-            "before each decision and scanned after it (the largest over the run), and the high-water mark of "
-            "the whole program (printf included). The target is 4 KB worst case.", ""]
+    out += ["", "**Memory.** All of the controller's memory is the caller's: the workspace (the search's path "
+            f"of MAX_SEGMENTS = {r['max_segments']} frames, H / t_min + 1 for the paper maze, and the event "
+            "location's open intervals), the controller and the command, their sizes as the board's "
+            "`sizeof`. The static stack is the call graph's deepest path from `<car>_controller_decide` "
+            "(gcc `-fcallgraph-info=su`, frames from `-fstack-usage`; the search does not recurse); libm "
+            "and libgcc routines are compiled elsewhere and count 0 in it. Measured: the stack painted before "
+            "each decision and scanned after it (the largest over the run), and the high-water mark of the "
+            "whole program (printf included). The target is 4 KB worst case. `hybridgen export` states the "
+            "same figures in `src/<car>_memory.h`.", ""]
     rows = []
-    for car, c, board, b in _runs(r):
+    for car, _c, board, b in _runs(r):
         s = b["stack"]
-        worst = s["static"]["max_segments"]
-        verdict = "PASS" if worst <= STACK_TARGET else "MISS"
-        recursion = "none" if s["recursive_frame"] is None else f"{s['recursive_frame']} B a level"
-        rows.append((car, BOARDS[board][0], recursion, f"{worst} ({verdict})",
-                     f"{s['static']['scenario']} ({c['levels']['scenario']} levels)",
-                     s["decision"], s["high_water"]))
-    out += _table(["car", "board", "recursion", f"static worst, {r['max_segments']} levels (B)",
-                   "static worst, scenario (B)", "measured, a decision (B)", "measured, program high-water (B)"],
-                  rows)
+        verdict = "PASS" if s["static"] <= STACK_TARGET else "MISS"
+        rows.append((car, BOARDS[board][0], s["memory"]["workspace"], s["memory"]["controller"],
+                     s["memory"]["command"], f"{s['static']} ({verdict})", s["decision"], s["high_water"]))
+    out += _table(["car", "board", "workspace (B)", "controller (B)", "command (B)", "static worst stack (B)",
+                   "measured, a decision (B)", "measured, program high-water (B)"], rows)
     out += [""]
     for car, _c, board, b in _runs(r):
         st = b["stack"]
-        if st["static"]["max_segments"] > STACK_TARGET:
+        if st["static"] > STACK_TARGET:
             largest = st["per_function"][0]
-            out.append(f"- {car} on the {BOARDS[board][0]}: MISS, {st['static']['max_segments']} B static worst "
+            out.append(f"- {car} on the {BOARDS[board][0]}: MISS, {st['static']} B static worst "
                        f"against {STACK_TARGET} B: `{largest[0]}` alone takes {largest[1]} B.")
     out += ["", "The largest frames (B, `-fstack-usage`; `static` unless said):", ""]
     rows = []

@@ -22,7 +22,8 @@ import jinja2
 from hybridgen import __version__
 from hybridgen.codegen.constants import max_segments_for
 from hybridgen.compiler.build import write_sources
-from hybridgen.errors import HybridgenError, ScenarioError
+from hybridgen.compiler.footprint import measure
+from hybridgen.errors import BuildError, HybridgenError, ScenarioError
 from hybridgen.inputs.source import read_source
 from hybridgen.kernels.compiled import DEFAULT_CLEARANCE_CAP, GRID_CELL, GRID_MIN_WALLS, MAX_NODES, wall_grid
 from hybridgen.model.system import load_model
@@ -34,9 +35,17 @@ __all__ = ["export_model", "default_scenario", "MANIFEST"]
 
 EXPORT_TEMPLATES = TEMPLATE_DIR / "export"
 MANIFEST = "hybridgen-export.json"  # marks a folder this module wrote (and may replace)
+# The boards the export builds for (QEMU's MPS2 machines): the core and its gcc CPU flags.
+BOARDS = {"mps2-an386": {"core": "Cortex-M4F", "cpu": "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard",
+                         "fpu": "single-precision FPU: doubles in software"},
+          "mps2-an500": {"core": "Cortex-M7", "cpu": "-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard",
+                         "fpu": "double-precision FPU"}}
+CROSS_CC = "arm-none-eabi-gcc"
+FOOTPRINT_FLAGS = "-O2"  # the optimisation the memory figures are measured at (the Makefile's default CFLAGS)
 # Files copied as they are, and templates rendered (their names less .jinja), by folder in the export.
-FIXED = ("board/board.h", "board/host.c", "board/mps2.c", "board/mps2.ld", "cmake/arm-none-eabi.cmake")
+FIXED = ("board/board.h", "board/host.c", "board/mps2.c", "board/mps2.ld")
 RENDERED = {"Makefile.jinja": "Makefile", "CMakeLists.txt.jinja": "CMakeLists.txt", "README.md.jinja": "README.md",
+            "arm-none-eabi.cmake.jinja": "cmake/arm-none-eabi.cmake", "memory.h.jinja": "src/{name}_memory.h",
             "main.c.jinja": "example/main.c", "scenario.h.jinja": "example/scenario.h",
             "scenario.c.jinja": "example/scenario.c"}
 
@@ -102,10 +111,6 @@ def _scenario_context(scenario, scenario_file):
     if n_walls >= GRID_MIN_WALLS:  # the grid the kernels' Environment builds for as many walls
         start, items, nx, ny, x0, y0, cell = wall_grid(walls, GRID_CELL)
         grid = dict(nx=nx, ny=ny, x0=x0, y0=y0, cell=cell, start=start.tolist(), items=items.tolist())
-    collision = [next((k for k, inv in enumerate(m.invariants) if inv.is_collision), -1)
-                 for m in model.modes]
-    if walls is None or not model.has_collision:  # the Controller measures no clearance then
-        collision = [-1] * len(names)
     params = model.parameter_values(scenario.parameters)
     goal = list(scenario.goal.items())
     return dict(
@@ -130,9 +135,45 @@ def _scenario_context(scenario, scenario_file):
         walls=_rows([_real(v) for v in (walls.reshape(-1) if n_walls else [0.0] * 4)], 4),
         cell_start=_rows([str(v) for v in grid["start"]], 12),
         cell_walls=_rows([str(v) for v in grid["items"]], 12),
-        mode_names=_rows([f'"{n}"' for n in names], 1),
-        collision_margin=_rows([str(k) for k in collision], 12),
     )
+
+
+def _footprints(src, name, progress=None):
+    """Measure the controller's memory for the host and, where the cross compiler is installed, for
+    each board: ([dicts for memory.h.jinja], [notes on what was not measured])."""
+    say = progress or (lambda message: None)
+    targets = [("host", "HOST", os.environ.get("CC", "cc"), FOOTPRINT_FLAGS)]
+    notes = []
+    if shutil.which(CROSS_CC):
+        targets += [(f"{b['core']} ({board})", b["core"].upper().replace("-", "_"), CROSS_CC,
+                     f"{b['cpu']} {FOOTPRINT_FLAGS}") for board, b in BOARDS.items()]
+    else:
+        notes.append(f"The boards were not measured: {CROSS_CC} was not installed when this folder was written.")
+    found = []
+    for target, macro, cc, flags in targets:
+        say(f"measuring the controller's memory on {target}")
+        try:
+            f = measure(src, name, target, cc, flags)
+        except BuildError as exc:
+            notes.append(f"{target}: not measured ({exc})")
+            continue
+        found.append(dict(target=f.target, macro=macro, compiler=f.compiler, flags=f.flags, sizes=f.sizes,
+                          stack=f.stack, path_lines=_wrap([f"{fn} {size}" for fn, size in f.path], " >"),
+                          external_lines=_wrap(f.external or ["none"], ",")))
+    return found, notes
+
+
+def _wrap(items, sep, width=90):
+    """``items`` joined by ``sep`` and a space, in lines of at most ``width`` characters (each line
+    but the last ends with ``sep``)."""
+    lines, line = [], ""
+    for item in items:
+        if line and len(line) + len(sep) + 1 + len(item) > width:
+            lines.append(line + sep)
+            line = item
+        else:
+            line = f"{line}{sep} {item}" if line else item
+    return lines + [line]
 
 
 def _templates():
@@ -196,11 +237,13 @@ def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
         for rel in FIXED:
             (work / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(EXPORT_TEMPLATES / rel, work / rel)
+        footprints, not_measured = _footprints(work / "src", name, progress)
         context = dict(name=name, NAME=name.upper(), version=__version__, model_file=model_path.name, real=real,
-                       max_segments=max_segments,
+                       max_segments=max_segments, boards=BOARDS, footprints=footprints, not_measured=not_measured,
                        **_scenario_context(scenario, scenario_file))
         env = _templates()
         for template, rel in RENDERED.items():
+            rel = rel.format(name=name)
             (work / rel).parent.mkdir(parents=True, exist_ok=True)
             (work / rel).write_text(env.get_template(template).render(**context))
         files = sorted(str(p.relative_to(work)) for p in work.rglob("*") if p.is_file())

@@ -11,6 +11,7 @@ which ``make test`` runs, installs them with apt); so do the CMake tests without
 """
 
 import math
+import re
 import shutil
 import subprocess
 import sys
@@ -140,6 +141,48 @@ def test_host_example_decides_as_the_python_supervisor(host_run, kernels):
         _same_decisions([row[:5] for row in c], python, f"{car} host vs Python")
 
 
+def _memory(folder, car, macro):
+    """The figures src/<car>_memory.h states for a target: {"workspace", "controller", "command",
+    "stack": bytes, "path": [(function, frame)]}."""
+    text = (folder / "src" / f"{car}_memory.h").read_text()
+    figures = {k.lower(): int(v) for k, v in re.findall(
+        rf"#define {car.upper()}_(WORKSPACE|CONTROLLER|COMMAND|STACK)_BYTES_{macro} (\d+)", text)}
+    target = {"HOST": "host", "CORTEX_M7": "Cortex-M7"}[macro]
+    block = text[text.index(f" * {target}"):]
+    along = block[block.index("B along") + len("B along"):block.index("not counted")]
+    figures["path"] = [(f, int(n)) for f, n in re.findall(r"(\w[\w.]*) (\d+)", along)]
+    return figures
+
+
+def _frames(su_text):
+    """Each function's frame from a gcc .su file (function name -> bytes)."""
+    frames = {}
+    for line in su_text.splitlines():
+        where, size, _kind = line.split("\t")
+        frames[where.rsplit(":", 1)[-1]] = int(size)
+    return frames
+
+
+def _program_memory(stdout):
+    found = re.search(r"# memory: workspace (\d+) B, controller (\d+) B, command (\d+) B", stdout)
+    return dict(zip(("workspace", "controller", "command"), map(int, found.groups())))
+
+
+def test_the_memory_header_states_what_the_program_and_stack_usage_measure(exported, host_run):
+    """src/<car>_memory.h: its sizes are the sizeof the example prints at run time, and its stack is
+    the sum of the -fstack-usage frames (of a fresh `make stack` build) along the path it names,
+    which starts at the controller step and stays under the issue's 4 KB."""
+    folder = exported("tracked_car")
+    stated = _memory(folder, "tracked_car", "HOST")
+    assert {k: stated[k] for k in ("workspace", "controller", "command")} == _program_memory(host_run("tracked_car"))
+    _built(["make", "-s", "stack"], folder)
+    frames = _frames((folder / "build" / "host" / "tracked_car.su").read_text())
+    path = stated["path"]
+    assert path[0][0] == "tracked_car_controller_step" and len(path) >= 4
+    assert all(frames[f] == n for f, n in path), [(f, n, frames.get(f)) for f, n in path]
+    assert stated["stack"] == sum(n for _, n in path) < 4096
+
+
 def test_a_maze_of_many_walls_goes_with_the_wall_grid_the_kernels_build(tmp_path, kernels):
     """From GRID_MIN_WALLS walls on, the kernels' Environment buckets the walls in a grid; the
     exported tables carry the same grid, and the host still decides as Python."""
@@ -233,6 +276,9 @@ def test_the_board_decides_as_the_host_under_qemu(exported, host_run, car, board
     for row in ours:  # every decision measured: instructions, and a stack well inside the 128 KB
         assert row[5] > 10_000 and 0 < row[6] < 128 * 1024, row
     assert "# stack: decision" in out.stdout
+    if board == "mps2-an500":  # the memory header's sizes are the board's own sizeof
+        stated = _memory(folder, car, "CORTEX_M7")
+        assert {k: stated[k] for k in ("workspace", "controller", "command")} == _program_memory(out.stdout)
 
 
 @pytest.mark.parametrize("car", ["tracked_car", "wheeled_car"])

@@ -294,6 +294,21 @@ int steering_wheel_n_margins(int mode)
     return hg_n_margins(mode);
 }
 
+/* The name of mode as steering_wheel.yaml gives it, or NULL when mode is no mode's index. */
+const char *steering_wheel_mode_name(int mode)
+{
+    static const char *const names[N_MODES] = { "TWL", "STOP", "TWR" };
+    return (mode >= 0 && mode < N_MODES) ? names[mode] : NULL;
+}
+
+/* The index of mode's no_collision invariant among its margins (the body's clearance of the
+ * walls, m), or -1 when it has none or mode is no mode's index. */
+int steering_wheel_collision_margin(int mode)
+{
+    static const int margin[N_MODES] = { -1, -1, -1 };
+    return (mode >= 0 && mode < N_MODES) ? margin[mode] : -1;
+}
+
 int steering_wheel_flow(int mode, const hg_real *x0, hg_real t, const steering_wheel_env *env, hg_real *x)
 {
     return hg_flow(mode, x0, t, env, x);

@@ -169,6 +169,8 @@ typedef struct {
 } steering_wheel_controller;
 
 int steering_wheel_n_margins(int mode);
+const char *steering_wheel_mode_name(int mode);
+int steering_wheel_collision_margin(int mode);
 int steering_wheel_flow(int mode, const steering_wheel_real *x0, steering_wheel_real t, const steering_wheel_env *env, steering_wheel_real *x);
 int steering_wheel_margins(int mode, const steering_wheel_real *x, const steering_wheel_env *env, steering_wheel_real *m);
 int steering_wheel_time_to_violation(int mode, const steering_wheel_real *x0, steering_wheel_real t_cap, const steering_wheel_env *env,

@@ -884,6 +884,21 @@ int tracked_car_n_margins(int mode)
     return hg_n_margins(mode);
 }
 
+/* The name of mode as tracked_car.yaml gives it, or NULL when mode is no mode's index. */
+const char *tracked_car_mode_name(int mode)
+{
+    static const char *const names[N_MODES] = { "forward_left", "forward_straight", "forward_right", "reverse_left", "reverse_straight", "reverse_right", "stop" };
+    return (mode >= 0 && mode < N_MODES) ? names[mode] : NULL;
+}
+
+/* The index of mode's no_collision invariant among its margins (the body's clearance of the
+ * walls, m), or -1 when it has none or mode is no mode's index. */
+int tracked_car_collision_margin(int mode)
+{
+    static const int margin[N_MODES] = { 0, 0, 0, 0, 0, 0, 0 };
+    return (mode >= 0 && mode < N_MODES) ? margin[mode] : -1;
+}
+
 int tracked_car_flow(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env, hg_real *x)
 {
     return hg_flow(mode, x0, t, env, x);

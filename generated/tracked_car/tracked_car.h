@@ -169,6 +169,8 @@ typedef struct {
 } tracked_car_controller;
 
 int tracked_car_n_margins(int mode);
+const char *tracked_car_mode_name(int mode);
+int tracked_car_collision_margin(int mode);
 int tracked_car_flow(int mode, const tracked_car_real *x0, tracked_car_real t, const tracked_car_env *env, tracked_car_real *x);
 int tracked_car_margins(int mode, const tracked_car_real *x, const tracked_car_env *env, tracked_car_real *m);
 int tracked_car_time_to_violation(int mode, const tracked_car_real *x0, tracked_car_real t_cap, const tracked_car_env *env,

@@ -169,6 +169,8 @@ typedef struct {
 } two_tanks_controller;
 
 int two_tanks_n_margins(int mode);
+const char *two_tanks_mode_name(int mode);
+int two_tanks_collision_margin(int mode);
 int two_tanks_flow(int mode, const two_tanks_real *x0, two_tanks_real t, const two_tanks_env *env, two_tanks_real *x);
 int two_tanks_margins(int mode, const two_tanks_real *x, const two_tanks_env *env, two_tanks_real *m);
 int two_tanks_time_to_violation(int mode, const two_tanks_real *x0, two_tanks_real t_cap, const two_tanks_env *env,

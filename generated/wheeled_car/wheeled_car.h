@@ -169,6 +169,8 @@ typedef struct {
 } wheeled_car_controller;
 
 int wheeled_car_n_margins(int mode);
+const char *wheeled_car_mode_name(int mode);
+int wheeled_car_collision_margin(int mode);
 int wheeled_car_flow(int mode, const wheeled_car_real *x0, wheeled_car_real t, const wheeled_car_env *env, wheeled_car_real *x);
 int wheeled_car_margins(int mode, const wheeled_car_real *x, const wheeled_car_env *env, wheeled_car_real *m);
 int wheeled_car_time_to_violation(int mode, const wheeled_car_real *x0, wheeled_car_real t_cap, const wheeled_car_env *env,
