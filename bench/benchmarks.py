@@ -55,7 +55,8 @@ T_MINS = (0.1, 0.05)
 WALL_COUNTS = (20, 100, 1000)
 SPARSE_BOX = (0.0, 0.0, 40.0, 25.0)  # m: 1000 walls here are about as dense as the paper maze's 31 in 8 x 4
 TIE = 1e-9  # relative difference in J under which two traces are a tie
-FRAGMENTS = (("bench/deadlines.md", "make bench-deadlines"), ("bench/mcu.md", "make bench-mcu"))
+FRAGMENTS = (("bench/deadlines.md", "make bench-deadlines"), ("bench/mcu.md", "make bench-mcu"),
+             ("bench/revisions.md", "python bench/revisions.py"))
 
 
 @dataclasses.dataclass(frozen=True)

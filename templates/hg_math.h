@@ -34,8 +34,6 @@ typedef float hg_real;
 #define hg_sqrt sqrtf
 #define hg_hypot hypotf
 #define hg_fabs fabsf
-#define hg_fmin fminf
-#define hg_fmax fmaxf
 #define hg_floor floorf
 #define hg_ceil ceilf
 #define hg_fma fmaf
@@ -50,14 +48,37 @@ typedef double hg_real;
 #define hg_sqrt sqrt
 #define hg_hypot hypot
 #define hg_fabs fabs
-#define hg_fmin fmin
-#define hg_fmax fmax
 #define hg_floor floor
 #define hg_ceil ceil
 #define hg_fma fma
 #define hg_fmod fmod
 #endif
 #define HG_R(v) ((hg_real)(v))   /* the literal v in the real type (exact for the constants used) */
+
+/* fmin and fmax as C99 defines them (a NaN argument gives the other one). With an Arm FPU that has
+ * double precision (__ARM_FP bit 3: the Cortex-M7's FPv5, ARMv8), gcc makes the library's each one
+ * instruction (VMINNM); elsewhere they are comparisons inline: the C library's own is a call each
+ * time (glibc's on x86-64; newlib's fminf classifies both arguments first), and the geometry
+ * takes several per wall (bench/mcu.md measures both). */
+#if defined(__ARM_FP) && (__ARM_FP & 8)
+#if defined(HG_REAL_FLOAT) && HG_REAL_FLOAT
+#define hg_fmin fminf
+#define hg_fmax fmaxf
+#else
+#define hg_fmin fmin
+#define hg_fmax fmax
+#endif
+#else
+static inline hg_real hg_fmin(hg_real a, hg_real b)
+{
+    return (b < a || a != a) ? b : a;
+}
+
+static inline hg_real hg_fmax(hg_real a, hg_real b)
+{
+    return (b > a || a != a) ? b : a;
+}
+#endif
 
 /* Constants to 17 significant digits (M_PI is not part of C99). */
 #define HG_PI      HG_R(3.1415926535897932)   /* pi   */

@@ -22,6 +22,8 @@ TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 HEADER = TEMPLATES / "hg_math.h"
 
 CDEF = """
+double hg_fmin(double a, double b);
+double hg_fmax(double a, double b);
 double hg_sinc(double z);
 void hg_fresnel(double x, double *c, double *s);
 double hg_fresnel_c(double x);
@@ -289,3 +291,15 @@ def test_float_sinc_is_accurate_to_float(rt_float):
         ref = np.array([float(mpmath.sin(mpmath.mpf(float(z))) / mpmath.mpf(float(z))) for z in zs])
     assert rel_err(got, ref).max() <= 4 * FLT_EPS
     assert lib.hg_sinc(0.0) == 1.0 and lib.hg_sinc(math.inf) == 0.0
+
+
+@pytest.mark.parametrize("which", ["double", "float"])
+def test_fmin_fmax_are_c99s(rt, rt_float, which):
+    """hg_fmin/hg_fmax (inline comparisons on the host) give what C99's fmin/fmax give, NaN included:
+    a NaN argument gives the other one."""
+    _, lib = rt if which == "double" else rt_float
+    values = [-math.inf, -2.5, -0.0, 0.0, 2.0 ** -100, 3.0, math.inf, math.nan]  # exact in float too
+    for a in values:
+        for b in values:
+            for got, ref in ((lib.hg_fmin(a, b), np.fmin(a, b)), (lib.hg_fmax(a, b), np.fmax(a, b))):
+                assert (math.isnan(got) and math.isnan(ref)) or got == ref, (a, b, got, ref)
