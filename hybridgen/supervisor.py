@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hybridgen.kernels.compiled import MAX_NODES, Trace, set_budget
+from hybridgen.kernels.compiled import MAX_NODES, KernelError, Trace, set_budget
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
@@ -97,6 +97,10 @@ class Supervisor:
                  reference: bool = False, max_nodes: int = MAX_NODES, deadline: float | None = None,
                  max_evals: int | None = None):
         self.kernels = kernels
+        if horizon / t_min > kernels.max_segments - 1:
+            raise KernelError(f"horizon / t_min = {horizon / t_min:g}, but the kernels of {kernels.model.name} hold "
+                              f"traces of {kernels.max_segments} segments (horizon / t_min at most "
+                              f"{kernels.max_segments - 1}): compile them with --horizon {horizon:g} or longer")
         self.horizon, self.t_min, self.t_max, self.t_run = horizon, t_min, t_max, t_run
         self.reference = reference
         self.deadline = deadline

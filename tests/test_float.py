@@ -24,13 +24,16 @@ DOUBLE_ALLOWED = re.compile(r"\bdouble (now|deadline|stop_at|last_now|plan_start
 
 @pytest.fixture(scope="module")
 def float_kernels(hybridgen_cache):
+    """Float kernels sized for these scenarios' horizon (H = 1 s, t_min = 0.1 s: 11 segments), as
+    an export sizes them."""
+    from hybridgen.codegen.constants import max_segments_for
     from hybridgen.kernels.compiled import compile_model
 
     built = {}
 
     def get(path):
         if path not in built:
-            built[path] = compile_model(path, real="float")
+            built[path] = compile_model(path, real="float", max_segments=max_segments_for(1.0, 0.1))
         return built[path]
 
     return get
@@ -104,3 +107,14 @@ def test_float_c_computes_in_float_and_is_deterministic(name, models):
     body = re.sub(r"/\*.*?\*/", "", files[f"{name}.c"], flags=re.S)
     assert not re.search(r"(?<![\w.])\d+\.\d*(?:e[-+]?\d+)?(?![\wf.)])", body.split("#include \"hg_runtime.c\"")[0]
                          .replace("HG_R(", "(")), "a number without its f suffix"
+
+
+def test_kernels_sized_for_a_horizon_refuse_a_longer_one(float_kernels):
+    from hybridgen.kernels.compiled import KernelError
+    from hybridgen.supervisor import Supervisor
+
+    k = float_kernels(ROOT / "examples" / "models" / "tracked_car.yaml")
+    assert k.max_segments == 11
+    with pytest.raises(KernelError, match=r"hold traces of 11 segments .*--horizon 2"):
+        Supervisor(k, k.environment(), horizon=2.0, t_min=0.1, t_max=0.4)
+    Supervisor(k, k.environment(), horizon=1.0, t_min=0.1, t_max=0.4)  # what they were built for
