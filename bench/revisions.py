@@ -63,6 +63,7 @@ def main(argv=None):
     p.add_argument("--rounds", type=int, default=5, help="rounds of turns (default 5)")
     p.add_argument("--runs", type=int, default=2, help="closed-loop runs per scenario in a turn (default 2)")
     p.add_argument("--out", default=str(ROOT / "bench" / "revisions.md"), help="markdown to write")
+    p.add_argument("--note", default="", help="a paragraph under the table: what the revisions change")
     a = p.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="hybridgen-revisions-"))
     trees = {}
@@ -94,6 +95,8 @@ def main(argv=None):
             ratio = np.median(v) / np.median(latency[first][s])
             lines.append(f"| {names[rev]} | {Path(s).stem} | {len(v)} | {np.median(v):.3f} | "
                          f"{np.percentile(v, 99):.3f} | {ratio:.2f} |")
+    if a.note:
+        lines += ["", a.note]
     Path(a.out).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
