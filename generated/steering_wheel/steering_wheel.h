@@ -40,78 +40,78 @@ typedef double steering_wheel_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const steering_wheel_real *params;    /* STEERING_WHEEL_N_PARAMS values: target */
-    const steering_wheel_real *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
+    const steering_wheel_real *params;  /* STEERING_WHEEL_N_PARAMS values: target */
+    const steering_wheel_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
-    steering_wheel_real safety;           /* clearance kept from every wall (m), >= 0 */
-    steering_wheel_real clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
-    const int *cell_start;   /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
-    const int *cell_walls;   /* wall indices, cell by cell */
+    steering_wheel_real safety;         /* clearance kept from every wall (m), >= 0 */
+    steering_wheel_real clearance_cap;  /* wall margins are clamped at this clearance (m), > 0 */
+    const int *cell_start;              /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
+    const int *cell_walls;              /* wall indices, cell by cell */
     int grid_nx;
     int grid_ny;
-    steering_wheel_real grid_x0;          /* lower-left corner of the grid (m) */
+    steering_wheel_real grid_x0;        /* lower-left corner of the grid (m) */
     steering_wheel_real grid_y0;
-    steering_wheel_real grid_cell;        /* cell side (m) */
-    const steering_wheel_real *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
-                                (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
+    steering_wheel_real grid_cell;      /* cell side (m) */
+    const steering_wheel_real *field;   /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+                                           (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
     int field_nx;
     int field_ny;
-    steering_wheel_real field_x0;         /* position of value 0, 0 (m) */
+    steering_wheel_real field_x0;       /* position of value 0, 0 (m) */
     steering_wheel_real field_y0;
-    steering_wheel_real field_h;          /* grid step (m) */
+    steering_wheel_real field_h;        /* grid step (m) */
 } steering_wheel_env;
 
 /* Options of the trace search (the paper's Definition 4.2) and the budget of one call. A call
  * stops early when it has evaluated max_evals states or when deadline seconds have passed on
  * clock (both 0 / NULL: no limit); the search can then be resumed where it stopped. */
 typedef struct {
-    steering_wheel_real horizon;          /* H (s) */
-    steering_wheel_real t_min;            /* minimal dwell (s) */
-    steering_wheel_real t_max;            /* maximal dwell (s) */
-    long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
-    int bound;               /* 2: branch and bound on the running cost and the cost to come (a lower
-                                bound, where the model's cost allows one); 1: on the running cost;
-                                0: explore every trace */
-    long max_evals;          /* states one call may evaluate (flow + margins), or 0 */
-    double deadline;         /* seconds one call may take on clock, or 0 */
-    double (*clock)(void);   /* a monotonic clock (s), or NULL */
+    steering_wheel_real horizon;  /* H (s) */
+    steering_wheel_real t_min;    /* minimal dwell (s) */
+    steering_wheel_real t_max;    /* maximal dwell (s) */
+    long max_nodes;               /* search budget: dwell segments evaluated, in all calls */
+    int bound;                    /* 2: branch and bound on the running cost and the cost to come (a lower
+                                     bound, where the model's cost allows one); 1: on the running cost;
+                                     0: explore every trace */
+    long max_evals;               /* states one call may evaluate (flow + margins), or 0 */
+    double deadline;              /* seconds one call may take on clock, or 0 */
+    double (*clock)(void);        /* a monotonic clock (s), or NULL */
 } steering_wheel_search_opts;
 
 /* The least-cost restricted H-predictive trace and what the search did to find it. */
 typedef struct {
-    int n_segments;                              /* 0: no trace exists (all blocked) */
+    int n_segments;                                           /* 0: no trace exists (all blocked) */
     int modes[STEERING_WHEEL_MAX_SEGMENTS];
-    steering_wheel_real dwells[STEERING_WHEEL_MAX_SEGMENTS];      /* s */
-    int forced_next;                             /* mode forced after the first dwell, or -1 */
+    steering_wheel_real dwells[STEERING_WHEEL_MAX_SEGMENTS];  /* s */
+    int forced_next;                                          /* mode forced after the first dwell, or -1 */
     steering_wheel_real cost;                                 /* J of the trace */
-    long explored;                               /* traces that reached the horizon */
-    long blocked;                                /* branches cut as blocked */
-    long pruned;                                 /* branches cut by the bound */
-    long nodes;                                  /* dwell segments evaluated */
+    long explored;                                            /* traces that reached the horizon */
+    long blocked;                                             /* branches cut as blocked */
+    long pruned;                                              /* branches cut by the bound */
+    long nodes;                                               /* dwell segments evaluated */
 } steering_wheel_trace;
 
 /* The search's own memory, owned by the caller (no recursion: the depth-first search keeps its
  * path here, and the event location its open intervals). Its fields are the search's: read only
  * the ones documented. */
 typedef struct {
-    int q;                                       /* mode of the successor */
-    steering_wheel_real lower;                                /* running cost after its shortest dwell (bound) */
-    steering_wheel_real xr[STEERING_WHEEL_N_STATES];                  /* state after the transition's action */
+    int q;                                            /* mode of the successor */
+    steering_wheel_real lower;                        /* running cost after its shortest dwell (bound) */
+    steering_wheel_real xr[STEERING_WHEEL_N_STATES];  /* state after the transition's action */
 } steering_wheel_candidate;
 
 typedef struct {
-    int prev;                                    /* mode the segments at this depth come from */
-    int forced;                                  /* the only successor allowed, or -1 */
-    int n;                                       /* successors listed (-1: not yet listed) */
-    int next;                                    /* the next successor to try */
-    steering_wheel_real elapsed;                              /* time since the trace began (s) */
-    steering_wheel_real cost;                                 /* running cost so far */
+    int prev;                     /* mode the segments at this depth come from */
+    int forced;                   /* the only successor allowed, or -1 */
+    int n;                        /* successors listed (-1: not yet listed) */
+    int next;                     /* the next successor to try */
+    steering_wheel_real elapsed;  /* time since the trace began (s) */
+    steering_wheel_real cost;     /* running cost so far */
     steering_wheel_real x[STEERING_WHEEL_N_STATES];
     steering_wheel_candidate cand[STEERING_WHEEL_N_MODES + 1];
 } steering_wheel_frame;
 
 typedef struct {
-    steering_wheel_real a, b;                                 /* s */
+    steering_wheel_real a, b;  /* s */
     steering_wheel_real xa[STEERING_WHEEL_N_STATES], xb[STEERING_WHEEL_N_STATES];
     steering_wheel_real ma[STEERING_WHEEL_MAX_MARGINS], mb[STEERING_WHEEL_MAX_MARGINS], la[STEERING_WHEEL_MAX_MARGINS], lb[STEERING_WHEEL_MAX_MARGINS];
 } steering_wheel_interval;
@@ -119,38 +119,38 @@ typedef struct {
 typedef struct {
     steering_wheel_frame frames[STEERING_WHEEL_MAX_SEGMENTS];
     steering_wheel_interval intervals[STEERING_WHEEL_TTV_STACK];
-    int depth;                                   /* frames in use: 0 when the search is over */
-    int modes[STEERING_WHEEL_MAX_SEGMENTS];              /* the path being explored */
+    int depth;                               /* frames in use: 0 when the search is over */
+    int modes[STEERING_WHEEL_MAX_SEGMENTS];  /* the path being explored */
     steering_wheel_real dwells[STEERING_WHEEL_MAX_SEGMENTS];
     int forced_first;
-    int hint[STEERING_WHEEL_MAX_SEGMENTS];               /* modes tried first at each depth */
+    int hint[STEERING_WHEEL_MAX_SEGMENTS];   /* modes tried first at each depth */
     int n_hint;
-    int ttv_top;                                 /* open intervals of a segment left by the last call */
-    long ttv_evals;                              /* its bisections so far */
-    long evals;                                  /* states evaluated in the current call */
-    int expired;                                 /* the current call's budget is used up */
-    double stop_at;                              /* clock reading at which the call stops (s) */
-    steering_wheel_real cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
-    steering_wheel_trace best;                       /* the least-cost complete trace so far */
+    int ttv_top;                             /* open intervals of a segment left by the last call */
+    long ttv_evals;                          /* its bisections so far */
+    long evals;                              /* states evaluated in the current call */
+    int expired;                             /* the current call's budget is used up */
+    double stop_at;                          /* clock reading at which the call stops (s) */
+    steering_wheel_real cost_bound[4];       /* c, a, b, v of the cost still to come (0: none) */
+    steering_wheel_trace best;               /* the least-cost complete trace so far */
 } steering_wheel_workspace;
 
 /* A controller's options: the search's (with the budget of one step) and the computing time. */
 typedef struct {
     steering_wheel_search_opts search;
-    steering_wheel_real t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
-    int safe_mode;                               /* mode to stop in when no trace is left, or -1 */
+    steering_wheel_real t_run;  /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
+    int safe_mode;              /* mode to stop in when no trace is left, or -1 */
 } steering_wheel_controller_opts;
 
 /* What one step commands: after t_run more in from_mode, to_mode until dwell s after the step. */
 typedef struct {
-    int status;                                  /* STEERING_WHEEL_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
+    int status;                  /* STEERING_WHEEL_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
     int from_mode;
-    int to_mode;                                 /* -1 when BLOCKED */
-    steering_wheel_real dwell;                                /* s from the step */
-    int forced;                                  /* 1: from_mode's last dwell forced to_mode's choice */
-    int forced_next;                             /* the mode forced after this dwell, or -1 */
-    int truncated;                               /* 1: the step's budget ran out before the search ended */
-    steering_wheel_trace trace;                      /* the trace followed from the switch on (cost NAN: FALLBACK) */
+    int to_mode;                 /* -1 when BLOCKED */
+    steering_wheel_real dwell;   /* s from the step */
+    int forced;                  /* 1: from_mode's last dwell forced to_mode's choice */
+    int forced_next;             /* the mode forced after this dwell, or -1 */
+    int truncated;               /* 1: the step's budget ran out before the search ended */
+    steering_wheel_trace trace;  /* the trace followed from the switch on (cost NAN: FALLBACK) */
 } steering_wheel_command;
 
 /* A controller: what it carries from step to step. env may be replaced between steps (walls
@@ -159,12 +159,12 @@ typedef struct {
     const steering_wheel_env *env;
     const steering_wheel_controller_opts *opts;
     steering_wheel_workspace *ws;
-    int last_to;                                 /* the last command's mode, or -1 */
-    double last_now;                             /* when it was commanded (s) */
-    steering_wheel_real last_dwell;                           /* s */
+    int last_to;                     /* the last command's mode, or -1 */
+    double last_now;                 /* when it was commanded (s) */
+    steering_wheel_real last_dwell;  /* s */
     int last_forced_next;
-    double plan_start;                           /* when the plan's first segment began (s) */
-    steering_wheel_trace plan;                       /* the last trace committed */
+    double plan_start;               /* when the plan's first segment began (s) */
+    steering_wheel_trace plan;       /* the last trace committed */
     long steps, truncated, fallbacks, safe_stops;
 } steering_wheel_controller;
 

@@ -40,34 +40,34 @@ typedef double two_tanks_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const two_tanks_real *params;    /* TWO_TANKS_N_PARAMS values: k1, k2, level */
-    const two_tanks_real *walls;     /* n_walls rows of x1, y1, x2, y2 (m) */
+    const two_tanks_real *params;  /* TWO_TANKS_N_PARAMS values: k1, k2, level */
+    const two_tanks_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
-    two_tanks_real safety;           /* clearance kept from every wall (m), >= 0 */
-    two_tanks_real clearance_cap;    /* wall margins are clamped at this clearance (m), > 0 */
-    const int *cell_start;   /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
-    const int *cell_walls;   /* wall indices, cell by cell */
+    two_tanks_real safety;         /* clearance kept from every wall (m), >= 0 */
+    two_tanks_real clearance_cap;  /* wall margins are clamped at this clearance (m), > 0 */
+    const int *cell_start;         /* optional uniform grid: grid_nx*grid_ny+1 offsets, or NULL */
+    const int *cell_walls;         /* wall indices, cell by cell */
     int grid_nx;
     int grid_ny;
-    two_tanks_real grid_x0;          /* lower-left corner of the grid (m) */
+    two_tanks_real grid_x0;        /* lower-left corner of the grid (m) */
     two_tanks_real grid_y0;
-    two_tanks_real grid_cell;        /* cell side (m) */
-    const two_tanks_real *field;     /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
-                                (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
+    two_tanks_real grid_cell;      /* cell side (m) */
+    const two_tanks_real *field;   /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
+                                      (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
     int field_nx;
     int field_ny;
-    two_tanks_real field_x0;         /* position of value 0, 0 (m) */
+    two_tanks_real field_x0;       /* position of value 0, 0 (m) */
     two_tanks_real field_y0;
-    two_tanks_real field_h;          /* grid step (m) */
+    two_tanks_real field_h;        /* grid step (m) */
 } two_tanks_env;
 
 /* Options of the trace search (the paper's Definition 4.2) and the budget of one call. A call
  * stops early when it has evaluated max_evals states or when deadline seconds have passed on
  * clock (both 0 / NULL: no limit); the search can then be resumed where it stopped. */
 typedef struct {
-    two_tanks_real horizon;          /* H (s) */
-    two_tanks_real t_min;            /* minimal dwell (s) */
-    two_tanks_real t_max;            /* maximal dwell (s) */
+    two_tanks_real horizon;  /* H (s) */
+    two_tanks_real t_min;    /* minimal dwell (s) */
+    two_tanks_real t_max;    /* maximal dwell (s) */
     long max_nodes;          /* search budget: dwell segments evaluated, in all calls */
     int bound;               /* 2: branch and bound on the running cost and the cost to come (a lower
                                 bound, where the model's cost allows one); 1: on the running cost;
@@ -79,39 +79,39 @@ typedef struct {
 
 /* The least-cost restricted H-predictive trace and what the search did to find it. */
 typedef struct {
-    int n_segments;                              /* 0: no trace exists (all blocked) */
+    int n_segments;                                 /* 0: no trace exists (all blocked) */
     int modes[TWO_TANKS_MAX_SEGMENTS];
-    two_tanks_real dwells[TWO_TANKS_MAX_SEGMENTS];      /* s */
-    int forced_next;                             /* mode forced after the first dwell, or -1 */
-    two_tanks_real cost;                                 /* J of the trace */
-    long explored;                               /* traces that reached the horizon */
-    long blocked;                                /* branches cut as blocked */
-    long pruned;                                 /* branches cut by the bound */
-    long nodes;                                  /* dwell segments evaluated */
+    two_tanks_real dwells[TWO_TANKS_MAX_SEGMENTS];  /* s */
+    int forced_next;                                /* mode forced after the first dwell, or -1 */
+    two_tanks_real cost;                            /* J of the trace */
+    long explored;                                  /* traces that reached the horizon */
+    long blocked;                                   /* branches cut as blocked */
+    long pruned;                                    /* branches cut by the bound */
+    long nodes;                                     /* dwell segments evaluated */
 } two_tanks_trace;
 
 /* The search's own memory, owned by the caller (no recursion: the depth-first search keeps its
  * path here, and the event location its open intervals). Its fields are the search's: read only
  * the ones documented. */
 typedef struct {
-    int q;                                       /* mode of the successor */
-    two_tanks_real lower;                                /* running cost after its shortest dwell (bound) */
-    two_tanks_real xr[TWO_TANKS_N_STATES];                  /* state after the transition's action */
+    int q;                                  /* mode of the successor */
+    two_tanks_real lower;                   /* running cost after its shortest dwell (bound) */
+    two_tanks_real xr[TWO_TANKS_N_STATES];  /* state after the transition's action */
 } two_tanks_candidate;
 
 typedef struct {
-    int prev;                                    /* mode the segments at this depth come from */
-    int forced;                                  /* the only successor allowed, or -1 */
-    int n;                                       /* successors listed (-1: not yet listed) */
-    int next;                                    /* the next successor to try */
-    two_tanks_real elapsed;                              /* time since the trace began (s) */
-    two_tanks_real cost;                                 /* running cost so far */
+    int prev;                /* mode the segments at this depth come from */
+    int forced;              /* the only successor allowed, or -1 */
+    int n;                   /* successors listed (-1: not yet listed) */
+    int next;                /* the next successor to try */
+    two_tanks_real elapsed;  /* time since the trace began (s) */
+    two_tanks_real cost;     /* running cost so far */
     two_tanks_real x[TWO_TANKS_N_STATES];
     two_tanks_candidate cand[TWO_TANKS_N_MODES + 1];
 } two_tanks_frame;
 
 typedef struct {
-    two_tanks_real a, b;                                 /* s */
+    two_tanks_real a, b;  /* s */
     two_tanks_real xa[TWO_TANKS_N_STATES], xb[TWO_TANKS_N_STATES];
     two_tanks_real ma[TWO_TANKS_MAX_MARGINS], mb[TWO_TANKS_MAX_MARGINS], la[TWO_TANKS_MAX_MARGINS], lb[TWO_TANKS_MAX_MARGINS];
 } two_tanks_interval;
@@ -119,38 +119,38 @@ typedef struct {
 typedef struct {
     two_tanks_frame frames[TWO_TANKS_MAX_SEGMENTS];
     two_tanks_interval intervals[TWO_TANKS_TTV_STACK];
-    int depth;                                   /* frames in use: 0 when the search is over */
-    int modes[TWO_TANKS_MAX_SEGMENTS];              /* the path being explored */
+    int depth;                          /* frames in use: 0 when the search is over */
+    int modes[TWO_TANKS_MAX_SEGMENTS];  /* the path being explored */
     two_tanks_real dwells[TWO_TANKS_MAX_SEGMENTS];
     int forced_first;
-    int hint[TWO_TANKS_MAX_SEGMENTS];               /* modes tried first at each depth */
+    int hint[TWO_TANKS_MAX_SEGMENTS];   /* modes tried first at each depth */
     int n_hint;
-    int ttv_top;                                 /* open intervals of a segment left by the last call */
-    long ttv_evals;                              /* its bisections so far */
-    long evals;                                  /* states evaluated in the current call */
-    int expired;                                 /* the current call's budget is used up */
-    double stop_at;                              /* clock reading at which the call stops (s) */
-    two_tanks_real cost_bound[4];                        /* c, a, b, v of the cost still to come (0: none) */
-    two_tanks_trace best;                       /* the least-cost complete trace so far */
+    int ttv_top;                        /* open intervals of a segment left by the last call */
+    long ttv_evals;                     /* its bisections so far */
+    long evals;                         /* states evaluated in the current call */
+    int expired;                        /* the current call's budget is used up */
+    double stop_at;                     /* clock reading at which the call stops (s) */
+    two_tanks_real cost_bound[4];       /* c, a, b, v of the cost still to come (0: none) */
+    two_tanks_trace best;               /* the least-cost complete trace so far */
 } two_tanks_workspace;
 
 /* A controller's options: the search's (with the budget of one step) and the computing time. */
 typedef struct {
     two_tanks_search_opts search;
-    two_tanks_real t_run;                                /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
-    int safe_mode;                               /* mode to stop in when no trace is left, or -1 */
+    two_tanks_real t_run;  /* s: the switch comes t_run after the step, 0 <= t_run <= t_min */
+    int safe_mode;         /* mode to stop in when no trace is left, or -1 */
 } two_tanks_controller_opts;
 
 /* What one step commands: after t_run more in from_mode, to_mode until dwell s after the step. */
 typedef struct {
-    int status;                                  /* TWO_TANKS_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
+    int status;             /* TWO_TANKS_CMD_DECIDED, _FALLBACK, _SAFE or _BLOCKED */
     int from_mode;
-    int to_mode;                                 /* -1 when BLOCKED */
-    two_tanks_real dwell;                                /* s from the step */
-    int forced;                                  /* 1: from_mode's last dwell forced to_mode's choice */
-    int forced_next;                             /* the mode forced after this dwell, or -1 */
-    int truncated;                               /* 1: the step's budget ran out before the search ended */
-    two_tanks_trace trace;                      /* the trace followed from the switch on (cost NAN: FALLBACK) */
+    int to_mode;            /* -1 when BLOCKED */
+    two_tanks_real dwell;   /* s from the step */
+    int forced;             /* 1: from_mode's last dwell forced to_mode's choice */
+    int forced_next;        /* the mode forced after this dwell, or -1 */
+    int truncated;          /* 1: the step's budget ran out before the search ended */
+    two_tanks_trace trace;  /* the trace followed from the switch on (cost NAN: FALLBACK) */
 } two_tanks_command;
 
 /* A controller: what it carries from step to step. env may be replaced between steps (walls
@@ -159,12 +159,12 @@ typedef struct {
     const two_tanks_env *env;
     const two_tanks_controller_opts *opts;
     two_tanks_workspace *ws;
-    int last_to;                                 /* the last command's mode, or -1 */
-    double last_now;                             /* when it was commanded (s) */
-    two_tanks_real last_dwell;                           /* s */
+    int last_to;                /* the last command's mode, or -1 */
+    double last_now;            /* when it was commanded (s) */
+    two_tanks_real last_dwell;  /* s */
     int last_forced_next;
-    double plan_start;                           /* when the plan's first segment began (s) */
-    two_tanks_trace plan;                       /* the last trace committed */
+    double plan_start;          /* when the plan's first segment began (s) */
+    two_tanks_trace plan;       /* the last trace committed */
     long steps, truncated, fallbacks, safe_stops;
 } two_tanks_controller;
 

@@ -194,6 +194,46 @@ class GeneratedCode:
     mode_code: dict
 
 
+_DECL_COMMENT = re.compile(r"^(\s+\S.*?;)\s+(/\*.*)$")  # a struct field and its trailing comment
+
+
+def _align_comments(text):
+    """Line up the trailing comments of the fields of each struct in ``text`` (two spaces past the
+    longest field that has one), continuation lines of a comment kept under its first."""
+    out, block = [], None
+    for line in text.splitlines(keepends=True):
+        if line.startswith("typedef struct {"):
+            block = []
+            out.append(line)
+            continue
+        if block is not None:
+            if line.startswith("}"):
+                out.extend(_aligned(block))
+                out.append(line)
+                block = None
+            else:
+                block.append(line)
+            continue
+        out.append(line)
+    return "".join(out)
+
+
+def _aligned(lines):
+    width = max((len(m.group(1)) for ln in lines if (m := _DECL_COMMENT.match(ln.rstrip("\n")))), default=0)
+    result, open_comment = [], False
+    for ln in lines:
+        m = _DECL_COMMENT.match(ln.rstrip("\n"))
+        if m:
+            result.append(m.group(1).ljust(width + 2) + m.group(2) + "\n")
+            open_comment = "*/" not in m.group(2)
+        elif open_comment:  # a comment's next line: under its first word
+            result.append(" " * (width + 5) + ln.lstrip())
+            open_comment = "*/" not in ln
+        else:
+            result.append(ln)
+    return result
+
+
 def _safe_filename(path):
     return re.sub(r"[^A-Za-z0-9_.-]", "?", Path(path).name)
 
@@ -340,7 +380,7 @@ def emit_model(solution, real="double", max_segments=MAX_SEGMENTS):
     }
     mode_template = env.get_template("mode.c.jinja")
     context["mode_code"] = {m["name"]: mode_template.render(**context, m=m) for m in modes}
-    api = env.get_template("api.h.jinja").render(**context)
+    api = _align_comments(env.get_template("api.h.jinja").render(**context))
     context["api"] = api
     files = {
         f"{model.name}.h": env.get_template("model.h.jinja").render(**context),
