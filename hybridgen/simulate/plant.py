@@ -1,5 +1,9 @@
 """The plant the supervisor drives: the model's own flows, or a perturbed copy of the model.
 
+:class:`Plant` is also the interface of every plant the run loop drives (``advance``,
+``controls``, ``delay``, ``summary``, ``close``); the physics-engine robot of
+:mod:`hybridgen.simulate.engine` is the other implementation.
+
 A real plant never matches its model. With ``noise`` in a scenario the plant is integrated
 step by step (RK4 on the model's right-hand side, one step per trajectory sample) with a speed
 error on the body's pose rates, random-walk disturbances of heading and position, and a delay
@@ -42,6 +46,13 @@ class Plant:
     @property
     def delay(self):
         return float(self.noise.get("delay", 0.0))
+
+    def summary(self):
+        """Give what summary.json reports of the plant beyond the run's own figures: None here."""
+        return None
+
+    def close(self):
+        """Release what the plant holds (nothing for the model's own flows)."""
 
     def _rhs_of(self, mode):
         if mode not in self._rhs:

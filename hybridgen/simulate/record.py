@@ -17,6 +17,12 @@ directory and after the folder is copied elsewhere:
 ``summary.json``
     The figures of merit, and hybridgen's version, the build key, the date (UTC), the seeds and
     the command line of the run.
+``predictions.csv``
+    One row per dwell that ran to its end: the decision's time, the state the model predicted
+    for the end of the dwell from the state the decision was taken at, the state the plant was
+    in then, and their distance (pose point, m) and heading difference (rad).
+``engine.png``
+    With a physics-engine plant: the robot at the end of the run, by the engine's renderer.
 ``scenario.yaml``, ``model.yaml``, ``maze.yaml``
     The scenario as it ran (sweep overrides applied, start and goal resolved), a copy of the
     model file and the walls; ``hybridgen run RUN/scenario.yaml`` repeats the run.
@@ -104,6 +110,8 @@ class RunRecord:
     trace_paths: list = field(default_factory=list)
     new_walls: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)         # see run_metadata
+    predictions: list = field(default_factory=list)  # (decision time s, predicted state, plant state) per dwell
+    engine: dict | None = None                       # the engine plant's summary (EnginePlant.summary)
     folder: Path | None = None                       # the run folder; None for a run held in memory
 
     def summary(self):
@@ -140,6 +148,9 @@ class RunRecord:
             "simulated_time": self.samples[-1].t if self.samples else 0.0,
             "interrupted": self.interrupted,
             "walls_seen": self.walls_seen,
+            "prediction_error": self.prediction_error(),
+            "contacts": None if self.engine is None else self.engine["contacts"],
+            "engine": self.engine,
         }
         if senses(self.scenario):
             out["perception_ms"] = _stats([d.perception_ms for d in self.decisions])
@@ -147,6 +158,17 @@ class RunRecord:
             if self.scenario.deadline is not None and self.scenario.explore:
                 out["field_update_ms"] = _stats(self.field_updates_ms)
         return out
+
+    def prediction_error(self):
+        """Give the model's prediction error at the end of each dwell: ``position_m`` (the pose
+        point's distance) and ``heading_rad`` (absolute), each median, p99 and max; None without a body."""
+        body = self.scenario.model.body
+        if body is None:
+            return None
+        model = self.scenario.model
+        errors = [prediction_errors(model, predicted, actual) for _, predicted, actual in self.predictions]
+        return {"position_m": _stats([e[0] for e in errors]), "heading_rad": _stats([e[1] for e in errors]),
+                "dwells": len(errors)}
 
     def to_dataframe(self, table: str = "trajectory"):
         """Give the trajectory (or the decisions) as a pandas DataFrame.
@@ -218,7 +240,8 @@ class RunRecord:
                        interrupted=summary["interrupted"],
                        trace_paths=[None if t["path"] is None else np.array(t["path"], dtype=float).reshape(-1, 2)
                                     for t in traces],
-                       new_walls=[list(t["new_walls"]) for t in traces], meta=meta, folder=folder)
+                       new_walls=[list(t["new_walls"]) for t in traces], meta=meta, folder=folder,
+                       predictions=_read_predictions(folder / "predictions.csv", model), engine=summary.get("engine"))
         except (KeyError, TypeError, ValueError) as exc:
             raise RecordError(f"not what hybridgen writes ({type(exc).__name__}: {exc})",
                               file=str(folder / "summary.json")) from None
@@ -227,6 +250,19 @@ class RunRecord:
 def senses(scenario):
     """True when the run senses its walls and plans on the cost-to-go (an Explorer runs)."""
     return scenario.sensing is not None or scenario.explore is not None
+
+
+def pose_error(model, predicted, actual):
+    """Give the distance (m) between the pose points of two states."""
+    return prediction_errors(model, predicted, actual)[0]
+
+
+def prediction_errors(model, predicted, actual):
+    """Give (pose point distance m, absolute heading difference rad) of two states."""
+    index = {s.name: i for i, s in enumerate(model.states)}
+    px, py, th = (index[n] for n in model.body.pose)
+    heading = abs(float(np.remainder(predicted[th] - actual[th] + np.pi, 2 * np.pi) - np.pi))
+    return float(np.hypot(predicted[px] - actual[px], predicted[py] - actual[py])), heading
 
 
 def _stats(values_ms):
@@ -262,13 +298,26 @@ class RecordWriter:
         self.traj = open(self.dir / "trajectory.csv", "w", newline="")
         self.dec = open(self.dir / "decisions.csv", "w", newline="")
         self.traces = open(self.dir / "traces.jsonl", "w")
-        self.tw, self.dw = csv.writer(self.traj), csv.writer(self.dec)
+        self.pred = open(self.dir / "predictions.csv", "w", newline="")
+        self.tw, self.dw, self.pw = csv.writer(self.traj), csv.writer(self.dec), csv.writer(self.pred)
         self.tw.writerow(trajectory_header(self.model))
         self.dw.writerow(DECISION_COLUMNS)
+        states = [column(s.name, s.unit) for s in self.model.states]
+        self.pw.writerow([column("t", "s")] + [f"{c} predicted" for c in states] + [f"{c} plant" for c in states]
+                         + ([column("position_error", "m"), column("heading_error", "rad")] if self.model.body else []))
 
     def sample(self, s):
         self.tw.writerow([f"{s.t:.6f}", s.mode] + [repr(float(v)) for v in s.state]
                          + [repr(float(v)) for v in s.controls])
+
+    def prediction(self, t, predicted, actual):
+        errors = prediction_errors(self.model, predicted, actual) if self.model.body else ()
+        self.pw.writerow([f"{t:.6f}"] + [repr(float(v)) for v in (*predicted, *actual, *errors)])
+
+    def picture(self, rgb):
+        from matplotlib.image import imsave
+
+        imsave(self.dir / "engine.png", rgb)
 
     def decision(self, d, path, new_walls):
         row = _decision_row(d)
@@ -285,11 +334,11 @@ class RecordWriter:
             "time": d.time, "trace": trace,
             "path": None if path is None else np.round(path, PATH_DECIMALS).tolist(),
             "new_walls": [int(i) for i in new_walls]}, separators=(",", ":")) + "\n")
-        for fh in (self.traj, self.dec, self.traces):
+        for fh in (self.traj, self.dec, self.traces, self.pred):
             fh.flush()
 
     def close(self, summary):
-        for fh in (self.traj, self.dec, self.traces):
+        for fh in (self.traj, self.dec, self.traces, self.pred):
             fh.close()
         self._write({"summary.json": json.dumps(summary, indent=2) + "\n"}, self.dir)
 
@@ -323,6 +372,8 @@ def _inputs(scenario):
         data["sensing"] = {"range": scenario.sensing}
     if scenario.explore is not None:
         data["explore"] = dict(scenario.explore)
+    if scenario.plant is not None:
+        data["plant"] = scenario.plant.raw
     note = (f"# The scenario of this run, as it ran: {Path(scenario.path).resolve()} with overrides applied,\n"
             "# start and goal resolved; model.yaml and maze.yaml are the model file and the walls it read.\n")
     if scenario.hook:
@@ -364,6 +415,20 @@ def _read_trajectory(path, model):
                               file=str(path), line=line) from None
         samples.append(Sample(float(values[0]), row[1], values[1:1 + n_states], values[1 + n_states:]))
     return samples
+
+
+def _read_predictions(path, model):
+    """Read predictions.csv back as (time, predicted, plant) rows; none where the folder has no such file."""
+    if not Path(path).is_file():
+        return []
+    n = len(model.states)
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))[1:]
+    try:
+        values = [np.array([float(v) for v in row]) for row in rows]
+    except ValueError as exc:
+        raise RecordError(f"expected numbers ({exc})", file=str(path)) from None
+    return [(float(v[0]), v[1:1 + n], v[1 + n:1 + 2 * n]) for v in values]
 
 
 def _read_traces(path):

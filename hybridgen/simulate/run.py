@@ -19,7 +19,7 @@ import numpy as np
 from hybridgen.errors import ScenarioError
 from hybridgen.kernels.compiled import Kernels
 from hybridgen.simulate.plant import Plant
-from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, run_metadata, senses
+from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, pose_error, run_metadata, senses
 from hybridgen.simulate.scenario import Scenario
 from hybridgen.supervisor import Controller
 
@@ -78,6 +78,19 @@ def _trace_path(kernels, environment, mode, x, trace, t_run):
     return np.array(points)[:, [index[model.body.pose[0]], index[model.body.pose[1]]]]
 
 
+def _predict(kernels, environment, mode, x, segments):
+    """Give the model's state after ``segments`` ((mode, duration s) in turn) from ``x`` in ``mode``;
+    a switch applies its transition's action."""
+    for q, duration in segments:
+        if q != mode:
+            moved = kernels.transition(mode, q, x, environment)
+            x = x if moved is None else moved
+        if duration > 0:
+            x = kernels.flow(q, x[None, :], np.array([duration]), environment)[0]
+        mode = q
+    return x
+
+
 class _Run:
     """The state of one closed-loop run: the plant's state and mode, the clock and the record."""
 
@@ -87,11 +100,17 @@ class _Run:
         self.names = {s.name: i for i, s in enumerate(self.model.states)}
         self.walls = scenario.maze.walls if scenario.maze is not None else None
         self.params = dict(scenario.parameters)
-        self.plant = Plant(kernels, scenario.noise, self.params)
         self.schedule = sorted(scenario.schedule)
         self.explorer = _explorer(scenario, self.walls)
         self.probe = kernels.environment(self.walls, self.params, safety=0.0)  # true clearance, no margin
         self.x = np.array([scenario.start[s.name] for s in self.model.states], dtype=float)
+        if scenario.plant is not None:  # the robot in the engine: the run starts from its measured state
+            from hybridgen.simulate.engine import EnginePlant
+
+            self.plant = EnginePlant(kernels, scenario.plant, self.params, self.walls, self.x)
+            self.x = self.plant.x0
+        else:
+            self.plant = Plant(kernels, scenario.noise, self.params)
         self.mode, self.t = scenario.start_mode, 0.0
         self.min_clear = math.inf
         # The sensor looks at the end of every step of a dwell, so the state a decision starts
@@ -216,8 +235,12 @@ class _Run:
 
     def apply(self, decision):
         """Run the plant through ``decision``: t_run in the old mode, the actuator's lag, the
-        transition's action, then the dwell (cut short when the sensor sees a new wall)."""
+        transition's action, then the dwell (cut short when the sensor sees a new wall).
+
+        At its end the model's prediction of the state from the decision's state is set beside the
+        plant's (``record.predictions``)."""
         sc, x_switch = self.scenario, self.x
+        x_decided, mode_decided, t_decided = self.x, self.mode, self.t
         if sc.t_run > 0:
             x_switch = self.advance(self.mode, self.x, sc.t_run, self.t)
             if self.record.reached:
@@ -251,6 +274,16 @@ class _Run:
             dwell_end = now
         if self.record.reached:
             return
+        segments = [(mode_decided, start - t_decided), (to_mode, dwell_end - start)]
+        predicted = _predict(self.kernels, self.controller.environment, mode_decided, x_decided, segments)
+        self.record.predictions.append((t_decided, predicted, x))
+        if self.writer:
+            self.writer.prediction(t_decided, predicted, x)
+        if sc.plant is not None and sc.plant.inflate:
+            # The plant is not the model: keep its largest prediction error so far besides the margin.
+            bound = max(pose_error(self.model, predicted, x), self.controller.safety - sc.safety)
+            if sc.safety + bound > self.controller.safety:
+                self.controller.update(safety=sc.safety + bound)
         self.x, self.mode, self.t = x, to_mode, dwell_end
 
     def blocked(self, hook):
@@ -277,6 +310,13 @@ class _Run:
         record.relaxed = self.controller.relaxed
         if self.explorer is not None:
             record.walls_seen = [int(i) for i in np.nonzero(self.explorer.seen)[0]]
+        record.engine = self.plant.summary()
+        if record.engine is not None:
+            record.engine["final_safety"] = self.controller.safety
+            record.collision |= record.engine["contacts"] > 0
+            if self.writer:
+                self.writer.picture(self.plant.image())
+        self.plant.close()
         if self.writer:
             self.writer.close(record.summary())
 

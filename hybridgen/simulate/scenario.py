@@ -1,15 +1,17 @@
 """Scenario files: the model, the maze, where the car starts, where it must go, and the controller."""
 
 import importlib.util
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
+import sympy as sp
 
 from hybridgen.codegen.constants import MAX_HORIZON_DWELLS
 from hybridgen.errors import ScenarioError
 from hybridgen.geometry import orient, pose_corners, segments_meet
+from hybridgen.inputs.expr import ExprSyntaxError, parse_expr
 from hybridgen.inputs.reader import Reader, optional
 from hybridgen.inputs.source import read_source
 from hybridgen.model.system import MAX_SECONDS, load_model
@@ -43,10 +45,11 @@ class Scenario:
     sensing: float | None = None      # sensor range (m); None: the whole maze is known
     explore: dict | None = None       # cost-to-go grid options (see hybridgen.world.explore), or None
     deadline: float | None = None     # s from state in to command out; None: no limit
+    plant: object = None              # EngineSpec of a physics-engine plant; None: the model's own flows
 
 
 _TOP = ("model", "maze", "start", "goal", "parameters", "controller", "limits", "hook", "schedule",
-        "description", "safety", "noise", "sensing", "explore")
+        "description", "safety", "noise", "sensing", "explore", "plant")
 
 
 def load_scenario(path: str | PathLike[str], overrides: dict | None = None) -> Scenario:
@@ -216,9 +219,10 @@ def _scenario(src, path):
         explore = {"resolution": number(raw.get("resolution", 0.1), ("explore", "resolution"), positive=True),
                    "clearance": number(raw.get("clearance", 0.1), ("explore", "clearance"), nonnegative=True)}
 
+    plant = None if data.get("plant") is None else _engine(r, data["plant"], model, safety, noise)
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
                   t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after, sensing, explore,
-                  deadline)
+                  deadline, plant)
     _check_geometry(src, sc)
     return sc
 
@@ -230,24 +234,114 @@ class _NumberReader(Reader):
         return super().number(value, keys, positive, nonnegative, at_most, what)
 
 
+MIN_ENGINE_RATE = 100.0  # Hz: at least one engine step between two trajectory samples (0.01 s)
+
+
+def _engine(r, raw, model, safety, noise):
+    """Read ``plant: {engine: pybullet, robot:, rate:, walls:, pose:, motors:, states:}`` into an EngineSpec."""
+    from hybridgen.simulate.engine import ROBOTS, EngineSpec, Motor
+
+    keys = ("plant",)
+    r.mapping(raw, keys, ("engine", "robot", "rate", "walls", "pose", "motors", "states", "inflate"),
+              required=("engine", "robot", "pose", "motors"))
+    if raw["engine"] != "pybullet":
+        r.fail(keys + ("engine",), f"unknown engine {raw['engine']!r} (engines: pybullet)")
+    if raw["robot"] not in ROBOTS:
+        r.fail(keys + ("robot",), f"unknown robot {raw['robot']!r} (robots: {', '.join(ROBOTS)})")
+    if model.body is None:
+        r.fail(keys, f"an engine plant needs a model with a body; model {model.name} has none")
+    if noise:
+        r.fail(("noise",), "noise perturbs the model's own flows; with an engine plant the robot is the plant")
+    n_joints = ROBOTS[raw["robot"]][1]
+    rate = r.number(raw.get("rate", 240), keys + ("rate",), positive=True)
+    if rate < MIN_ENGINE_RATE:
+        r.fail(keys + ("rate",), f"expected at least {MIN_ENGINE_RATE:g} steps per second, got {rate:g}")
+    walls = r.mapping(optional(raw, "walls", {}), keys + ("walls",), ("height", "thickness"))
+    height = r.number(walls.get("height", 0.3), keys + ("walls", "height"), positive=True)
+    thickness = r.number(walls.get("thickness", 0.02), keys + ("walls", "thickness"), positive=True)
+    if safety < thickness / 2:
+        r.fail(("safety",), f"the engine's walls are {thickness:g} m thick: safety must cover their half "
+                            f"thickness, {thickness / 2:g} m, got {safety:g}")
+
+    def joints(value, at):
+        items = r.items(value, at, "a list of joint indices")
+        if not items:
+            r.fail(at, "expected at least one joint index")
+        for i, j in enumerate(items):
+            if isinstance(j, bool) or not isinstance(j, int) or not 0 <= j < n_joints:
+                r.fail(at + (i,), f"expected a joint index of {raw['robot']} (0 to {n_joints - 1})")
+        return tuple(items)
+
+    def expression(text, at, names):
+        try:
+            return parse_expr(r.text(text, at), names)
+        except ExprSyntaxError as exc:
+            r.fail(at, str(exc))
+
+    pose = joints(raw["pose"], keys + ("pose",))
+    inputs = {**{sym.name: sym for sym in model.state_symbols}, **{sym.name: sym for sym in model.inputs},
+              **{sym.name: sym for sym in model.parameter_symbols}}
+    motors = []
+    for i, item in enumerate(r.items(raw["motors"], keys + ("motors",), "{joints:, velocity: or position:, force:}")):
+        at = keys + ("motors", i)
+        r.mapping(item, at, ("joints", "velocity", "position", "force", "max_velocity"), required=("joints", "force"))
+        kinds = [k for k in ("velocity", "position") if k in item]
+        if len(kinds) != 1:
+            r.fail(at, "expected one of 'velocity' (rad/s) or 'position' (rad)")
+        if kinds[0] == "position" and "max_velocity" not in item:
+            r.fail(at, "a position motor needs 'max_velocity' (rad/s), its rate limit")
+        if kinds[0] == "velocity" and "max_velocity" in item:
+            r.fail(at + ("max_velocity",), "a velocity motor takes no max_velocity")
+        rate_limit = (r.number(item["max_velocity"], at + ("max_velocity",), positive=True)
+                      if "max_velocity" in item else None)
+        motors.append(Motor(joints(item["joints"], at + ("joints",)), kinds[0],
+                            expression(item[kinds[0]], at + (kinds[0],), inputs),
+                            r.number(item["force"], at + ("force",), positive=True), rate_limit))
+    measured = {f"{c}{j}": sp.Symbol(f"{c}{j}") for c in "qw" for j in range(n_joints)}
+    states = {}
+    for name, text in r.mapping(optional(raw, "states", {}), keys + ("states",)).items():
+        if name not in [st.name for st in model.states] or name in model.body.pose:
+            r.fail(keys + ("states", name), f"{name!r} is not a state of model {model.name} outside the pose "
+                                            f"{', '.join(model.body.pose)}")
+        states[name] = expression(text, keys + ("states", name), measured)
+    for st in model.states:
+        if st.name not in model.body.pose and st.name not in states:
+            r.fail(keys + ("states",), f"missing how state {st.name!r} is measured (from the joints q<j>, w<j>)")
+    inflate = raw.get("inflate", False)
+    if not isinstance(inflate, bool):
+        r.fail(keys + ("inflate",), "expected true or false")
+    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate, raw)
+
+
 def _maze(src, raw, base):
-    """Read ``maze:`` (a path, or ``{file:, cell_size:, kind:}``): give (Maze, start, goals)."""
+    """Read ``maze:`` (a path, or ``{file:, cell_size:, kind:, scale:}``): give (Maze, start, goals).
+
+    ``scale`` multiplies every coordinate of the maze file (walls, bounds, its start and goal
+    cells), so a maze drawn for one robot fits another of a different size."""
     if raw is None:
         return None, None, None
-    cell, kind, keys = DEFAULT_CELL_SIZE, None, ("maze",)
+    cell, kind, keys, scale = DEFAULT_CELL_SIZE, None, ("maze",), 1.0
     if isinstance(raw, dict):
         for key in raw:
-            if key not in ("file", "cell_size", "kind"):
-                src.fail(("maze", key), f"unknown key {key!r} (allowed: file, cell_size, kind)")
+            if key not in ("file", "cell_size", "kind", "scale"):
+                src.fail(("maze", key), f"unknown key {key!r} (allowed: file, cell_size, kind, scale)")
         cell = raw.get("cell_size", cell)
         kind = raw.get("kind")
+        if "scale" in raw:
+            scale = _NumberReader(src).number(raw["scale"], ("maze", "scale"), positive=True)
         raw, keys = raw.get("file"), ("maze", "file")
     if not isinstance(raw, str):
         src.fail(keys, "expected a path relative to the scenario file")
     target = base / raw
     if not target.is_file():
         src.fail(keys, f"no such file: {raw}")
-    return load_maze_file(target, cell_size=cell, kind=kind)
+    maze, start, goals = load_maze_file(target, cell_size=cell, kind=kind)
+    if scale == 1.0:
+        return maze, start, goals
+    bounds = None if maze.bounds is None else tuple(scale * v for v in maze.bounds)
+    return (replace(maze, walls=scale * maze.walls, bounds=bounds),
+            None if start is None else tuple(scale * v for v in start),
+            None if goals is None else [tuple(scale * v for v in g) for g in goals])
 
 
 def _check_geometry(src, sc):

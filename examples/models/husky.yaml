@@ -1,0 +1,58 @@
+# Clearpath's Husky of PyBullet (pybullet_data/husky/husky.urdf) as the paper's tracked vehicle: a
+# skid-steer robot that turns by the speed difference of its left and right wheels.
+#   x' = v cos(theta),  y' = v sin(theta),  theta' = v u
+# (x, y) is the midpoint of the four wheel axes (the centre the robot turns about), theta the
+# base's yaw.
+#
+# Measured from the URDF with hybridgen.simulate.engine.measure_robot("husky", pose_joints=(2, 3, 4, 5)):
+# the union of the bounding boxes (getAABB) of every link's collision shapes, loaded at the origin
+# facing +x: x +-0.5047 m (the chassis box), y +-0.3455 m (the wheels). tests/test_physics.py
+# measures it again and compares. Speeds and curvatures are the paper's tracked vehicle scaled by
+# 1.442 (this body's length over the paper's 0.7 m): v = 1.442 m/s, u = 2 / 1.442 1/m.
+name: husky
+description: PyBullet's Clearpath Husky as a tracked vehicle (u in {-1.387, 0, 1.387}, v in {-1.442, 0, 1.442}).
+
+states:
+  x:     {unit: m,   description: "centre of the wheel axes, east"}
+  y:     {unit: m,   description: "centre of the wheel axes, north"}
+  theta: {unit: rad, description: "heading, counter-clockwise from east"}
+
+inputs:
+  v: {unit: m/s, description: speed along the heading}
+  u: {unit: 1/m, description: curvature}
+
+parameters:
+  goal_x: {default: 10.1, unit: m, from_goal: x}
+  goal_y: {default: 2.9, unit: m, from_goal: y}
+  w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
+  w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
+
+plant:
+  x: v*cos(theta)
+  y: v*sin(theta)
+  theta: v*u
+
+body: {pose: [x, y, theta], length: 1.0094, width: 0.6911, rear_offset: 0.5047}
+
+clock: {t_min: 0.1, t_max: 0.4}
+
+invariants: [no_collision]
+
+modes:
+  - family: "{v}_{u}"
+    values:
+      v: {forward: 1.442, reverse: -1.442}
+      u: {left: 1.387, straight: 0, right: -1.387}
+  - name: stop
+    inputs: {v: 0, u: 0}
+
+safe_mode: stop
+
+transitions:
+  - {from: "forward_*", to: ["forward_*", stop]}
+  - {from: "reverse_*", to: ["reverse_*", stop]}
+  - {from: stop, to: "*"}
+
+# the paper's cost; exploring scenarios weight the cost-to-go, read 0.25 m ahead of the centre, so
+# that the front half follows the path round corners
+cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x + 0.25*cos(theta), y + 0.25*sin(theta))**2

@@ -1,0 +1,327 @@
+"""The physics-engine plant: a PyBullet robot in the maze's walls, driven through its joint motors.
+
+The modes are commands to low-level controllers (the paper's "start PID controller i"): at every
+engine step each motor group of the scenario's ``plant:`` block is sent the value of its
+expression (``velocity``, rad/s, for wheels under velocity control with a force limit;
+``position``, rad, for steering hinges under position control with a rate limit
+``max_velocity``). The expressions read the mode's inputs and the model state the mode's flow
+predicts from the measured state it started at: the reference the low-level controller tracks.
+Joints in no motor group roll free.
+
+The state the supervisor decides from is measured: the pose point is the midpoint of the
+``pose`` joints' child links on the ground, the heading the base's yaw, and every other state
+the scenario's expression of the joint angles ``q<j>`` (rad) and speeds ``w<j>`` (rad/s).
+
+Walls are one static body of boxes ``thickness`` wide and ``height`` tall, each exactly as long
+as its segment, so every point of a box lies within ``thickness / 2`` of its segment: a body
+whose rectangle keeps the scenario's ``safety >= thickness / 2`` from the segments touches no box
+(the scenario is refused otherwise).
+"""
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from hybridgen.errors import ScenarioError
+from hybridgen.simulate.plant import Plant
+
+__all__ = ["EngineSpec", "Motor", "EnginePlant", "ROBOTS", "measure_robot", "CLEARANCE_CAP"]
+
+# The robots PyBullet ships in pybullet_data: URDF path and joint count (checked by tests/test_physics.py).
+ROBOTS = {"racecar": ("racecar/racecar.urdf", 12), "husky": ("husky/husky.urdf", 10)}
+CLEARANCE_CAP = 1.0  # m: getClosestPoints looks this far; a clearance beyond it is reported as the cap
+SETTLE_S = 0.25      # s the robot settles on its wheels before the run's clock starts
+
+
+@dataclass(frozen=True)
+class Motor:
+    """A group of joints sent one command: ``kind`` is ``velocity`` (rad/s) or ``position`` (rad)."""
+    joints: tuple
+    kind: str
+    expr: object            # SymPy expression of the model's states, inputs and parameters
+    force: float            # N m, the motor's force limit
+    max_velocity: float | None = None  # rad/s, the rate limit of a position motor
+
+
+@dataclass(frozen=True)
+class EngineSpec:
+    """The scenario's ``plant:`` block for ``engine: pybullet``, validated."""
+    robot: str
+    rate: float             # engine steps per second
+    wall_height: float      # m
+    wall_thickness: float   # m
+    pose_joints: tuple
+    motors: tuple           # Motor
+    states: dict            # model state -> SymPy expression of q<j>, w<j>
+    inflate: bool           # the safety margin grows by the largest prediction error seen so far
+    raw: dict               # the block as written (for the run folder's scenario.yaml)
+
+
+def _client():
+    try:
+        import pybullet
+        import pybullet_data
+    except ImportError:
+        raise ScenarioError("plant.engine: pybullet needs the pybullet package: pip install pybullet",
+                            key="plant.engine") from None
+    client = pybullet.connect(pybullet.DIRECT)
+    pybullet.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
+    return pybullet, client
+
+
+def _yaw(p, orientation):
+    return p.getEulerFromQuaternion(orientation)[2]
+
+
+def measure_robot(robot, pose_joints, steer=()):
+    """Give the robot's body rectangle about its pose point, measured from its links' AABBs.
+
+    The robot is loaded at the origin facing +x; the bounding boxes of all its links (with each
+    joint in ``steer`` at both of its limits, so steered wheels are inside) give the rectangle.
+
+    Returns
+    -------
+    dict
+        ``length``, ``width``, ``rear_offset`` (m, as the model's ``body``), ``pose_offset`` (the
+        pose point in the base frame, m) and ``joints`` (index -> name, type, lower, upper limit).
+    """
+    p, client = _client()
+    try:
+        body = p.loadURDF(ROBOTS[robot][0], [0, 0, 0], physicsClientId=client)
+        joints = {j: p.getJointInfo(body, j, physicsClientId=client) for j in
+                  range(p.getNumJoints(body, physicsClientId=client))}
+        lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+        settings = [{}] + [{j: joints[j][8]} for j in steer] + [{j: joints[j][9]} for j in steer]
+        for setting in settings:
+            for j in steer:
+                p.resetJointState(body, j, setting.get(j, 0.0), physicsClientId=client)
+            for link in range(-1, len(joints)):
+                a, b = p.getAABB(body, link, physicsClientId=client)
+                lo, hi = np.minimum(lo, a[:2]), np.maximum(hi, b[:2])
+        for j in steer:
+            p.resetJointState(body, j, 0.0, physicsClientId=client)
+        pose = _pose_point(p, client, body, pose_joints)
+        return {"length": float(hi[0] - lo[0]), "width": float(2 * max(hi[1] - pose[1], pose[1] - lo[1])),
+                "rear_offset": float(pose[0] - lo[0]), "pose_offset": [float(v) for v in pose],
+                "joints": {j: (info[1].decode(), int(info[2]), float(info[8]), float(info[9]))
+                           for j, info in joints.items()}}
+    finally:
+        p.disconnect(client)
+
+
+def _relative(p, base_position, base_orientation, position, orientation):
+    """Give (position, orientation) of a world frame in the frame of the base."""
+    inv_pos, inv_orn = p.invertTransform(base_position, base_orientation)
+    return p.multiplyTransforms(inv_pos, inv_orn, position, orientation)
+
+
+def _pose_point(p, client, body, pose_joints):
+    """Give the midpoint (x, y) of the pose joints' child-link origins, in the world (m)."""
+    states = p.getLinkStates(body, list(pose_joints), computeForwardKinematics=1, physicsClientId=client)
+    return np.mean([s[4][:2] for s in states], axis=0)
+
+
+class EnginePlant(Plant):
+    """A PyBullet robot in the maze: the plant of a scenario with ``plant: {engine: pybullet}``.
+
+    Parameters
+    ----------
+    kernels : Kernels
+        The compiled model: its flow is the reference the motors track.
+    spec : EngineSpec
+        The robot, the engine rate, the walls and the joint mapping.
+    params : dict
+        Parameter values.
+    walls : ndarray or None
+        Wall segments (n x 4, m).
+    start : ndarray
+        The model state to place the robot at.
+
+    ``contacts`` counts the robot-wall contact points over every step, ``contact_steps`` the steps
+    with any, ``min_clearance`` is the smallest robot-wall distance from ``getClosestPoints`` at
+    the samples (m, at most CLEARANCE_CAP), ``step_ms`` the time of each engine step with its contact
+    query (ms).
+    """
+
+    def __init__(self, kernels, spec, params, walls, start):
+        super().__init__(kernels, {}, params)
+        self.spec = spec
+        self.p, self.client = _client()
+        p, c = self.p, self.client
+        self.dt = 1.0 / spec.rate
+        self.now = 0.0
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setTimeStep(self.dt, physicsClientId=c)
+        p.loadURDF("plane.urdf", physicsClientId=c)
+        self.walls = self._build_walls(walls) if walls is not None and len(walls) else None
+        model = self.model
+        self.index = {s.name: i for i, s in enumerate(model.states)}
+        self.robot = self._place(start)
+        self.contacts, self.contact_steps, self.min_clearance, self.step_ms = 0, 0, math.inf, []
+        args = [model.state_symbols, list(model.inputs), model.parameter_symbols]
+        self._motors = [(m, sp.lambdify(args, m.expr, modules="numpy")) for m in spec.motors]
+        n = ROBOTS[spec.robot][1]
+        joint_args = [sp.Symbol(f"q{j}") for j in range(n)] + [sp.Symbol(f"w{j}") for j in range(n)]
+        self._states = {name: sp.lambdify([joint_args], e, modules="math") for name, e in spec.states.items()}
+        self._theta = float(start[self.index[model.body.pose[2]]])
+        self._hold(start)
+        self.x0 = self.measure()
+
+    # -- building ---------------------------------------------------------------------------------
+    def _build_walls(self, walls):
+        """Give the body id of the static walls: one box per segment, centred on it."""
+        # One massless (static) multibody with a fixed link per wall: one body to query for contacts
+        # and distances. (A compound collision shape would do, but PyBullet keeps only 16 children.)
+        p, c, s = self.p, self.client, self.spec
+        half, shapes, positions, orientations = s.wall_thickness / 2, [], [], []
+        for x1, y1, x2, y2 in walls:
+            length = math.hypot(x2 - x1, y2 - y1)
+            shapes.append(p.createCollisionShape(p.GEOM_BOX, halfExtents=[length / 2, half, s.wall_height / 2],
+                                                 physicsClientId=c))
+            positions.append([(x1 + x2) / 2, (y1 + y2) / 2, s.wall_height / 2])
+            orientations.append(p.getQuaternionFromEuler([0, 0, math.atan2(y2 - y1, x2 - x1)]))
+        n = len(walls) - 1
+        return p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shapes[0], basePosition=positions[0],
+                                 baseOrientation=orientations[0], linkMasses=[0] * n,
+                                 linkCollisionShapeIndices=shapes[1:], linkVisualShapeIndices=[-1] * n,
+                                 linkPositions=[_relative(p, positions[0], orientations[0], q, o)[0]
+                                                for q, o in zip(positions[1:], orientations[1:])],
+                                 linkOrientations=[_relative(p, positions[0], orientations[0], q, o)[1]
+                                                   for q, o in zip(positions[1:], orientations[1:])],
+                                 linkInertialFramePositions=[[0, 0, 0]] * n,
+                                 linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+                                 linkParentIndices=[0] * n, linkJointTypes=[p.JOINT_FIXED] * n,
+                                 linkJointAxis=[[0, 0, 1]] * n, physicsClientId=c)
+
+    def _place(self, x):
+        """Load the robot with its pose point at the pose of ``x``, wheels on the ground."""
+        p, c, pose = self.p, self.client, self.model.body.pose
+        robot = p.loadURDF(ROBOTS[self.spec.robot][0], [0, 0, 0], physicsClientId=c)
+        for j in range(p.getNumJoints(robot, physicsClientId=c)):  # free joints: no default motor
+            p.setJointMotorControl2(robot, j, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=c)
+        offset = _pose_point(p, c, robot, self.spec.pose_joints)
+        bottom = min(p.getAABB(robot, k, physicsClientId=c)[0][2] for k in range(-1, p.getNumJoints(robot)))
+        theta = x[self.index[pose[2]]]
+        ct, st = math.cos(theta), math.sin(theta)
+        base = [x[self.index[pose[0]]] - (ct * offset[0] - st * offset[1]),
+                x[self.index[pose[1]]] - (st * offset[0] + ct * offset[1]), 0.002 - bottom]
+        p.resetBasePositionAndOrientation(robot, base, p.getQuaternionFromEuler([0, 0, theta]), physicsClientId=c)
+        return robot
+
+    def _hold(self, x):
+        """Set the position motors to their command at ``x`` standing still, and let the robot settle."""
+        stop = np.zeros(len(self.model.inputs))
+        for motor, f in self._motors:
+            if motor.kind == "position":
+                value = float(f(x, stop, self.model.parameter_values(self._params)))
+                for j in motor.joints:
+                    self.p.resetJointState(self.robot, j, value, physicsClientId=self.client)
+        commands = self._commands(x[None, :], stop[None, :])
+        for _ in range(int(round(SETTLE_S * self.spec.rate))):
+            self._send(commands, 0)
+            self.p.stepSimulation(physicsClientId=self.client)
+
+    # -- running ----------------------------------------------------------------------------------
+    def _commands(self, xs, us):
+        """Give each motor's command at the reference states ``xs`` with inputs ``us`` (one row a step)."""
+        params = self.model.parameter_values(self._params)
+        return [np.broadcast_to(np.asarray(f(xs.T, us.T, params), dtype=float), (len(xs),))
+                for _, f in self._motors]
+
+    def _send(self, commands, k):
+        p, c, r = self.p, self.client, self.robot
+        for (motor, _), values in zip(self._motors, commands):
+            n = len(motor.joints)
+            if motor.kind == "velocity":
+                p.setJointMotorControlArray(r, motor.joints, p.VELOCITY_CONTROL, targetVelocities=[values[k]] * n,
+                                            forces=[motor.force] * n, physicsClientId=c)
+            else:
+                for j in motor.joints:  # the array call takes no maxVelocity: the rate limit needs one call each
+                    p.setJointMotorControl2(r, j, p.POSITION_CONTROL, targetPosition=values[k], force=motor.force,
+                                            maxVelocity=motor.max_velocity, physicsClientId=c)
+
+    def advance(self, mode, x, times, environment):
+        """Step the engine to ``times`` (s after now) in ``mode``; give the states measured then.
+
+        ``x`` is the measured state the mode starts from: the mode's flow from it is the reference
+        the motors track.
+        """
+        p, c = self.p, self.client
+        times = np.asarray(times, dtype=float)
+        first = int(round(self.now * self.spec.rate))
+        ends = np.rint((self.now + times) * self.spec.rate).astype(int) - first
+        n = int(ends[-1])
+        ref_t = np.arange(n) * self.dt
+        refs = self.kernels.flow(mode, np.repeat(x[None, :], n, axis=0), ref_t, environment) if n else np.empty((0,))
+        commands = self._commands(refs, self.controls(mode, refs)) if n else []
+        out, k = np.empty((len(times), len(x))), 0
+        for i, end in enumerate(ends):
+            while k < end:
+                start = time.perf_counter()
+                self._send(commands, k)
+                p.stepSimulation(physicsClientId=c)
+                touching = () if self.walls is None else p.getContactPoints(self.robot, self.walls, physicsClientId=c)
+                self.step_ms.append(1e3 * (time.perf_counter() - start))
+                self.contacts += len(touching)
+                self.contact_steps += bool(touching)
+                k += 1
+            out[i] = self.measure()
+            self._clearance()
+        self.now += float(times[-1])
+        return out
+
+    def _clearance(self):
+        if self.walls is None:
+            return
+        near = self.p.getClosestPoints(self.robot, self.walls, CLEARANCE_CAP, physicsClientId=self.client)
+        self.min_clearance = min([self.min_clearance, CLEARANCE_CAP] + [pt[8] for pt in near])
+
+    def measure(self):
+        """Give the model state measured in the engine now: pose point, yaw and the joint states."""
+        p, c, r, pose = self.p, self.client, self.robot, self.model.body.pose
+        _, orientation = p.getBasePositionAndOrientation(r, physicsClientId=c)
+        yaw = _yaw(p, orientation)
+        self._theta += math.remainder(yaw - self._theta, 2 * math.pi)  # heading unwrapped, as the model's
+        x = np.empty(len(self.model.states))
+        x[self.index[pose[0]]], x[self.index[pose[1]]] = _pose_point(p, c, r, self.spec.pose_joints)
+        x[self.index[pose[2]]] = self._theta
+        if self._states:
+            joints = p.getJointStates(r, range(ROBOTS[self.spec.robot][1]), physicsClientId=c)
+            values = [s[0] for s in joints] + [s[1] for s in joints]
+            for name, f in self._states.items():
+                x[self.index[name]] = float(f(values))
+        return x
+
+    def joint_states(self, joints):
+        """Give (angle rad, speed rad/s) of each of ``joints`` now."""
+        return [tuple(s[:2]) for s in self.p.getJointStates(self.robot, list(joints), physicsClientId=self.client)]
+
+    def image(self, width=480, height=360):
+        """Give an RGB picture (height x width x 3, uint8) of the robot from behind and above,
+        drawn by PyBullet's software renderer (works headless)."""
+        p, c = self.p, self.client
+        position, orientation = p.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+        view = p.computeViewMatrixFromYawPitchRoll(position, 2.0, math.degrees(_yaw(p, orientation)) - 90, -35, 0, 2,
+                                                   physicsClientId=c)
+        proj = p.computeProjectionMatrixFOV(60, width / height, 0.05, 50, physicsClientId=c)
+        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
+                                            physicsClientId=c)
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+
+    def summary(self):
+        """Give summary.json's ``engine`` entry."""
+        steps = np.array(self.step_ms) if self.step_ms else np.zeros(1)
+        return {"robot": self.spec.robot, "rate_hz": self.spec.rate, "steps": len(self.step_ms),
+                "contacts": self.contacts, "contact_steps": self.contact_steps,
+                "min_clearance": None if self.min_clearance == math.inf else float(self.min_clearance),
+                "step_ms": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99)),
+                            "max": float(steps.max())}}
+
+    def close(self):
+        """Disconnect the engine."""
+        if self.client is not None:
+            self.p.disconnect(self.client)
+            self.client = None
