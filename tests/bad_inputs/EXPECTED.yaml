@@ -101,6 +101,11 @@ models:
   yaml_bomb.yaml: {line: 1, key: "f[0][3][3][7][2][1]", says: "document expands to more than 100000"}
   zero_width.yaml: {line: 5, key: "body.width", says: "expected a positive number, got 0"}
 scenarios:
+  plant_joint_out_of_range.yaml: {line: 6, key: "plant.pose[3]", says: "expected a joint index of husky (0 to 9)"}
+  plant_position_without_rate.yaml: {line: 12, key: "plant.motors[1]", says: "a position motor needs 'max_velocity'"}
+  plant_safety_below_wall.yaml: {line: 5, key: "safety", says: "safety must cover their half thickness, 0.01 m"}
+  plant_unknown_name.yaml: {line: 11, key: "plant.motors[0].velocity", says: "unknown name 'speed'"}
+  plant_unknown_robot.yaml: {line: 6, key: "plant.robot", says: "unknown robot 'turtlebot' (robots: racecar, husky)"}
   controller_tmin_gt_tmax.yaml: {line: 5, key: "controller.t_min", says: "t_min (0.5 s) must not exceed t_max (0.2"}
   controller_unknown_key.yaml: {line: 5, key: "controller.dt", says: "unknown key 'dt' (allowed: horizon"}
   deadline_negative.yaml: {line: 5, key: "controller.deadline", says: "expected a positive number, got -0.005"}
