@@ -12,6 +12,7 @@ from matplotlib.patches import Polygon
 
 from hybridgen.geometry import pose_corners
 from hybridgen.simulate.record import RunRecord
+from hybridgen.simulate.run import PATH_DT
 
 __all__ = ["plot_run", "as_record", "body_corners", "draw_walls", "maze_figure", "maze_spans"]
 
@@ -97,7 +98,18 @@ def plot_run(run, out_dir=None):
         fig, ax, legend = maze_figure(record)
         draw_walls(ax, maze.walls, None if record.walls_seen is None else set(record.walls_seen))
         px, py = (index[n] for n in model.body.pose[:2])
-        ax.plot(x[:, px], x[:, py], color="tab:blue", lw=1.5, label="path (rear axle)")
+        engine = record.engine is not None
+        ax.plot(x[:, px], x[:, py], color="tab:blue", lw=1.5,
+                label=f"path ({'measured in the engine' if engine else 'pose point'})")
+        if engine:  # the model's prediction over each dwell, from the state the decision measured
+            label = "model's prediction over each dwell"
+            for t0, predicted, _ in record.predictions:
+                k = next((i for i, d in enumerate(record.decisions) if abs(d.time - t0) < 1e-9), None)
+                path = None if k is None else record.trace_paths[k]
+                if path is not None:
+                    steps = 1 + int(np.ceil((record.decisions[k].dwell - 1e-9) / PATH_DT))
+                    ax.plot(path[:steps, 0], path[:steps, 1], color="tab:red", lw=1, ls="--", label=label)
+                    label = None
         step = max(1, int(round(0.5 / max(np.median(np.diff(t)) if len(t) > 1 else 0.01, 1e-3))))
         for k in range(0, len(t), step):
             ax.add_patch(Polygon(body_corners(model, x[k]), closed=True, fill=False, ec="tab:orange", lw=0.8,
