@@ -103,8 +103,9 @@ def plot_run(run, out_dir=None):
                 label=f"path ({'measured in the engine' if engine else 'pose point'})")
         if engine:  # the model's prediction over each dwell, from the state the decision measured
             label = "model's prediction over each dwell"
-            for t0, predicted, _ in record.predictions:
-                k = next((i for i, d in enumerate(record.decisions) if abs(d.time - t0) < 1e-9), None)
+            decided = {round(d.time, 6): k for k, d in enumerate(record.decisions)}  # as the CSV files keep it
+            for t0, _, _ in record.predictions:
+                k = decided.get(round(t0, 6))
                 path = None if k is None else record.trace_paths[k]
                 if path is not None:
                     steps = 1 + int(np.ceil((record.decisions[k].dwell - 1e-9) / PATH_DT))
