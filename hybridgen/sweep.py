@@ -31,11 +31,12 @@ __all__ = ["Sweep", "SweepResult", "load_sweep", "run_sweep", "apply_overrides",
 COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_goal", "path_length", "collision",
            "min_clearance", "decisions", "latency_median_ms", "latency_p99_ms", "latency_max_ms",
            "perception_median_ms", "search_median_ms", "truncated_decisions", "fallback_decisions", "safe_stops",
-           "blocked_stops", "relaxed_decisions", "wall_s"]
+           "blocked_stops", "relaxed_decisions", "wall_s", "contacts", "engine_min_clearance",
+           "prediction_median_m", "prediction_p99_m", "engine_step_median_ms"]
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 # What a sweep may override: these scenario key paths, and NAME under these groups.
 OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
-             "safety")
+             "safety", "plant.inflate")
 OVERRIDE_GROUPS = ("noise", "parameters", "goal")
 
 
@@ -162,6 +163,10 @@ def _run_one(task):
         "perception_median_ms": summary.get("perception_ms", {}).get("median"),
         "search_median_ms": summary.get("search_ms", {}).get("median"), "blocked_stops": summary["blocked_stops"],
         "relaxed_decisions": summary["relaxed_decisions"], "wall_s": round(time.perf_counter() - start, 4),
+        "contacts": summary["contacts"], "engine_min_clearance": (summary["engine"] or {}).get("min_clearance"),
+        "prediction_median_m": (summary["prediction_error"] or {}).get("position_m", {}).get("median"),
+        "prediction_p99_m": (summary["prediction_error"] or {}).get("position_m", {}).get("p99"),
+        "engine_step_median_ms": (summary["engine"] or {}).get("step_ms", {}).get("median"),
     }
 
 

@@ -159,10 +159,10 @@ def test_the_engine_drives_the_model_curvature_in_a_steady_circle(robot, mode, s
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
 def test_a_run_reaches_the_goal_of_a_small_maze_without_contact(robot, kernels):
-    """The racecar in the small fin maze; the Husky in the paper's maze (6.8 s): in the fin maze,
-    scaled for it, it heads for the fin, stops and coasts on past the model's instant stop to
-    within a millimetre of it, where no trace keeps the margin (README, "Real robots")."""
-    sc = _small(robot) if robot == "racecar" else _scenario(robot)
+    """The racecar in the small fin maze; the Husky in the dead-end corridor (in, stop, back out):
+    in the fin maze, scaled for it, it heads for the fin, stops and coasts on past the model's
+    instant stop to within a millimetre of it, where no trace keeps the margin (README, "Real robots")."""
+    sc = _small(robot) if robot == "racecar" else load_scenario(PHYSICS / "dead_end_husky.yaml")
     record = run_scenario(sc, kernels[robot])
     summary = record.summary()
     assert record.reached

@@ -140,7 +140,7 @@ class EnginePlant(Plant):
     start : ndarray
         The model state to place the robot at.
 
-    ``contacts`` counts the robot-wall contact points over every step, ``contact_steps`` the steps
+    ``contacts`` counts the robot-wall contact points (at distance <= 0) over every step, ``contact_steps`` the steps
     with any, ``min_clearance`` is the smallest robot-wall distance from ``getClosestPoints`` at
     the samples (m, at most CLEARANCE_CAP), ``step_ms`` the time of each engine step with its contact
     query (ms).
@@ -263,7 +263,9 @@ class EnginePlant(Plant):
                 start = time.perf_counter()
                 self._send(commands, k)
                 p.stepSimulation(physicsClientId=c)
-                touching = () if self.walls is None else p.getContactPoints(self.robot, self.walls, physicsClientId=c)
+                # Bullet keeps contact points up to a small distance apart: a contact is one at distance <= 0
+                touching = [pt for pt in (p.getContactPoints(self.robot, self.walls, physicsClientId=c)
+                                          if self.walls is not None else ()) if pt[8] <= 0]
                 self.step_ms.append(1e3 * (time.perf_counter() - start))
                 self.contacts += len(touching)
                 self.contact_steps += bool(touching)

@@ -28,6 +28,7 @@ __all__ = ["run_scenario", "SAMPLE_DT", "HookError"]
 SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
 SENSE_DT = 0.05  # s, how often the sensor looks during a dwell
 PATH_DT = 0.05  # s, spacing of the points recorded along a decision's predicted trace
+STOP_S = 0.5  # s an engine plant brakes in the safe mode when no trace exists
 
 
 class HookError(ScenarioError):
@@ -113,6 +114,7 @@ class _Run:
             self.plant = Plant(kernels, scenario.noise, self.params)
         self.mode, self.t = scenario.start_mode, 0.0
         self.min_clear = math.inf
+        self.error_bound, self.recoveries = 0.0, 0  # an engine plant's margin: see _margin and blocked
         # The sensor looks at the end of every step of a dwell, so the state a decision starts
         # from has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting
         # to be planned with (``fresh``): that look belongs to the decision's latency.
@@ -279,16 +281,24 @@ class _Run:
         self.record.predictions.append((t_decided, predicted, x))
         if self.writer:
             self.writer.prediction(t_decided, predicted, x)
-        if sc.plant is not None and sc.plant.inflate:
-            # The plant is not the model: keep its largest prediction error so far besides the margin.
-            bound = max(pose_error(self.model, predicted, x), self.controller.safety - sc.safety)
-            if sc.safety + bound > self.controller.safety:
-                self.controller.update(safety=sc.safety + bound)
         self.x, self.mode, self.t = x, to_mode, dwell_end
+        if sc.plant is not None:
+            self._margin(pose_error(self.model, predicted, x))
+
+    def _margin(self, error):
+        """Set the margin an engine plant is planned with after a dwell whose prediction was ``error`` m
+        off: the scenario's safety, plus the largest error so far with ``inflate``; a margin lowered
+        to get out of a block is raised again once the body is clear of it."""
+        sc = self.scenario
+        if sc.plant.inflate:
+            self.error_bound = max(self.error_bound, error)
+        target, now = sc.safety + self.error_bound, self.controller.safety
+        if now > target or (now < target and self._clearance() >= target):
+            self.controller.update(safety=target)
 
     def blocked(self, hook):
         """No trace exists: call the hook, stop in the safe mode; give True when the run goes on
-        (the hook relaxed the safety margin)."""
+        (the hook relaxed the safety margin, or an engine plant plans on with the margin it has left)."""
         sc, model = self.scenario, self.model
         self.record.blocked_stops += 1
         try:
@@ -297,10 +307,22 @@ class _Run:
             raise HookError(f"the hook raised {type(exc).__name__}: {exc}", file=sc.path, key="hook") from exc
         if model.safe_mode and self.mode != model.safe_mode:
             self.mode = model.safe_mode
-            self.emit([self.t], self.mode, np.array([self.x]))
+            if sc.plant is not None:  # the robot does not stop at once: it brakes in the safe mode
+                self.x = self.advance(self.mode, self.x, STOP_S, self.t)
+                self.t += STOP_S
+            else:
+                self.emit([self.t], self.mode, np.array([self.x]))
         if relaxed and "safety" in relaxed and float(relaxed["safety"]) < self.controller.safety:
             self.controller.update(safety=max(0.0, float(relaxed["safety"])))
             return True
+        if sc.plant is not None and not self.record.reached:
+            # The robot ran on past the model's prediction into its margin: plan with 90 % of the
+            # clearance it has left, while that keeps it off the engine's walls (half their thickness).
+            left = 0.9 * self._clearance()
+            if sc.plant.wall_thickness / 2 < left < self.controller.safety:
+                self.controller.update(safety=left)
+                self.recoveries += 1
+                return True
         return False
 
     def finish(self):
@@ -313,6 +335,7 @@ class _Run:
         record.engine = self.plant.summary()
         if record.engine is not None:
             record.engine["final_safety"] = self.controller.safety
+            record.engine["recoveries"] = self.recoveries
             record.collision |= record.engine["contacts"] > 0
             if self.writer:
                 self.writer.picture(self.plant.image())

@@ -219,7 +219,7 @@ def _scenario(src, path):
         explore = {"resolution": number(raw.get("resolution", 0.1), ("explore", "resolution"), positive=True),
                    "clearance": number(raw.get("clearance", 0.1), ("explore", "clearance"), nonnegative=True)}
 
-    plant = None if data.get("plant") is None else _engine(r, data["plant"], model, safety, noise)
+    plant = None if data.get("plant") is None else _engine(r, data["plant"], base, model, safety, noise)
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
                   t_max, t_run, time_limit, safety, tuple(schedule), hook, noise, goal_after, sensing, explore,
                   deadline, plant)
@@ -237,21 +237,36 @@ class _NumberReader(Reader):
 MIN_ENGINE_RATE = 100.0  # Hz: at least one engine step between two trajectory samples (0.01 s)
 
 
-def _engine(r, raw, model, safety, noise):
-    """Read ``plant: {engine: pybullet, robot:, rate:, walls:, pose:, motors:, states:}`` into an EngineSpec."""
+def _engine(scenario_reader, raw, base, model, safety, noise):
+    """Read ``plant: {engine: pybullet, robot:, rate:, walls:, pose:, motors:, states:, inflate:}``
+    into an EngineSpec; ``plant: {file:, inflate:}`` reads the robot's block (all but ``inflate``) from
+    a file relative to the scenario, so the scenarios of one robot share it."""
     from hybridgen.simulate.engine import ROBOTS, EngineSpec, Motor
 
-    keys = ("plant",)
-    r.mapping(raw, keys, ("engine", "robot", "rate", "walls", "pose", "motors", "states", "inflate"),
-              required=("engine", "robot", "pose", "motors"))
+    r, keys = scenario_reader, ("plant",)
+    inflate = r.mapping(raw, keys).get("inflate", False)
+    if not isinstance(inflate, bool):
+        r.fail(keys + ("inflate",), "expected true or false")
+    if "file" in raw:
+        r.mapping(raw, keys, ("file", "inflate"))
+        name = r.text(raw["file"], keys + ("file",))
+        if not (base / name).is_file():
+            r.fail(keys + ("file",), f"no such file: {name}")
+        src = read_source(base / name, ScenarioError)
+        r, raw, keys = _NumberReader(src), src.data, ()
+        allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "description")
+    else:
+        allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "inflate")
+    r.mapping(raw, keys, allowed, required=("engine", "robot", "pose", "motors"))
     if raw["engine"] != "pybullet":
         r.fail(keys + ("engine",), f"unknown engine {raw['engine']!r} (engines: pybullet)")
     if raw["robot"] not in ROBOTS:
         r.fail(keys + ("robot",), f"unknown robot {raw['robot']!r} (robots: {', '.join(ROBOTS)})")
     if model.body is None:
-        r.fail(keys, f"an engine plant needs a model with a body; model {model.name} has none")
+        scenario_reader.fail(("plant",), f"an engine plant needs a model with a body; model {model.name} has none")
     if noise:
-        r.fail(("noise",), "noise perturbs the model's own flows; with an engine plant the robot is the plant")
+        scenario_reader.fail(("noise",), "noise perturbs the model's own flows; with an engine plant the robot is "
+                                         "the plant")
     n_joints = ROBOTS[raw["robot"]][1]
     rate = r.number(raw.get("rate", 240), keys + ("rate",), positive=True)
     if rate < MIN_ENGINE_RATE:
@@ -260,7 +275,7 @@ def _engine(r, raw, model, safety, noise):
     height = r.number(walls.get("height", 0.3), keys + ("walls", "height"), positive=True)
     thickness = r.number(walls.get("thickness", 0.02), keys + ("walls", "thickness"), positive=True)
     if safety < thickness / 2:
-        r.fail(("safety",), f"the engine's walls are {thickness:g} m thick: safety must cover their half "
+        scenario_reader.fail(("safety",), f"the engine's walls are {thickness:g} m thick: safety must cover their half "
                             f"thickness, {thickness / 2:g} m, got {safety:g}")
 
     def joints(value, at):
@@ -307,10 +322,9 @@ def _engine(r, raw, model, safety, noise):
     for st in model.states:
         if st.name not in model.body.pose and st.name not in states:
             r.fail(keys + ("states",), f"missing how state {st.name!r} is measured (from the joints q<j>, w<j>)")
-    inflate = raw.get("inflate", False)
-    if not isinstance(inflate, bool):
-        r.fail(keys + ("inflate",), "expected true or false")
-    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate, raw)
+    block = {k: v for k, v in raw.items() if k != "description"}
+    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate,
+                      {**block, "inflate": inflate})
 
 
 def _maze(src, raw, base):

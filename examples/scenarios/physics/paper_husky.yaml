@@ -9,17 +9,5 @@ start: {x: 1.37, y: 1.154, theta: 0.0, mode: stop}
 goal: {x: 10.094, y: 2.884, tolerance: 0.36}
 controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4}
 limits: {time: 60}
-safety: 0.08            # m: the walls' half thickness (0.01 m) and 0.07 m of clearance
-plant:
-  engine: pybullet
-  robot: husky          # pybullet_data/husky/husky.urdf
-  rate: 240
-  walls: {height: 0.5, thickness: 0.02}
-  pose: [2, 3, 4, 5]    # (x, y) is the midpoint of the four wheels
-  motors:
-    # wheel speed (rad/s) = track speed / wheel radius 0.17775 m. A skid-steer robot turns less
-    # than its 0.571 m track says: at 1.442 m/s it drives the model's curvature 1.387 1/m with the
-    # track speeds v (1 -+ 0.77 u), an effective track of 1.54 m (measured in steady circles,
-    # tests/test_physics.py repeats it)
-    - {joints: [2, 4], velocity: "v*(1 - 0.77*u)/0.17775", force: 60}   # left wheels
-    - {joints: [3, 5], velocity: "v*(1 + 0.77*u)/0.17775", force: 60}   # right wheels
+safety: 0.172          # m: the paper's 0.05 scaled, and the 0.1 m the Husky coasts (friction-limited) after a stop
+plant: {file: husky.plant.yaml}   # the robot, its motors and its measured state

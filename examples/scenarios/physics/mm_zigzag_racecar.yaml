@@ -1,0 +1,15 @@
+# PyBullet's MIT RACECAR exploring the micromouse maze test-zigzag-a.txt with no map: cells 1.2 m x
+# 0.655 = 0.786 m (the robot's length over the paper car's 0.7 m scales the 1.2 m cells of
+# examples/scenarios/micromouse/), sensing range, grid and clearances scaled alike; the
+# exploration cost (cost-to-go over the walls seen). The maze file is read from ../shared/mazes.
+model: ../../models/racecar.yaml
+maze: {file: ../../../../shared/mazes/micromouse/test-zigzag-a.txt, cell_size: 0.786}
+start: {from_maze: true, theta: 1.5707963267948966, u: 0.0, mode: hold_stop}
+goal: {from_maze: true, tolerance: 0.262}
+parameters: {w_goal: 0, w_path: 1}
+controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
+limits: {time: 400}
+safety: 0.083          # m: the paper's 0.05 scaled, and the 0.05 m the racecar coasts after a stop from full speed
+sensing: {range: 1.638}
+explore: {resolution: 0.0655, clearance: 0.131}
+plant: {file: racecar.plant.yaml}

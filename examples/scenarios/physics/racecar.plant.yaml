@@ -1,0 +1,17 @@
+# PyBullet's MIT RACECAR as the plant of examples/models/racecar.yaml: the low-level controllers
+# the modes command and how the model's state is measured (README, "Real robots").
+engine: pybullet
+robot: racecar        # pybullet_data/racecar/racecar.urdf
+rate: 240             # engine steps per second
+walls: {height: 0.3, thickness: 0.02}   # m; each box exactly as long as its wall segment
+pose: [2, 3]          # (x, y) is the midpoint of the rear wheels (joints 2, 3)
+motors:               # the low-level controllers the modes command
+  # rear wheels, rad/s: v over the wheel radius 0.05 m, and 4.8 % more per (1/m)^2 of curvature,
+  # which the racecar loses to scrub in a turn (measured in steady circles, tests/test_physics.py).
+  # The front wheels roll free: driven as well, they weaken the steering (1.6 1/m where 2 is asked)
+  - {joints: [2, 3], velocity: "v*(1 + 0.048*u**2) / 0.05", force: 20}
+  # steering hinges, rad: the angle that gives curvature u in the engine (the inverse, to 2 %, of
+  # the measurement below), rate limited to 4 rad/s
+  - {joints: [4, 6], position: "atan(u*(0.325 + 0.027*u**2))", max_velocity: 4, force: 10}
+states:               # the states besides the pose, from joint angles q<j> (rad) and speeds w<j> (rad/s)
+  u: "tan((q4 + q6)/2) / (0.325 + 0.2*((q4 + q6)/2)**2)"   # curvature the steering angle gives

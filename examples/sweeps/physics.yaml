@@ -1,0 +1,26 @@
+# Both PyBullet robots (issue 13) through the paper maze, the three example mazes (paper cost) and
+# the four shared micromouse mazes (exploration cost, no map), each maze scaled by the robot's
+# length over the paper car's 0.7 m (racecar 0.655, Husky 1.442); with and without plant.inflate,
+# the margin grown by the largest prediction error seen (32 runs). The micromouse files come from
+# ../shared/mazes next to this repository.
+description: engine plants, both robots, the example and micromouse mazes, inflate off and on
+save_runs: true
+scenarios:
+  - ../scenarios/physics/paper_racecar.yaml
+  - ../scenarios/physics/slalom_racecar.yaml
+  - ../scenarios/physics/stairs_racecar.yaml
+  - ../scenarios/physics/dead_end_racecar.yaml
+  - ../scenarios/physics/mm_50_racecar.yaml
+  - ../scenarios/physics/mm_aamc15_racecar.yaml
+  - ../scenarios/physics/mm_zigzag_racecar.yaml
+  - ../scenarios/physics/mm_training_racecar.yaml
+  - ../scenarios/physics/paper_husky.yaml
+  - ../scenarios/physics/slalom_husky.yaml
+  - ../scenarios/physics/stairs_husky.yaml
+  - ../scenarios/physics/dead_end_husky.yaml
+  - ../scenarios/physics/mm_50_husky.yaml
+  - ../scenarios/physics/mm_aamc15_husky.yaml
+  - ../scenarios/physics/mm_zigzag_husky.yaml
+  - ../scenarios/physics/mm_training_husky.yaml
+grid:
+  plant.inflate: [false, true]
