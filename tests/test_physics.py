@@ -178,3 +178,4 @@ def test_the_plant_disconnects_on_close(kernels):
     client = plant.client
     plant.close()
     assert not pybullet.isConnected(client)
+

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 
 from hybridgen.cli import main
+from hybridgen.kernels.compiled import compile_model
+from hybridgen.simulate.run import run_scenario
 from hybridgen.simulate.scenario import load_scenario
 
-from conftest import ROOT
+from conftest import ROOT, model_path
 from hg_reference import trajectory_clearance
 
 SCENARIOS = ROOT / "examples" / "scenarios"
@@ -171,3 +173,13 @@ def test_a_run_with_a_map_reports_no_perception(runs):
     _, folder = runs["paper_tracked"]
     summary = json.loads((folder / "summary.json").read_text())
     assert "perception_ms" not in summary and "search_ms" not in summary
+
+
+def test_a_model_plant_predicts_itself():
+    """The prediction error is the plant's distance from the model: zero when the plant is the model."""
+    sc = load_scenario(ROOT / "examples" / "scenarios" / "paper_tracked.yaml", overrides={"limits.time": 3.0})
+    record = run_scenario(sc, compile_model(model_path("tracked_car")))
+    error = record.summary()["prediction_error"]
+    assert error["dwells"] == len(record.predictions) > 3
+    assert error["position_m"]["max"] < 1e-9 and error["heading_rad"]["max"] < 1e-9
+    assert record.summary()["contacts"] is None and record.summary()["engine"] is None

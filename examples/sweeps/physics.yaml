@@ -1,8 +1,8 @@
 # Both PyBullet robots (issue 13) through the paper maze, the three example mazes (paper cost) and
 # the four shared micromouse mazes (exploration cost, no map), each maze scaled by the robot's
-# length over the paper car's 0.7 m (racecar 0.655, Husky 1.442); with and without plant.inflate,
-# the margin grown by the largest prediction error seen (32 runs). The micromouse files come from
-# ../shared/mazes next to this repository.
+# length over the paper car's 0.7 m (racecar 0.655, Husky 1.442); with plant.inflate 0 and 1 (the
+# margin grown by nothing, or by the largest prediction error seen; 32 runs). The micromouse files
+# come from ../shared/mazes next to this repository.
 description: engine plants, both robots, the example and micromouse mazes, inflate off and on
 save_runs: true
 scenarios:
@@ -23,4 +23,4 @@ scenarios:
   - ../scenarios/physics/mm_zigzag_husky.yaml
   - ../scenarios/physics/mm_training_husky.yaml
 grid:
-  plant.inflate: [false, true]
+  plant.inflate: [0, 1]

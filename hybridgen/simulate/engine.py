@@ -56,7 +56,7 @@ class EngineSpec:
     pose_joints: tuple
     motors: tuple           # Motor
     states: dict            # model state -> SymPy expression of q<j>, w<j>
-    inflate: bool           # the safety margin grows by the largest prediction error seen so far
+    inflate: float          # the safety margin grows by this times the largest prediction error so far (m/m)
     raw: dict               # the block as written (for the run folder's scenario.yaml)
 
 

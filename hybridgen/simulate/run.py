@@ -287,11 +287,10 @@ class _Run:
 
     def _margin(self, error):
         """Set the margin an engine plant is planned with after a dwell whose prediction was ``error`` m
-        off: the scenario's safety, plus the largest error so far with ``inflate``; a margin lowered
+        off: the scenario's safety, plus ``inflate`` times the largest error so far; a margin lowered
         to get out of a block is raised again once the body is clear of it."""
         sc = self.scenario
-        if sc.plant.inflate:
-            self.error_bound = max(self.error_bound, error)
+        self.error_bound = max(self.error_bound, sc.plant.inflate * error)
         target, now = sc.safety + self.error_bound, self.controller.safety
         if now > target or (now < target and self._clearance() >= target):
             self.controller.update(safety=target)

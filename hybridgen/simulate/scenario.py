@@ -244,9 +244,7 @@ def _engine(scenario_reader, raw, base, model, safety, noise):
     from hybridgen.simulate.engine import ROBOTS, EngineSpec, Motor
 
     r, keys = scenario_reader, ("plant",)
-    inflate = r.mapping(raw, keys).get("inflate", False)
-    if not isinstance(inflate, bool):
-        r.fail(keys + ("inflate",), "expected true or false")
+    inflate = r.number(r.mapping(raw, keys).get("inflate", 0.0), keys + ("inflate",), nonnegative=True)
     if "file" in raw:
         r.mapping(raw, keys, ("file", "inflate"))
         name = r.text(raw["file"], keys + ("file",))

@@ -4,8 +4,8 @@
 # exploration cost (cost-to-go over the walls seen). The maze file is read from ../shared/mazes.
 model: ../../models/racecar.yaml
 maze: {file: ../../../../shared/mazes/micromouse/training-8x8-test1.txt, cell_size: 0.786}
-start: {from_maze: true, theta: 1.5707963267948966, u: 0.0, mode: hold_stop}
-goal: {from_maze: true, tolerance: 0.262}
+start: {x: 0.393, y: 0.393, theta: 1.5707963267948966, u: 0.0, mode: hold_stop}   # (0.6, 0.6) x 0.655
+goal: {x: 5.895, y: 5.895, tolerance: 0.262}   # (9, 9) x 0.655
 parameters: {w_goal: 0, w_path: 1}
 controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
 limits: {time: 400}
