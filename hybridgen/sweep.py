@@ -36,7 +36,7 @@ COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_go
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 # What a sweep may override: these scenario key paths, and NAME under these groups.
 OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
-             "safety", "plant.inflate")
+             "safety", "plant.inflate", "plant.redecide")
 OVERRIDE_GROUPS = ("noise", "parameters", "goal")
 
 

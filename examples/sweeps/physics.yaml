@@ -1,9 +1,10 @@
 # Both PyBullet robots (issue 13) through the paper maze, the three example mazes (paper cost) and
 # the four shared micromouse mazes (exploration cost, no map), each maze scaled by the robot's
-# length over the paper car's 0.7 m (racecar 0.655, Husky 1.442); with plant.inflate 0 and 1 (the
-# margin grown by nothing, or by the largest prediction error seen; 32 runs). The micromouse files
-# come from ../shared/mazes next to this repository.
-description: engine plants, both robots, the example and micromouse mazes, inflate off and on
+# length over the paper car's 0.7 m (racecar 0.655, Husky 1.442); three controller variants: plain,
+# the margin grown by the largest prediction error seen (plant.inflate: 1), and a dwell ended early
+# where a body corner strays 5 cm from the prediction (plant.redecide: 0.05); 48 runs. The
+# micromouse files come from ../shared/mazes next to this repository.
+description: engine plants, both robots, the example and micromouse mazes, three controller variants
 save_runs: true
 scenarios:
   - ../scenarios/physics/paper_racecar.yaml
@@ -22,5 +23,7 @@ scenarios:
   - ../scenarios/physics/mm_aamc15_husky.yaml
   - ../scenarios/physics/mm_zigzag_husky.yaml
   - ../scenarios/physics/mm_training_husky.yaml
-grid:
-  plant.inflate: [0, 1]
+variants:
+  plain: {plant.inflate: 0}
+  inflate: {plant.inflate: 1}
+  redecide: {plant.redecide: 0.05}

@@ -57,6 +57,7 @@ class EngineSpec:
     motors: tuple           # Motor
     states: dict            # model state -> SymPy expression of q<j>, w<j>
     inflate: float          # the safety margin grows by this times the largest prediction error so far (m/m)
+    redecide: float         # m: a dwell ends early where a body corner strays this far from the prediction; 0: never
     raw: dict               # the block as written (for the run folder's scenario.yaml)
 
 
@@ -153,6 +154,7 @@ class EnginePlant(Plant):
         p, c = self.p, self.client
         self.dt = 1.0 / spec.rate
         self.now = 0.0
+        self._reference = None  # (mode, state, engine time s) the motors' reference flows from
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setTimeStep(self.dt, physicsClientId=c)
         p.loadURDF("plane.urdf", physicsClientId=c)
@@ -243,20 +245,26 @@ class EnginePlant(Plant):
                     p.setJointMotorControl2(r, j, p.POSITION_CONTROL, targetPosition=values[k], force=motor.force,
                                             maxVelocity=motor.max_velocity, physicsClientId=c)
 
-    def advance(self, mode, x, times, environment):
+    def advance(self, mode, x, times, environment, resume=False):
         """Step the engine to ``times`` (s after now) in ``mode``; give the states measured then.
 
         ``x`` is the measured state the mode starts from: the mode's flow from it is the reference
-        the motors track.
+        the motors track. With ``resume`` the call continues the last one's dwell, and the
+        reference runs on from where that dwell began.
         """
         p, c = self.p, self.client
         times = np.asarray(times, dtype=float)
         first = int(round(self.now * self.spec.rate))
         ends = np.rint((self.now + times) * self.spec.rate).astype(int) - first
         n = int(ends[-1])
-        ref_t = np.arange(n) * self.dt
-        refs = self.kernels.flow(mode, np.repeat(x[None, :], n, axis=0), ref_t, environment) if n else np.empty((0,))
-        commands = self._commands(refs, self.controls(mode, refs)) if n else []
+        if not (resume and self._reference is not None and self._reference[0] == mode):
+            self._reference = (mode, np.array(x, dtype=float), self.now)
+        _, x_ref, t_ref = self._reference
+        ref_t = self.now - t_ref + np.arange(n) * self.dt
+        commands = []
+        if n:
+            refs = self.kernels.flow(mode, np.repeat(x_ref[None, :], n, axis=0), ref_t, environment)
+            commands = self._commands(refs, self.controls(mode, refs))
         out, k = np.empty((len(times), len(x))), 0
         for i, end in enumerate(ends):
             while k < end:

@@ -80,8 +80,10 @@ class Plant:
             out[:, j] = value if isinstance(value, float) else value(xs.T, params)
         return out
 
-    def advance(self, mode, x, times, environment):
-        """Give the states at ``times`` (increasing, s after now) in ``mode`` from ``x``."""
+    def advance(self, mode, x, times, environment, resume=False):
+        """Give the states at ``times`` (increasing, s after now) in ``mode`` from ``x``.
+
+        ``resume`` says the call continues the last one's dwell; the model's flows need not know."""
         if not self.perturbed:
             return self.kernels.flow(mode, np.repeat(x[None, :], len(times), axis=0), times, environment)
         f = self._rhs_of(mode)

@@ -20,7 +20,8 @@ directory and after the folder is copied elsewhere:
 ``predictions.csv``
     One row per dwell that ran to its end: the decision's time, the state the model predicted
     for the end of the dwell from the state the decision was taken at, the state the plant was
-    in then, and their distance (pose point, m) and heading difference (rad).
+    in then, and their distance (pose point, m), heading difference (rad) and the largest distance
+    of a body corner (m).
 ``engine.png``
     With a physics-engine plant: the robot at the end of the run, by the engine's renderer.
 ``scenario.yaml``, ``model.yaml``, ``maze.yaml``
@@ -42,6 +43,7 @@ import numpy as np
 import yaml
 
 from hybridgen.errors import RecordError
+from hybridgen.geometry import pose_corners
 from hybridgen.kernels.compiled import Trace
 from hybridgen.supervisor import Decision
 
@@ -161,14 +163,15 @@ class RunRecord:
 
     def prediction_error(self):
         """Give the model's prediction error at the end of each dwell: ``position_m`` (the pose
-        point's distance) and ``heading_rad`` (absolute), each median, p99 and max; None without a body."""
+        point's distance), ``heading_rad`` (absolute) and ``body_m`` (the largest distance of a body
+        corner), each median, p99 and max; None without a body."""
         body = self.scenario.model.body
         if body is None:
             return None
         model = self.scenario.model
         errors = [prediction_errors(model, predicted, actual) for _, predicted, actual in self.predictions]
         return {"position_m": _stats([e[0] for e in errors]), "heading_rad": _stats([e[1] for e in errors]),
-                "dwells": len(errors)}
+                "body_m": _stats([e[2] for e in errors]), "dwells": len(errors)}
 
     def to_dataframe(self, table: str = "trajectory"):
         """Give the trajectory (or the decisions) as a pandas DataFrame.
@@ -252,17 +255,16 @@ def senses(scenario):
     return scenario.sensing is not None or scenario.explore is not None
 
 
-def pose_error(model, predicted, actual):
-    """Give the distance (m) between the pose points of two states."""
-    return prediction_errors(model, predicted, actual)[0]
-
-
 def prediction_errors(model, predicted, actual):
-    """Give (pose point distance m, absolute heading difference rad) of two states."""
+    """Give (pose point distance m, absolute heading difference rad, largest distance of a body
+    corner m) between two states: the body's is what a wall sees."""
     index = {s.name: i for i, s in enumerate(model.states)}
-    px, py, th = (index[n] for n in model.body.pose)
+    pose = [index[n] for n in model.body.pose]
+    px, py, th = pose
     heading = abs(float(np.remainder(predicted[th] - actual[th] + np.pi, 2 * np.pi) - np.pi))
-    return float(np.hypot(predicted[px] - actual[px], predicted[py] - actual[py])), heading
+    corners = [pose_corners(model.body.corners, *(state[i] for i in pose)) for state in (predicted, actual)]
+    return (float(np.hypot(predicted[px] - actual[px], predicted[py] - actual[py])), heading,
+            float(np.hypot(*(corners[0] - corners[1]).T).max()))
 
 
 def _stats(values_ms):
@@ -304,7 +306,8 @@ class RecordWriter:
         self.dw.writerow(DECISION_COLUMNS)
         states = [column(s.name, s.unit) for s in self.model.states]
         self.pw.writerow([column("t", "s")] + [f"{c} predicted" for c in states] + [f"{c} plant" for c in states]
-                         + ([column("position_error", "m"), column("heading_error", "rad")] if self.model.body else []))
+                         + ([column("position_error", "m"), column("heading_error", "rad"), column("body_error", "m")]
+                            if self.model.body else []))
 
     def sample(self, s):
         self.tw.writerow([f"{s.t:.6f}", s.mode] + [repr(float(v)) for v in s.state]

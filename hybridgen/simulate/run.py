@@ -19,7 +19,7 @@ import numpy as np
 from hybridgen.errors import ScenarioError
 from hybridgen.kernels.compiled import Kernels
 from hybridgen.simulate.plant import Plant
-from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, pose_error, run_metadata, senses
+from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, prediction_errors, run_metadata, senses
 from hybridgen.simulate.scenario import Scenario
 from hybridgen.supervisor import Controller
 
@@ -114,7 +114,7 @@ class _Run:
             self.plant = Plant(kernels, scenario.noise, self.params)
         self.mode, self.t = scenario.start_mode, 0.0
         self.min_clear = math.inf
-        self.error_bound, self.recoveries = 0.0, 0  # an engine plant's margin: see _margin and blocked
+        self.error_bound, self.recoveries, self.redecisions = 0.0, 0, 0  # engine plants: _margin, blocked, apply
         # The sensor looks at the end of every step of a dwell, so the state a decision starts
         # from has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting
         # to be planned with (``fresh``): that look belongs to the decision's latency.
@@ -219,12 +219,13 @@ class _Run:
                 self.min_clear = min(self.min_clear, float(m[:, coll[0]].min()))
 
     # -- apply ------------------------------------------------------------------------------------
-    def advance(self, mode_name, x_start, duration, t_start):
-        """Simulate the plant for ``duration`` in a mode; give the end state, stopping at the goal."""
+    def advance(self, mode_name, x_start, duration, t_start, resume=False):
+        """Simulate the plant for ``duration`` in a mode; give the end state, stopping at the goal.
+        ``resume``: this continues the last call's dwell."""
         sc = self.scenario
         n = max(1, int(math.ceil(duration / SAMPLE_DT - 1e-9)))
         ts = np.linspace(0.0, duration, n + 1)[1:]
-        xs = self.plant.advance(mode_name, x_start, ts, self.controller.environment)
+        xs = self.plant.advance(mode_name, x_start, ts, self.controller.environment, resume=resume)
         dist = np.array([self.goal_distance(row) for row in xs])
         hit = np.nonzero((dist <= sc.tolerance) & (t_start + ts >= sc.goal_after))[0]
         if len(hit):
@@ -258,36 +259,47 @@ class _Run:
             moved = self.kernels.transition(self.mode, to_mode, x_switch, self.controller.environment)
             x_switch = x_switch if moved is None else moved
         dwell_end = start + run_for
-        if self.explorer is None:
+        redecide = sc.plant.redecide if sc.plant is not None else 0.0
+
+        def prediction(now):  # the model's state at ``now`` from the decision's
+            segments = [(mode_decided, start - t_decided), (to_mode, now - start)]
+            return _predict(self.kernels, self.controller.environment, mode_decided, x_decided, segments)
+
+        if self.explorer is None and not redecide:
             x = self.advance(to_mode, x_switch, run_for, start) if run_for > 0 else x_switch
         else:
             # The sensor runs on during the dwell: a wall that comes into view ends it early, so
             # the next decision plans with it (walls unseen at decision time were open space).
+            # An engine plant with ``redecide`` ends it when a body corner strays that far from
+            # the model's prediction.
             x, now = x_switch, start
             while now < dwell_end - 1e-12 and not self.record.reached:
                 step = min(SENSE_DT, dwell_end - now)
-                x = self.advance(to_mode, x, step, now)
+                x = self.advance(to_mode, x, step, now, resume=now > start)
                 now += step
-                look = time.perf_counter()
-                self.fresh = self.explorer.sense(self._pose(x))
-                self.sensed, self.sensed_ms = True, 1e3 * (time.perf_counter() - look)
-                if self.fresh:
+                if self.explorer is not None:
+                    look = time.perf_counter()
+                    self.fresh = self.explorer.sense(self._pose(x))
+                    self.sensed, self.sensed_ms = True, 1e3 * (time.perf_counter() - look)
+                    if self.fresh:
+                        break
+                if redecide and prediction_errors(self.model, prediction(now), x)[2] > redecide:
+                    self.redecisions += 1
                     break
             dwell_end = now
         if self.record.reached:
             return
-        segments = [(mode_decided, start - t_decided), (to_mode, dwell_end - start)]
-        predicted = _predict(self.kernels, self.controller.environment, mode_decided, x_decided, segments)
+        predicted = prediction(dwell_end)
         self.record.predictions.append((t_decided, predicted, x))
         if self.writer:
             self.writer.prediction(t_decided, predicted, x)
         self.x, self.mode, self.t = x, to_mode, dwell_end
         if sc.plant is not None:
-            self._margin(pose_error(self.model, predicted, x))
+            self._margin(prediction_errors(self.model, predicted, x)[2])
 
     def _margin(self, error):
-        """Set the margin an engine plant is planned with after a dwell whose prediction was ``error`` m
-        off: the scenario's safety, plus ``inflate`` times the largest error so far; a margin lowered
+        """Set the margin an engine plant is planned with after a dwell whose prediction put a body
+        corner ``error`` m off: the scenario's safety, plus ``inflate`` times the largest error so far; a margin lowered
         to get out of a block is raised again once the body is clear of it."""
         sc = self.scenario
         self.error_bound = max(self.error_bound, sc.plant.inflate * error)
@@ -335,6 +347,7 @@ class _Run:
         if record.engine is not None:
             record.engine["final_safety"] = self.controller.safety
             record.engine["recoveries"] = self.recoveries
+            record.engine["early_decisions"] = self.redecisions
             record.collision |= record.engine["contacts"] > 0
             if self.writer:
                 self.writer.picture(self.plant.image())

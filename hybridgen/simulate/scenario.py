@@ -238,15 +238,17 @@ MIN_ENGINE_RATE = 100.0  # Hz: at least one engine step between two trajectory s
 
 
 def _engine(scenario_reader, raw, base, model, safety, noise):
-    """Read ``plant: {engine: pybullet, robot:, rate:, walls:, pose:, motors:, states:, inflate:}``
-    into an EngineSpec; ``plant: {file:, inflate:}`` reads the robot's block (all but ``inflate``) from
-    a file relative to the scenario, so the scenarios of one robot share it."""
+    """Read ``plant: {engine: pybullet, robot:, rate:, walls:, pose:, motors:, states:, inflate:,
+    redecide:}`` into an EngineSpec; ``plant: {file:, inflate:, redecide:}`` reads the robot's block
+    (all but the two controller options) from a file relative to the scenario, so the scenarios of
+    one robot share it."""
     from hybridgen.simulate.engine import ROBOTS, EngineSpec, Motor
 
     r, keys = scenario_reader, ("plant",)
     inflate = r.number(r.mapping(raw, keys).get("inflate", 0.0), keys + ("inflate",), nonnegative=True)
+    redecide = r.number(raw.get("redecide", 0.0), keys + ("redecide",), nonnegative=True)
     if "file" in raw:
-        r.mapping(raw, keys, ("file", "inflate"))
+        r.mapping(raw, keys, ("file", "inflate", "redecide"))
         name = r.text(raw["file"], keys + ("file",))
         if not (base / name).is_file():
             r.fail(keys + ("file",), f"no such file: {name}")
@@ -254,7 +256,7 @@ def _engine(scenario_reader, raw, base, model, safety, noise):
         r, raw, keys = _NumberReader(src), src.data, ()
         allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "description")
     else:
-        allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "inflate")
+        allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "inflate", "redecide")
     r.mapping(raw, keys, allowed, required=("engine", "robot", "pose", "motors"))
     if raw["engine"] != "pybullet":
         r.fail(keys + ("engine",), f"unknown engine {raw['engine']!r} (engines: pybullet)")
@@ -321,8 +323,8 @@ def _engine(scenario_reader, raw, base, model, safety, noise):
         if st.name not in model.body.pose and st.name not in states:
             r.fail(keys + ("states",), f"missing how state {st.name!r} is measured (from the joints q<j>, w<j>)")
     block = {k: v for k, v in raw.items() if k != "description"}
-    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate,
-                      {**block, "inflate": inflate})
+    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate, redecide,
+                      {**block, "inflate": inflate, "redecide": redecide})
 
 
 def _maze(src, raw, base):

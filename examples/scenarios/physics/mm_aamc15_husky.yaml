@@ -9,7 +9,7 @@ goal: {from_maze: true, tolerance: 0.5768}
 parameters: {w_goal: 0, w_path: 1}
 controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4}
 limits: {time: 400}
-safety: 0.172          # m: the paper's 0.05 scaled, and the 0.1 m the Husky coasts (friction-limited) after a stop
+safety: 0.072          # m: the paper's 0.05 scaled (covers the walls' half thickness); 0.172, with the Husky's coast, reached fewer goals (README)
 sensing: {range: 3.605}
 explore: {resolution: 0.1442, clearance: 0.2884}
 plant: {file: husky.plant.yaml}
