@@ -59,6 +59,10 @@ figures: demo
 	cp runs/micromouse/summary.png docs/explore_sweep.png
 	$(HG) sweep examples/sweeps/noisy.yaml --out runs/noisy --workers 2
 	cp runs/noisy/summary.png docs/noisy_summary.png
+	@for r in racecar husky; do \
+		$(HG) run examples/scenarios/physics/paper_$$r.yaml --out runs/paper_$$r && \
+		cp runs/paper_$$r/maze.png docs/physics_$${r}_maze.png && cp runs/paper_$$r/engine.png docs/physics_$$r.png \
+		|| exit $$?; done
 
 test: venv mcu-tools
 	$(PY) -m pytest -q tests

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from hybridgen.kernels.compiled import compile_model
 from hybridgen.simulate.run import run_scenario
@@ -25,7 +26,7 @@ PHYSICS = ROOT / "examples" / "scenarios" / "physics"
 FIN = ROOT / "tests" / "data" / "physics_fin.yaml"
 # the small maze for each robot: scale, start, goal (m)
 SMALL = {"racecar": (1.0, {"x": 0.4, "y": 0.4}, {"x": 2.6, "y": 0.4}),
-         "husky": (2.2, {"x": 0.9, "y": 0.9}, {"x": 5.7, "y": 0.9})}  # the Husky's only for wall checks
+         "husky": (2.2, {"x": 0.9, "y": 0.9}, {"x": 5.7, "y": 0.9})}  # the Husky's for the wall check only
 
 
 def _scenario(robot, **overrides):
@@ -72,21 +73,24 @@ def test_the_model_body_is_the_urdf_bounding_box(robot, pose, steer):
     assert measured["rear_offset"] == pytest.approx(body.rear_offset, abs=1e-3)
 
 
-def test_the_walls_in_the_engine_are_the_maze_file(kernels):
-    """Vertical rays hit a wall exactly where a point lies on a box of the file's segments:
-    within half the thickness of a segment, between its ends (checked by plain vector algebra)."""
-    sc, plant = _plant("racecar", kernels)
+@pytest.mark.parametrize("robot", sorted(ROBOTS))
+def test_the_walls_in_the_engine_are_the_maze_file(robot, kernels):
+    """Vertical rays hit a wall exactly where a point lies on a box of the file's segments, read
+    from the file and scaled here: within half the thickness of a segment, between its ends
+    (checked by plain vector algebra)."""
+    sc, plant = _plant(robot, kernels)
+    walls = SMALL[robot][0] * np.array(yaml.safe_load(FIN.read_text())["walls"], dtype=float)
     try:
         half = sc.plant.wall_thickness / 2
         rng = np.random.default_rng(1)
-        lo, hi = np.array(sc.maze.bounds[:2]) - 0.05, np.array(sc.maze.bounds[2:]) + 0.05
-        near = [(x1 + (x2 - x1) * a, y1 + (y2 - y1) * a) for x1, y1, x2, y2 in sc.maze.walls
+        lo, hi = walls.reshape(-1, 2).min(axis=0) - 0.05, walls.reshape(-1, 2).max(axis=0) + 0.05
+        near = [(x1 + (x2 - x1) * a, y1 + (y2 - y1) * a) for x1, y1, x2, y2 in walls
                 for a in rng.uniform(-0.1, 1.1, 40)]
         points = np.array(near) + rng.normal(0, half, (len(near), 2))
         points = np.vstack([points, rng.uniform(lo, hi, (400, 2))])
         inside = np.zeros(len(points), dtype=bool)
         margin = np.full(len(points), np.inf)  # distance of each point from a box's outline
-        for x1, y1, x2, y2 in sc.maze.walls:
+        for x1, y1, x2, y2 in walls:
             d = np.array([x2 - x1, y2 - y1])
             length = np.hypot(*d)
             along = (points - [x1, y1]) @ d / length

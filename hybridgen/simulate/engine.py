@@ -151,7 +151,15 @@ class EnginePlant(Plant):
         super().__init__(kernels, {}, params)
         self.spec = spec
         self.p, self.client = _client()
-        p, c = self.p, self.client
+        try:
+            self._start(walls, start)
+        except BaseException:
+            self.close()
+            raise
+
+    def _start(self, walls, start):
+        """Build the world, place the robot at the state ``start`` and let it settle."""
+        p, c, spec = self.p, self.client, self.spec
         self.dt = 1.0 / spec.rate
         self.now = 0.0
         self._reference = None  # (mode, state, engine time s) the motors' reference flows from
@@ -205,7 +213,8 @@ class EnginePlant(Plant):
         for j in range(p.getNumJoints(robot, physicsClientId=c)):  # free joints: no default motor
             p.setJointMotorControl2(robot, j, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=c)
         offset = _pose_point(p, c, robot, self.spec.pose_joints)
-        bottom = min(p.getAABB(robot, k, physicsClientId=c)[0][2] for k in range(-1, p.getNumJoints(robot)))
+        bottom = min(p.getAABB(robot, k, physicsClientId=c)[0][2]
+                     for k in range(-1, p.getNumJoints(robot, physicsClientId=c)))
         theta = x[self.index[pose[2]]]
         ct, st = math.cos(theta), math.sin(theta)
         base = [x[self.index[pose[0]]] - (ct * offset[0] - st * offset[1]),

@@ -121,9 +121,13 @@ class _Run:
         self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
         self.field_due = False  # a cost-to-go update waits for the command to be out
         self.known_before = np.zeros(len(self.walls), dtype=bool) if self.explorer is not None else None
-        if self.explorer is not None:  # the first look is taken at start-up, before the clock runs
-            self.explorer.sense(self._pose(self.x))
-        controller.update(walls=self._known(), parameters=self.params, field=self._field())
+        try:
+            if self.explorer is not None:  # the first look is taken at start-up, before the clock runs
+                self.explorer.sense(self._pose(self.x))
+            controller.update(walls=self._known(), parameters=self.params, field=self._field())
+        except BaseException:
+            self.plant.close()
+            raise
 
     def _known(self):
         """The walls the controller knows: all of them, or those seen so far."""
