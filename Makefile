@@ -15,6 +15,7 @@ help:
 	@echo "make figures  refresh the README figures under docs/ (demo runs, exploration, sweeps; ~10 min)"
 	@echo "make bench    measure speed and exploration, write BENCHMARKS.md (~30 min)"
 	@echo "make bench-deadlines  decisions within a deadline: bench/deadlines.md (~15 min)"
+	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~10 min)"
 	@echo "make bench-mcu both cars on Cortex-M4F and M7 under QEMU: instructions, size, stack -> bench/mcu.md"
 	@echo "make mcu-tools install the Arm cross toolchain, newlib, qemu-system-arm and cmake where missing"
 
@@ -87,12 +88,19 @@ bench-mcu: venv mcu-tools
 clean:
 	rm -rf runs .cache build *.egg-info
 
-.PHONY: bench bench-deadlines
+.PHONY: bench bench-deadlines bench-tight
 bench: venv
 	$(PY) bench/benchmarks.py
 
 bench-deadlines: venv
 	$(PY) bench/deadlines.py
+
+# The generated tight-passage families (hybridgen/world/families.py), both cars, against OMPL's
+# full-map reference (bench/fullmap.py, the bench extra); writes bench/tight.md.
+bench-tight: venv
+	$(PY) -m pip install --quiet -e '.[bench]'
+	$(PY) bench/tight.py
+	$(PY) bench/benchmarks.py --render
 
 # The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c
 # under AddressSanitizer and UBSan, the model-independent runtime once with tests/c/test_runtime.c

@@ -28,7 +28,8 @@ __all__ = ["RADIUS", "MARGIN", "Footprint", "plan", "path_clear"]
 RADIUS = {"tracked_car": 0.5, "wheeled_car": 1.0 / 3.0}  # m: 1 / the largest curvature of each model
 SPEED = 1.0  # m/s, both models' |v|
 MARGIN = 0.02  # m kept from the walls while planning (OMPL checks motions at discrete states)
-HEADINGS = 16  # goal states: the goal point at this many headings (the goal has no heading)
+HEADINGS = 16  # goal states: each goal point at this many headings (the goal has no heading)
+RINGS = ((0.0, 1), (0.5, 8), (0.93, 16))  # goal points: (share of the tolerance, points) on each ring
 
 
 class Footprint:
@@ -89,6 +90,17 @@ def _wrap(angle):
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
+def _goal_poses(case):
+    """Poses (x, y, theta) that stand for the goal: points of the tolerance disc, every heading."""
+    out = []
+    for share, points in RINGS:
+        for k in range(points):
+            a, r = 2 * math.pi * k / points, share * case.tolerance
+            x, y = case.goal[0] + r * math.cos(a), case.goal[1] + r * math.sin(a)
+            out += [(x, y, _wrap(2 * math.pi * h / HEADINGS)) for h in range(HEADINGS)]
+    return out
+
+
 def _cusps(poses):
     """Changes between forward and reverse along a dense path (N x 3)."""
     step = np.diff(poses[:, :2], axis=0)
@@ -122,6 +134,8 @@ def plan(case, body, radius, *, budget_s=5.0, planner="RRTstar", seed=1, resolut
     dict
         ``found`` (an exact solution, checked again here at least every 1 cm), ``length`` (m), ``time_s`` (the
         length at the model's speed), ``cusps`` (forward/reverse changes), ``path`` (N x 3 poses).
+        The path ends within the case's tolerance of the goal, as a run does (at one of the points
+        of :data:`RINGS`, any heading).
     """
     from ompl import base as ob
     from ompl import geometric as og
@@ -147,12 +161,11 @@ def plan(case, body, radius, *, budget_s=5.0, planner="RRTstar", seed=1, resolut
     start.setY(case.start[1])
     start.setYaw(_wrap(case.start[2]))
     goals = ob.GoalStates(info)
-    for k in range(HEADINGS):
-        heading = _wrap(2 * math.pi * k / HEADINGS)
-        if planned.clear(case.goal[0], case.goal[1], heading):
+    for gx, gy, heading in _goal_poses(case):
+        if planned.clear(gx, gy, heading):
             g = space.allocState()
-            g.setX(case.goal[0])
-            g.setY(case.goal[1])
+            g.setX(gx)
+            g.setY(gy)
             g.setYaw(heading)
             goals.addState(g)
     none = {"found": False, "length": math.nan, "time_s": math.nan, "cusps": 0, "path": None}

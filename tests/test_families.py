@@ -95,7 +95,8 @@ def test_the_goal_is_reachable_by_the_cars_footprint(family, car, bodies):
         result = plan(case, body, RADIUS[car], budget_s=20.0, planner="RRTConnect", first=True)
         assert result["found"], f"{case.name}: no path for {car}"
         poses = result["path"]
-        assert math.dist(poses[0, :2], case.start[:2]) < 1e-6 and math.dist(poses[-1, :2], case.goal) < 0.03
+        assert math.dist(poses[0, :2], case.start[:2]) < 1e-6
+        assert math.dist(poses[-1, :2], case.goal) <= case.tolerance
         assert path_clear(Footprint(case.walls, body), poses)
         step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
         assert step.max() <= 0.01  # dense: the clearance check above saw every centimetre

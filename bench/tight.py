@@ -1,0 +1,216 @@
+"""``make bench-tight`` (``python bench/tight.py``): the exploring controller in tight passages (issue 14).
+
+Writes ``bench/tight.md`` (the "Tight passages" section of BENCHMARKS.md) and ``bench/tight.json``.
+Every case of the generated families (:mod:`hybridgen.world.families`) is run by both cars as the
+example exploring scenarios run (no map, walls seen within 2.5 m in line of sight, the cost-to-go
+of the walls seen in the running cost, H = 1 s), and planned with the whole map by OMPL
+(``bench/fullmap.py``) for the reference time. Per family and car: success, collisions (the body
+along the recorded trajectory against the true walls, by Shapely, not the kernels), time to goal
+over the reference, decision latency p99 and max. Speed is reported, never asserted.
+
+The default is small (5 seeds of each generated family, 4 micromouse windows, 60 s of simulated time
+per run, 5 s of planning per reference; about ten minutes); ``--seeds``, ``--micromouse`` and
+``--time-limit`` make it larger.
+"""
+
+import argparse
+import functools
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchmarks import _machine, _machine_text  # noqa: E402
+from fullmap import RADIUS, Footprint, path_clear, plan  # noqa: E402
+
+from hybridgen.errors import HybridgenError  # noqa: E402
+from hybridgen.kernels.compiled import compile_model  # noqa: E402
+from hybridgen.model.system import load_model  # noqa: E402
+from hybridgen.simulate.run import run_scenario  # noqa: E402
+from hybridgen.simulate.scenario import load_scenario  # noqa: E402
+from hybridgen.world.families import generate  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = {car: ROOT / "examples" / "models" / f"{car}.yaml" for car in sorted(RADIUS)}
+MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
+GENERATED = ("corridor", "wall_end", "alcove")
+# the settings of the example exploring scenarios (examples/scenarios/explore_*.yaml)
+EXPLORING = {"parameters": {"w_goal": 0, "w_path": 1}, "controller": {"horizon": 1.0, "t_min": 0.1, "t_max": 0.4},
+             "safety": 0.05, "sensing": {"range": 2.5}, "explore": {"resolution": 0.1, "clearance": 0.1}}
+
+
+def cases(families, seeds, mm_seeds):
+    """The cases to run: ``seeds`` of each of the generated ``families``, ``mm_seeds`` micromouse
+    windows (taking the shared files in turn; none where ../shared/mazes is absent)."""
+    out = [generate(f, s) for f in families for s in range(seeds)]
+    files = sorted(MM_DIR.glob("*.txt")) if MM_DIR.is_dir() else []
+    out += [generate("micromouse", s, path=files[s % len(files)]) for s in range(mm_seeds if files else 0)]
+    return out
+
+
+def scenario_file(case, car, folder, time_limit):
+    """Write the case's maze and an exploring scenario for ``car`` into ``folder``; give the scenario's path."""
+    model = _model(car)
+    maze = folder / f"{case.name}.yaml"
+    maze.write_text(yaml.safe_dump({"description": case.description, "bounds": [float(v) for v in case.bounds],
+                                    "walls": case.walls.tolist()}))
+    x, y, theta = (float(v) for v in case.start)
+    start = {"x": x, "y": y, "theta": theta, "mode": model.safe_mode}
+    start.update({s.name: 0.0 for s in model.states if s.name not in start})
+    data = {"description": f"{case.name} ({case.description}), {car}", "model": str(MODELS[car]),
+            "maze": maze.name, "start": start,
+            "goal": {"x": float(case.goal[0]), "y": float(case.goal[1]), "tolerance": case.tolerance},
+            "limits": {"time": time_limit}, **EXPLORING}
+    path = folder / f"{case.name}_{car}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@functools.cache
+def _model(car):
+    """The model of ``car``."""
+    return load_model(MODELS[car])
+
+
+def run_case(case, car, kernels, folder, time_limit):
+    """One exploring run of ``case`` by ``car``: a row of results."""
+    sc = load_scenario(scenario_file(case, car, folder, time_limit))
+    record = run_scenario(sc, kernels)
+    s = record.summary()
+    names = [st.name for st in sc.model.states]
+    pose = [names.index(n) for n in sc.model.body.pose]
+    poses = np.array([smp.state[pose] for smp in record.samples])
+    fp = Footprint(case.walls, sc.model.body)
+    lat = s["decision_latency_ms"]
+    return {"case": case.name, "family": case.family, "car": car, "reached": bool(s["reached"]),
+            "time_to_goal": s["time_to_goal"], "collision": not path_clear(fp, poses),
+            "clearance": fp.clearance(poses), "decisions": s["decisions"], "p99_ms": lat["p99"],
+            "max_ms": lat["max"], "median_ms": lat["median"], "simulated_s": s["simulated_time"],
+            "reverse_s": _reverse_time(record, sc.model)}
+
+
+def _reverse_time(record, model):
+    """Simulated time (s) the car spent driving backwards (input v < 0)."""
+    k = [s.name for s in model.inputs].index("v")
+    t = [smp.t for smp in record.samples]
+    return float(sum(t1 - t0 for t0, t1, smp in zip(t, t[1:], record.samples[1:]) if smp.controls[k] < 0))
+
+
+def reference(case, car, budget_s):
+    """The full-map reference of ``case`` for ``car``: OMPL's RRT* over Reeds-Shepp paths."""
+    r = plan(case, _model(car).body, RADIUS[car], budget_s=budget_s, planner="RRTstar")
+    return {"case": case.name, "car": car, "found": r["found"], "time_s": r["time_s"], "cusps": r["cusps"]}
+
+
+def _pct(v):
+    return f"{100 * v:.0f} %"
+
+
+def _summary(rows, refs):
+    """Per family and car: runs, success, collisions, median time to goal / reference, latency."""
+    ref = {(r["case"], r["car"]): r for r in refs}
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["family"], r["car"]), []).append(r)
+    out = []
+    for (family, car), g in sorted(groups.items()):
+        ratios = [r["time_to_goal"] / ref[(r["case"], car)]["time_s"] for r in g
+                  if r["reached"] and ref[(r["case"], car)]["found"]]
+        out.append({"family": family, "car": car, "runs": len(g), "success": sum(r["reached"] for r in g) / len(g),
+                    "collisions": sum(r["collision"] for r in g),
+                    "ratio_median": float(np.median(ratios)) if ratios else math.nan,
+                    "p99_ms": max(r["p99_ms"] for r in g), "max_ms": max(r["max_ms"] for r in g)})
+    return out
+
+
+def report(res):
+    """The markdown section."""
+    m = res["machine"]
+    lines = ["## Tight passages", "",
+             f"`{res['command']}` on {_machine_text(m)} ({res['date']}).", "",
+             "Today's exploring controller (no map, walls seen within 2.5 m in line of sight, the (x, y) "
+             "cost-to-go of the walls seen in the running cost, H = 1 s, safety 0.05 m, no deadline) on the "
+             "families of `hybridgen/world/families.py` (issue 14), both cars, "
+             f"{res['time_limit']:g} s of simulated time per run. *Collisions* are counted by Shapely: the body "
+             "at every trajectory sample against the true walls. The reference is the full map planned by "
+             f"OMPL's RRT* over a Reeds-Shepp space ({res['budget_s']:g} s per case, `bench/fullmap.py`): "
+             "its path length at 1 m/s, no time for the stops. *Time / reference* is over the runs that "
+             "reached the goal; latency is state in to command out, the largest p99 and max of the "
+             "family's runs.", "",
+             "| family | car | runs | success | collisions | median time / reference | p99 (ms) | max (ms) |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in res["summary"]:
+        ratio = "-" if math.isnan(r["ratio_median"]) else f"{r['ratio_median']:.2f}"
+        lines.append(f"| {r['family']} | {r['car']} | {r['runs']} | {_pct(r['success'])} | {r['collisions']} | "
+                     f"{ratio} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} |")
+    ref = {(r["case"], r["car"]): r for r in res["references"]}
+    lines += ["", "Every run (*reverse*: simulated seconds driven backwards; *reference*: OMPL's time and its "
+              "forward/reverse changes):", "",
+              "| case | what | car | reached | time to goal (s) | reference (s) | cusps | collision | "
+              "clearance (m) | reverse (s) | decisions | median (ms) | p99 (ms) | max (ms) |",
+              "|---|---|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
+    for r in res["runs"]:
+        f = ref[(r["case"], r["car"])]
+        ttg = "-" if r["time_to_goal"] is None else f"{r['time_to_goal']:.1f}"
+        rt = f"{f['time_s']:.1f}" if f["found"] else "none"
+        lines.append(f"| {r['case']} | {res['descriptions'][r['case']]} | {r['car']} | {r['reached']} | {ttg} | "
+                     f"{rt} | {f['cusps']} | {r['collision']} | {r['clearance']:.3f} | {r['reverse_s']:.1f} | "
+                     f"{r['decisions']} | {r['median_ms']:.1f} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python bench/tight.py", description=__doc__.splitlines()[0])
+    p.add_argument("--families", default=",".join(GENERATED),
+                   help=f"generated families, comma separated (default {','.join(GENERATED)})")
+    p.add_argument("--seeds", type=int, default=5, help="seeds of each generated family (default 5)")
+    p.add_argument("--micromouse", type=int, default=4, help="micromouse windows (default 4)")
+    p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds per run (default 60)")
+    p.add_argument("--budget", type=float, default=5.0, help="OMPL planning seconds per case and car (default 5)")
+    p.add_argument("--out", default=str(ROOT / "bench"), help="folder for tight.md and tight.json")
+    args = p.parse_args(argv)
+    families = [f for f in args.families.split(",") if f]
+    unknown = [f for f in families if f not in GENERATED]
+    if unknown:
+        p.error(f"--families: unknown {', '.join(unknown)} (families: {', '.join(GENERATED)})")
+    if args.seeds < 0 or args.micromouse < 0 or not args.time_limit > 0 or not args.budget > 0:
+        p.error("--seeds and --micromouse must be >= 0, --time-limit and --budget > 0")
+    t0 = time.perf_counter()
+    todo = cases(families, args.seeds, args.micromouse)
+    res = {"command": "python bench/tight.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:])),
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": _machine(),
+           "time_limit": args.time_limit, "budget_s": args.budget,
+           "descriptions": {c.name: c.description for c in todo}, "runs": [], "references": []}
+    try:
+        kernels = {car: compile_model(path) for car, path in MODELS.items()}
+        with tempfile.TemporaryDirectory() as tmp:
+            for case in todo:
+                for car in MODELS:
+                    row = run_case(case, car, kernels[car], Path(tmp), args.time_limit)
+                    res["runs"].append(row)
+                    res["references"].append(reference(case, car, args.budget))
+                    print(f"  {case.name} {car}: reached {row['reached']}, {row['time_to_goal']}, "
+                          f"reference {res['references'][-1]['time_s']:.1f} s", file=sys.stderr, flush=True)
+    except HybridgenError as exc:
+        print(f"bench: error: {exc}", file=sys.stderr)
+        return 2
+    res["summary"] = _summary(res["runs"], res["references"])
+    res["machine"]["load_average_end"] = list(os.getloadavg())
+    res["wall_s"] = time.perf_counter() - t0
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "tight.json").write_text(json.dumps(res, indent=1) + "\n")
+    (out / "tight.md").write_text(report(res))
+    print(report(res))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

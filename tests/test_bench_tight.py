@@ -1,0 +1,30 @@
+"""Smoke test of ``python bench/tight.py``: a tiny run writes the "Tight passages" section, with the
+collision flag from the trajectory and the OMPL reference of every case. Speed is never asserted."""
+
+import json
+
+import pytest
+
+from bench.tight import main
+
+
+def test_a_tiny_tight_benchmark_writes_its_section(tmp_path):
+    pytest.importorskip("ompl")
+    assert main(["--families", "wall_end", "--seeds", "1", "--micromouse", "0", "--time-limit", "8",
+                 "--budget", "0.3", "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "tight.md").read_text()
+    assert text.startswith("## Tight passages")
+    assert "| family | car | runs | success | collisions | median time / reference | p99 (ms) | max (ms) |" in text
+    res = json.loads((tmp_path / "tight.json").read_text())
+    runs = {(r["case"], r["car"]) for r in res["runs"]}
+    assert runs == {("wall_end_0", "tracked_car"), ("wall_end_0", "wheeled_car")}
+    # the goal is a lane (0.8-1 m) away, tolerance 0.3 m, a wall between: round its end is longer
+    assert all(r["found"] and r["time_s"] > 0.5 for r in res["references"])
+    for r in res["runs"]:
+        assert isinstance(r["collision"], bool) and r["clearance"] >= 0 and r["decisions"] >= 1
+
+
+def test_an_unknown_family_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--families", "spiral"])
+    assert exc.value.code == 2 and "--families: unknown spiral" in capsys.readouterr().err
