@@ -1,0 +1,85 @@
+"""The heading-aware cost-to-go (hybridgen/world/heading.py): on open ground it is the Reeds-Shepp
+distance (OMPL's, an independent reference) up to the lattice's discretisation, and in a corridor
+too narrow to turn in it charges a car facing the wrong way for backing out, where the (x, y)
+cost-to-go is the same at both headings."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hybridgen.model.system import load_model
+from hybridgen.world.explore import Explorer
+from hybridgen.world.heading import HeadingField
+
+from conftest import model_path
+
+
+@pytest.fixture(scope="module")
+def body():
+    return load_model(model_path("tracked_car")).body
+
+
+def test_on_open_ground_the_field_is_the_reeds_shepp_distance(body):
+    ob = pytest.importorskip("ompl.base")
+    field = HeadingField((0, 0, 6, 6), body, 0.5, cusp=0.0)
+    values = field.compute(np.zeros((0, 4)), (3.0, 3.0), 0.05)
+    space = ob.ReedsSheppStateSpace(0.5)
+    a, g = space.allocState(), space.allocState()
+    g.setX(3.0)
+    g.setY(3.0)
+    rng = np.random.default_rng(7)
+    ratios = []
+    for _ in range(30):
+        x, y = (round(v, 1) for v in rng.uniform(1.5, 4.5, size=2))
+        theta = 2 * math.pi * int(rng.integers(16)) / 16
+        a.setX(x)
+        a.setY(y)
+        a.setYaw((theta + math.pi) % (2 * math.pi) - math.pi)
+        best = math.inf
+        for k in range(72):  # the goal has no heading: the shortest over all
+            g.setYaw(2 * math.pi * k / 72 - math.pi)
+            best = min(best, space.distance(a, g))
+        got = min(field.value(values, x, y, theta), field.value(values, x, y, theta, reverse=True))
+        if best > 0.3:
+            ratios.append(got / best)
+    assert min(ratios) >= 0.97  # never shorter than the shortest path (rounding aside)
+    assert np.median(ratios) <= 1.15  # and close to it: 16 headings, 0.1 m cells
+
+
+def test_in_a_corridor_too_narrow_to_turn_facing_away_costs_a_reverse(body):
+    # 0.78 m wide, closed at x = 6, open into a room at x < 1: the goal is in the room
+    walls = np.array([[1, 0, 6, 0], [1, 0.78, 6, 0.78], [6, 0, 6, 0.78],
+                      [0, -2, 0, 3], [0, -2, 1, -2], [0, 3, 1, 3], [1, -2, 1, 0], [1, 0.78, 1, 3]])
+    bounds, goal = (-0.5, -2.5, 6.5, 3.5), (0.5, 0.39)
+    cusp = 0.5
+    field = HeadingField(bounds, body, 0.5, cusp=cusp)
+    values = field.compute(walls, goal, 0.3)
+    x, y = 4.0, 0.39
+    facing_goal = field.value(values, x, y, math.pi)
+    facing_away = field.value(values, x, y, 0.0)  # driving forward now: stop, then back out
+    backing = field.value(values, x, y, 0.0, reverse=True)  # already reversing
+    straight = x - goal[0] - 0.3  # straight out to the tolerance circle
+    assert facing_goal == pytest.approx(straight, abs=0.25)
+    assert backing == pytest.approx(straight, abs=0.25)
+    assert facing_away == pytest.approx(backing + cusp, abs=1e-6)
+    assert facing_away - facing_goal > 0.4  # the (x, y) cost-to-go has one value for both
+
+
+def test_a_window_round_the_goal_gives_the_full_fields_values_near_it(body):
+    walls = np.array([[0, 0, 8, 0], [8, 0, 8, 8], [8, 8, 0, 8], [0, 8, 0, 0], [4, 0, 4, 6]])
+    bounds, goal = (0, 0, 8, 8), (6.0, 1.5)
+    edge = Explorer(walls, bounds, goal, body, sense_range=None, clearance=0.1).field()[0]
+    field = HeadingField(bounds, body, 0.5)
+    window = field.window(walls, goal, 0.3, (6.0, 2.0), 1.5, edge)
+    full = field.compute(walls, goal, 0.3)
+    values, (x0, y0), h = window
+    assert values.shape[2:] == (31, 31) and (x0, y0) == pytest.approx((4.5, 0.5))
+    # 0.5 m from the goal the shortest way stays well inside the window: the border does not matter
+    for q in range(16):
+        for reverse in (False, True):
+            got = field.value(window, 6.0, 2.0, q * math.pi / 8, reverse)
+            assert got == pytest.approx(field.value(full, 6.0, 2.0, q * math.pi / 8, reverse), abs=1e-9)
+    # on the far side of the wall the window's border is what leads out: a finite value all the same
+    far = field.window(walls, goal, 0.3, (2.0, 1.0), 1.0, edge)
+    assert any(np.isfinite(field.value(far, 2.0, 1.0, q * math.pi / 8)) for q in range(16))
