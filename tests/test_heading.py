@@ -1,18 +1,22 @@
 """The heading-aware cost-to-go (hybridgen/world/heading.py): on open ground it is the Reeds-Shepp
 distance (OMPL's, an independent reference) up to the lattice's discretisation, and in a corridor
 too narrow to turn in it charges a car facing the wrong way for backing out, where the (x, y)
-cost-to-go is the same at both headings."""
+cost-to-go is the same at both headings. The Explorer's window of it follows the car and the walls
+it sees; a scenario asks for it only with a cost that reads the heading."""
 
 import math
 
 import numpy as np
 import pytest
 
+from hybridgen.cli import main
+from hybridgen.errors import ScenarioError
 from hybridgen.model.system import load_model
+from hybridgen.simulate.scenario import load_scenario
 from hybridgen.world.explore import Explorer
 from hybridgen.world.heading import HeadingField
 
-from conftest import model_path
+from conftest import ROOT, model_path
 
 
 @pytest.fixture(scope="module")
@@ -83,3 +87,31 @@ def test_a_window_round_the_goal_gives_the_full_fields_values_near_it(body):
     # on the far side of the wall the window's border is what leads out: a finite value all the same
     far = field.window(walls, goal, 0.3, (2.0, 1.0), 1.0, edge)
     assert any(np.isfinite(field.value(far, 2.0, 1.0, q * math.pi / 8)) for q in range(16))
+
+
+def test_the_explorer_gives_a_window_that_follows_the_car_and_new_walls(body):
+    walls = np.array([[0, 0, 10, 0], [10, 0, 10, 4], [10, 4, 0, 4], [0, 4, 0, 0], [7, 0, 7, 3]])
+    explorer = Explorer(walls, (0, 0, 10, 4), (8.0, 1.0), body, sense_range=2.5,
+                        heading={"radius": 0.5, "window": 4.0, "cusp": 0.5, "inflate": 0.05, "tolerance": 0.3})
+    explorer.sense((2.0, 1.0, 0.0))
+    values, (x0, y0), h = explorer.heading_field(2.0, 1.0)
+    assert values.shape == (16, 41, 31) and values.flags.c_contiguous  # x 0-4 m, y 0-3 m and np.isfinite(values).all()
+    assert (x0, y0) == pytest.approx((0.0, 0.0))  # the window is clipped to the maze
+    assert not explorer.window_stale(2.5, 1.0) and explorer.window_stale(3.1, 1.0)
+    assert explorer.heading_field(2.5, 1.0)[0] is values  # no new walls, near the centre: the same
+    assert explorer.sense((5.0, 1.0, 0.0))  # the wall at x = 7 comes into view
+    assert explorer.window_stale(2.0, 1.0)
+
+
+def test_a_heading_aware_field_needs_a_cost_that_reads_the_heading(tmp_path, capsys):
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(f"model: {model_path('tracked_car')}\nmaze: {ROOT / 'examples/mazes/blind_alley.yaml'}\n"
+                        "start: {x: 3.0, y: 0.39, theta: 0.0}\ngoal: {x: 10.5, y: 2.5}\n"
+                        "sensing: {range: 2.5}\nexplore:\n  heading: {radius: 0.5}\n")
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(scenario)
+    assert exc.value.key == "explore.heading" and exc.value.line == 7
+    assert "does not read cost_to_go(x, y, theta)" in str(exc.value)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "explore.heading" in err[0]

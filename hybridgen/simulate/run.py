@@ -50,8 +50,12 @@ def _explorer(scenario, walls):
         bounds = (lo[0], lo[1], hi[0], hi[1])
     goal = (scenario.goal.get(model.body.pose[0], 0.0), scenario.goal.get(model.body.pose[1], 0.0))
     opts = scenario.explore or {}
+    heading = opts.get("heading")
+    if heading is not None:
+        heading = {**heading, "inflate": scenario.safety, "tolerance": scenario.tolerance}
     return Explorer(walls, bounds, goal, model.body, sense_range=scenario.sensing,
-                    resolution=opts.get("resolution", 0.1), clearance=opts.get("clearance", 0.1) + scenario.safety)
+                    resolution=opts.get("resolution", 0.1), clearance=opts.get("clearance", 0.1) + scenario.safety,
+                    heading=heading)
 
 
 def _goal_distance(scenario, names, x):
@@ -134,7 +138,11 @@ class _Run:
         return self.explorer.known_walls if self.explorer is not None else self.walls
 
     def _field(self):
-        return self.explorer.field() if self.explorer is not None and self.scenario.explore else None
+        if self.explorer is None or not self.scenario.explore:
+            return None
+        if self.explorer.heading is not None:
+            return self.explorer.heading_field(*self._pose(self.x)[:2])
+        return self.explorer.field()
 
     def _pose(self, x):
         return [x[self.names[n]] for n in self.model.body.pose]
@@ -159,6 +167,8 @@ class _Run:
             if not self.sensed:
                 self.fresh = self.explorer.sense(self._pose(self.x))
             rebuild |= self.fresh  # new walls: new environment, new cost-to-go
+            if self.explorer.heading is not None and self.explorer.window_stale(*self._pose(self.x)[:2]):
+                rebuild = True  # the heading-aware window follows the car
         if rebuild:
             if self.scenario.deadline is not None and self.scenario.explore:
                 # With a deadline the decision plans with the new walls at once (they are what keeps

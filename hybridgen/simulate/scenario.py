@@ -211,13 +211,23 @@ def _scenario(src, path):
         sensing = number(raw.get("range", 2.5), ("sensing", "range"), positive=True)
     explore = None
     if data.get("explore") is not None:
-        raw = mapping(data["explore"], ("explore",), ("resolution", "clearance"))
+        raw = mapping(data["explore"], ("explore",), ("resolution", "clearance", "heading"))
         if maze is None or model.body is None:
             src.fail(("explore",), "exploring needs a maze and a model with a body")
         if "cost_to_go" not in str(model.cost):
             src.fail(("explore",), f"the cost of model {model.name} does not use cost_to_go(x, y)")
         explore = {"resolution": number(raw.get("resolution", 0.1), ("explore", "resolution"), positive=True),
                    "clearance": number(raw.get("clearance", 0.1), ("explore", "clearance"), nonnegative=True)}
+        if raw.get("heading") is not None:
+            keys = ("explore", "heading")
+            heading = mapping(raw["heading"], keys, ("radius", "window", "cusp"), required=("radius",))
+            if not _reads_heading(model.cost):
+                src.fail(keys, f"the cost of model {model.name} does not read cost_to_go(x, y, theta): "
+                               "a heading-aware cost-to-go needs the heading as its third argument")
+            explore["heading"] = {
+                "radius": number(heading["radius"], keys + ("radius",), positive=True),
+                "window": number(heading.get("window", 5.0), keys + ("window",), positive=True),
+                "cusp": number(heading.get("cusp", 0.5), keys + ("cusp",), nonnegative=True)}
 
     plant = None if data.get("plant") is None else _engine(r, data["plant"], base, model, safety, noise)
     sc = Scenario(str(path), model, maze, start, start_mode, goal, tolerance, params, horizon, t_min,
@@ -225,6 +235,12 @@ def _scenario(src, path):
                   deadline, plant)
     _check_geometry(src, sc)
     return sc
+
+
+def _reads_heading(cost):
+    """True when every ``cost_to_go`` call of the running cost ``cost`` has a third argument (the heading)."""
+    calls = [f for f in cost.atoms(sp.Function) if f.func.__name__ == "cost_to_go"]
+    return bool(calls) and all(len(f.args) == 3 for f in calls)
 
 
 class _NumberReader(Reader):

@@ -7,7 +7,8 @@ centre; a sight line that touches another wall, at its end, at a post or along i
 and computes the cost-to-go: the shortest-path distance to the goal over those walls, with
 unknown space assumed open (Dijkstra on a grid, recomputed when new walls appear). The grid goes to
 the kernels as run-time data, where a model's running cost reads it as ``cost_to_go(x, y)``; the
-trace search itself is unchanged.
+trace search itself is unchanged. With ``heading`` the cost-to-go is heading-aware instead
+(:mod:`hybridgen.world.heading`), over a window round the car, read as ``cost_to_go(x, y, theta)``.
 """
 
 import math
@@ -17,6 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet
+from hybridgen.world.heading import HeadingField
 
 __all__ = ["Explorer"]
 
@@ -45,10 +47,15 @@ class Explorer:
         Walls farther than this (m) are not seen; None means the whole map is known from the start.
     resolution, clearance : float
         Grid step, and the extra clearance (beyond half the body's width) the path prefers, m.
+    heading : dict, optional
+        Make the cost-to-go heading-aware: ``radius`` (m, the least turning radius), ``window``
+        (m, the side of the square round the car it covers), ``cusp`` (m, the cost of a stop
+        between forward and reverse), ``inflate`` (m kept from known walls), ``tolerance`` (m, of
+        the goal).
     """
 
     def __init__(self, walls, bounds, goal, body, sense_range=2.5, resolution=0.1, clearance=0.1,
-                 samples=6):
+                 samples=6, heading=None):
         self.walls = np.asarray(walls, dtype=float)
         self.goal = (float(goal[0]), float(goal[1]))
         self.body = body
@@ -69,6 +76,11 @@ class Explorer:
             self.seen[:] = True
             self._block(self.walls)
         self._field = self._last = None  # the cost-to-go, and the one computed last (see distance)
+        self.heading, self._window = None, None  # the lattice, and (field, centre) of its last window
+        if heading is not None:
+            self.heading = HeadingField(bounds, body, heading["radius"], resolution, cusp=heading["cusp"],
+                                        inflate=heading["inflate"])
+            self.window_m, self.tolerance = float(heading["window"]), float(heading["tolerance"])
 
     @property
     def known_walls(self):
@@ -107,7 +119,7 @@ class Explorer:
             return False
         self.seen[found] = True
         self._block(self.walls[found])
-        self._field = None
+        self._field = self._window = None
         return True
 
     def _block(self, walls):
@@ -170,3 +182,27 @@ class Explorer:
             dist[~finite] = (dist[finite].max() if finite.any() else 0.0) + 1.0
             self._field = self._last = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
         return self._field
+
+    # ---- heading-aware ---------------------------------------------------------------------------
+    def window_stale(self, x, y):
+        """True when the heading-aware window is missing, out of date with the walls, or its centre
+        lies more than a quarter of its side from (x, y) (m)."""
+        if self._window is None:
+            return True
+        cx, cy = self._window[1]
+        return max(abs(x - cx), abs(y - cy)) > self.window_m / 4
+
+    def heading_field(self, x, y):
+        """Give the heading-aware cost-to-go ``(values, (x0, y0), step)`` over the window round
+        (x, y) (m), for ``Environment(field=...)``: values (headings x nx x ny, m) of the better of
+        driving on forward or in reverse, its border valued by :meth:`field`. Poses the lattice
+        cannot use (on or too near a known wall, or cut off from the goal) get the largest finite
+        value plus 1 m."""
+        if self.window_stale(x, y):
+            values, origin, step = self.heading.window(self.known_walls, self.goal, self.tolerance, (x, y),
+                                                       self.window_m / 2, self.field()[0])
+            best = values.min(axis=0)
+            finite = np.isfinite(best)
+            best[~finite] = (best[finite].max() if finite.any() else 0.0) + 1.0
+            self._window = ((np.ascontiguousarray(best), origin, step), (x, y))
+        return self._window[0]

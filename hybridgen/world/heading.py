@@ -79,8 +79,13 @@ class HeadingField:
         return out
 
     def _footprint(self, theta):
-        """Grid offsets (di, dj) the body covers at heading ``theta``, grown by ``inflate`` and half a cell."""
-        b, grow = self.body, self.inflate + 0.5 * self.h * math.sqrt(2)
+        """Grid offsets (di, dj) whose cell centres the body covers at heading ``theta``, grown by ``inflate``.
+
+        With the cells within half a cell's diagonal of a wall counted as on it, a body across a
+        wall always covers one; one that keeps ``inflate`` from every wall covers none (a guide for
+        the search, which checks the body against the walls exactly).
+        """
+        b, grow = self.body, self.inflate
         back, front, half = -b.rear_offset - grow, b.length - b.rear_offset + grow, b.width / 2 + grow
         r = int(math.ceil(max(abs(back), front, half) * 1.5 / self.h))
         di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
