@@ -35,12 +35,18 @@ from hybridgen.kernels.compiled import compile_model  # noqa: E402
 from hybridgen.model.system import load_model  # noqa: E402
 from hybridgen.simulate.run import run_scenario  # noqa: E402
 from hybridgen.simulate.scenario import load_scenario  # noqa: E402
+from hybridgen.world.explore import Explorer  # noqa: E402
 from hybridgen.world.families import generate  # noqa: E402
+from hybridgen.world.heading import HeadingField  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = {car: ROOT / "examples" / "models" / f"{car}.yaml" for car in sorted(RADIUS)}
 MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
 GENERATED = ("corridor", "wall_end", "alcove")
+COSTS = ("xy", "heading")  # the cost-to-go read in the running cost: today's (x, y) one, or heading-aware
+# the heading-aware variant of a car: its model file with the running cost reading the 3-D field at
+# the pose (the lattice covers the whole body, so no point ahead of the rear axle is needed)
+HEADING_COST = "w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y, theta)**2"
 # the settings of the example exploring scenarios (examples/scenarios/explore_*.yaml)
 EXPLORING = {"parameters": {"w_goal": 0, "w_path": 1}, "controller": {"horizon": 1.0, "t_min": 0.1, "t_max": 0.4},
              "safety": 0.05, "sensing": {"range": 2.5}, "explore": {"resolution": 0.1, "clearance": 0.1}}
@@ -55,8 +61,20 @@ def cases(families, seeds, mm_seeds):
     return out
 
 
-def scenario_file(case, car, folder, time_limit):
-    """Write the case's maze and an exploring scenario for ``car`` into ``folder``; give the scenario's path."""
+def heading_model(car, folder):
+    """Write the heading-aware variant of ``car``'s model file into ``folder``; give its path."""
+    text = MODELS[car].read_text()
+    lines = [ln for ln in text.splitlines() if ln.startswith("cost:")]
+    if len(lines) != 1:
+        raise HybridgenError(f"{MODELS[car]}: expected one line 'cost: ...' to replace")
+    path = folder / f"{car}_heading.yaml"
+    path.write_text(text.replace(lines[0], f"cost: {HEADING_COST}").replace(f"name: {car}", f"name: {car}_heading"))
+    return path
+
+
+def scenario_file(case, car, folder, time_limit, cost="xy"):
+    """Write the case's maze and an exploring scenario for ``car`` with the ``cost`` variant (one of
+    :data:`COSTS`) into ``folder``; give the scenario's path."""
     model = _model(car)
     maze = folder / f"{case.name}.yaml"
     maze.write_text(yaml.safe_dump({"description": case.description, "bounds": [float(v) for v in case.bounds],
@@ -64,11 +82,14 @@ def scenario_file(case, car, folder, time_limit):
     x, y, theta = (float(v) for v in case.start)
     start = {"x": x, "y": y, "theta": theta, "mode": model.safe_mode}
     start.update({s.name: 0.0 for s in model.states if s.name not in start})
-    data = {"description": f"{case.name} ({case.description}), {car}", "model": str(MODELS[car]),
+    data = {"description": f"{case.name} ({case.description}), {car}, {cost} cost-to-go",
+            "model": str(MODELS[car] if cost == "xy" else heading_model(car, folder)),
             "maze": maze.name, "start": start,
             "goal": {"x": float(case.goal[0]), "y": float(case.goal[1]), "tolerance": case.tolerance},
             "limits": {"time": time_limit}, **EXPLORING}
-    path = folder / f"{case.name}_{car}.yaml"
+    if cost == "heading":
+        data["explore"] = {**EXPLORING["explore"], "heading": {"radius": RADIUS[car]}}
+    path = folder / f"{case.name}_{car}_{cost}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
 
@@ -79,17 +100,17 @@ def _model(car):
     return load_model(MODELS[car])
 
 
-def run_case(case, car, kernels, folder, time_limit):
-    """One exploring run of ``case`` by ``car``: a row of results."""
-    sc = load_scenario(scenario_file(case, car, folder, time_limit))
-    record = run_scenario(sc, kernels)
+def run_case(case, car, cost, folder, time_limit):
+    """One exploring run of ``case`` by ``car`` with the ``cost`` variant: a row of results."""
+    sc = load_scenario(scenario_file(case, car, folder, time_limit, cost))
+    record = run_scenario(sc, compile_model(sc.model.path))
     s = record.summary()
     names = [st.name for st in sc.model.states]
     pose = [names.index(n) for n in sc.model.body.pose]
     poses = np.array([smp.state[pose] for smp in record.samples])
     fp = Footprint(case.walls, sc.model.body)
     lat = s["decision_latency_ms"]
-    return {"case": case.name, "family": case.family, "car": car, "reached": bool(s["reached"]),
+    return {"case": case.name, "family": case.family, "car": car, "cost": cost, "reached": bool(s["reached"]),
             "time_to_goal": s["time_to_goal"], "collision": not path_clear(fp, poses),
             "clearance": fp.clearance(poses), "decisions": s["decisions"], "p99_ms": lat["p99"],
             "max_ms": lat["max"], "median_ms": lat["median"], "simulated_s": s["simulated_time"],
@@ -109,6 +130,37 @@ def reference(case, car, budget_s):
     return {"case": case.name, "car": car, "found": r["found"], "time_s": r["time_s"], "cusps": r["cusps"]}
 
 
+def field_cost(repeats=3):
+    """Time (ms, best of ``repeats``) of the (x, y) cost-to-go and of the heading-aware field on a
+    20 m x 20 m maze (the micromouse file 50.txt at 1.25 m cells, every wall known), the field
+    over the whole maze and over windows round a pose; None without ../shared/mazes."""
+    mm = MM_DIR / "50.txt"
+    if not mm.is_file():
+        return None
+    case = generate("micromouse", 0, path=mm, cell_size=1.25, window=16)
+    body = _model("tracked_car").body
+    rows = []
+
+    def best(label, states, fn, n):
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            out = fn()
+            times.append(1e3 * (time.perf_counter() - t0))
+        rows.append({"what": label, "states": states(out), "best_ms": min(times), "repeats": n})
+        return out
+
+    xy = best("(x, y) cost-to-go, whole maze (Explorer.field)", lambda f: int(f[0].size),
+              lambda: Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15).field(),
+              repeats)
+    field = HeadingField(case.bounds, body, RADIUS["tracked_car"])
+    best("heading-aware, whole maze", lambda f: int(f[0].size), lambda: field.compute(case.walls, case.goal, 0.3), 1)
+    for half in (1.0, 1.5, 2.5):
+        best(f"heading-aware, window of {2 * half:g} m round the car", lambda f: int(f[0].size),
+             lambda: field.window(case.walls, case.goal, 0.3, (10.6, 9.4), half, xy[0]), repeats)
+    return {"maze": case.description, "headings": field.k, "resolution": field.h, "rows": rows}
+
+
 def _pct(v):
     return f"{100 * v:.0f} %"
 
@@ -118,12 +170,13 @@ def _summary(rows, refs):
     ref = {(r["case"], r["car"]): r for r in refs}
     groups = {}
     for r in rows:
-        groups.setdefault((r["family"], r["car"]), []).append(r)
+        groups.setdefault((r["family"], r["car"], r["cost"]), []).append(r)
     out = []
-    for (family, car), g in sorted(groups.items()):
+    for (family, car, cost), g in sorted(groups.items()):
         ratios = [r["time_to_goal"] / ref[(r["case"], car)]["time_s"] for r in g
                   if r["reached"] and ref[(r["case"], car)]["found"]]
-        out.append({"family": family, "car": car, "runs": len(g), "success": sum(r["reached"] for r in g) / len(g),
+        out.append({"family": family, "car": car, "cost": cost, "runs": len(g),
+                    "success": sum(r["reached"] for r in g) / len(g),
                     "collisions": sum(r["collision"] for r in g),
                     "ratio_median": float(np.median(ratios)) if ratios else math.nan,
                     "p99_ms": max(r["p99_ms"] for r in g), "max_ms": max(r["max_ms"] for r in g)})
@@ -135,34 +188,50 @@ def report(res):
     m = res["machine"]
     lines = ["## Tight passages", "",
              f"`{res['command']}` on {_machine_text(m)} ({res['date']}).", "",
-             "Today's exploring controller (no map, walls seen within 2.5 m in line of sight, the (x, y) "
-             "cost-to-go of the walls seen in the running cost, H = 1 s, safety 0.05 m, no deadline) on the "
-             "families of `hybridgen/world/families.py` (issue 14), both cars, "
+             "The exploring controller (no map, walls seen within 2.5 m in line of sight, H = 1 s, safety "
+             "0.05 m, no deadline) on the families of `hybridgen/world/families.py` (issue 14), both cars, "
+             "with the cost-to-go of the walls seen in the running cost: *xy* is today's (x, y) distance "
+             "for a disc, read at the body's centre; *heading* the heading-aware one of "
+             "`hybridgen/world/heading.py` over a 5 m window round the car, read at the pose; "
              f"{res['time_limit']:g} s of simulated time per run. *Collisions* are counted by Shapely: the body "
              "at every trajectory sample against the true walls. The reference is the full map planned by "
              f"OMPL's RRT* over a Reeds-Shepp space ({res['budget_s']:g} s per case, `bench/fullmap.py`): "
              "its path length at 1 m/s, no time for the stops. *Time / reference* is over the runs that "
              "reached the goal; latency is state in to command out, the largest p99 and max of the "
              "family's runs.", "",
-             "| family | car | runs | success | collisions | median time / reference | p99 (ms) | max (ms) |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+             "| family | car | cost-to-go | runs | success | collisions | median time / reference | p99 (ms) | "
+             "max (ms) |", "|---|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in res["summary"]:
         ratio = "-" if math.isnan(r["ratio_median"]) else f"{r['ratio_median']:.2f}"
-        lines.append(f"| {r['family']} | {r['car']} | {r['runs']} | {_pct(r['success'])} | {r['collisions']} | "
+        lines.append(f"| {r['family']} | {r['car']} | {r['cost']} | {r['runs']} | {_pct(r['success'])} | "
+                     f"{r['collisions']} | "
                      f"{ratio} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} |")
     ref = {(r["case"], r["car"]): r for r in res["references"]}
     lines += ["", "Every run (*reverse*: simulated seconds driven backwards; *reference*: OMPL's time and its "
               "forward/reverse changes):", "",
-              "| case | what | car | reached | time to goal (s) | reference (s) | cusps | collision | "
+              "| case | what | car | cost-to-go | reached | time to goal (s) | reference (s) | cusps | collision | "
               "clearance (m) | reverse (s) | decisions | median (ms) | p99 (ms) | max (ms) |",
-              "|---|---|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
+              "|---|---|---|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
     for r in res["runs"]:
         f = ref[(r["case"], r["car"])]
         ttg = "-" if r["time_to_goal"] is None else f"{r['time_to_goal']:.1f}"
         rt = f"{f['time_s']:.1f}" if f["found"] else "none"
-        lines.append(f"| {r['case']} | {res['descriptions'][r['case']]} | {r['car']} | {r['reached']} | {ttg} | "
+        lines.append(f"| {r['case']} | {res['descriptions'][r['case']]} | {r['car']} | {r['cost']} | {r['reached']} | "
+                     f"{ttg} | "
                      f"{rt} | {f['cusps']} | {r['collision']} | {r['clearance']:.3f} | {r['reverse_s']:.1f} | "
                      f"{r['decisions']} | {r['median_ms']:.1f} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} |")
+    f = res.get("field_cost")
+    if f is not None:
+        lines += ["", "### Heading-aware cost-to-go: its cost", "",
+                  f"`hybridgen/world/heading.py` (a prototype, not yet read by the compiled search) on a 20 m x "
+                  f"20 m maze ({f['maze']}, every wall known, the tracked car): {f['headings']} headings, "
+                  f"{f['resolution']:g} m cells, forward and reverse, Dijkstra in SciPy; best of the repeats, "
+                  "against the 5 ms deadline budget of issue 12. The window's border takes the (x, y) "
+                  "cost-to-go.", "",
+                  "| what | lattice states | best (ms) | repeats | within 5 ms |", "|---|---:|---:|---:|---|"]
+        for r in f["rows"]:
+            lines.append(f"| {r['what']} | {r['states']} | {r['best_ms']:.1f} | {r['repeats']} | "
+                         f"{'yes' if r['best_ms'] <= 5 else 'no'} |")
     return "\n".join(lines) + "\n"
 
 
@@ -170,6 +239,8 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="python bench/tight.py", description=__doc__.splitlines()[0])
     p.add_argument("--families", default=",".join(GENERATED),
                    help=f"generated families, comma separated (default {','.join(GENERATED)})")
+    p.add_argument("--costs", default="xy", help=f"cost-to-go variants, comma separated ({', '.join(COSTS)}; "
+                                                  "default xy, today's)")
     p.add_argument("--seeds", type=int, default=5, help="seeds of each generated family (default 5)")
     p.add_argument("--micromouse", type=int, default=4, help="micromouse windows (default 4)")
     p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds per run (default 60)")
@@ -180,28 +251,32 @@ def main(argv=None):
     unknown = [f for f in families if f not in GENERATED]
     if unknown:
         p.error(f"--families: unknown {', '.join(unknown)} (families: {', '.join(GENERATED)})")
+    costs = [c for c in args.costs.split(",") if c]
+    if not costs or any(c not in COSTS for c in costs):
+        p.error(f"--costs: expected some of {', '.join(COSTS)}, got {args.costs!r}")
     if args.seeds < 0 or args.micromouse < 0 or not args.time_limit > 0 or not args.budget > 0:
         p.error("--seeds and --micromouse must be >= 0, --time-limit and --budget > 0")
     t0 = time.perf_counter()
     todo = cases(families, args.seeds, args.micromouse)
     res = {"command": "python bench/tight.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:])),
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": _machine(),
-           "time_limit": args.time_limit, "budget_s": args.budget,
+           "time_limit": args.time_limit, "budget_s": args.budget, "costs": costs,
            "descriptions": {c.name: c.description for c in todo}, "runs": [], "references": []}
     try:
-        kernels = {car: compile_model(path) for car, path in MODELS.items()}
         with tempfile.TemporaryDirectory() as tmp:
             for case in todo:
                 for car in MODELS:
-                    row = run_case(case, car, kernels[car], Path(tmp), args.time_limit)
-                    res["runs"].append(row)
                     res["references"].append(reference(case, car, args.budget))
-                    print(f"  {case.name} {car}: reached {row['reached']}, {row['time_to_goal']}, "
-                          f"reference {res['references'][-1]['time_s']:.1f} s", file=sys.stderr, flush=True)
+                    for cost in costs:
+                        row = run_case(case, car, cost, Path(tmp), args.time_limit)
+                        res["runs"].append(row)
+                        print(f"  {case.name} {car} {cost}: reached {row['reached']}, {row['time_to_goal']}, "
+                              f"reference {res['references'][-1]['time_s']:.1f} s", file=sys.stderr, flush=True)
     except HybridgenError as exc:
         print(f"bench: error: {exc}", file=sys.stderr)
         return 2
     res["summary"] = _summary(res["runs"], res["references"])
+    res["field_cost"] = field_cost()
     res["machine"]["load_average_end"] = list(os.getloadavg())
     res["wall_s"] = time.perf_counter() - t0
     out = Path(args.out)
