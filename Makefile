@@ -15,7 +15,7 @@ help:
 	@echo "make figures  refresh the README figures under docs/ (demo runs, exploration, sweeps; ~10 min)"
 	@echo "make bench    measure speed and exploration, write BENCHMARKS.md (~30 min)"
 	@echo "make bench-deadlines  decisions within a deadline: bench/deadlines.md (~15 min)"
-	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~10 min)"
+	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~15 min)"
 	@echo "make bench-mcu both cars on Cortex-M4F and M7 under QEMU: instructions, size, stack -> bench/mcu.md"
 	@echo "make mcu-tools install the Arm cross toolchain, newlib, qemu-system-arm and cmake where missing"
 

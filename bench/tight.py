@@ -8,9 +8,9 @@ of the walls seen in the running cost, H = 1 s), and planned with the whole map 
 along the recorded trajectory against the true walls, by Shapely, not the kernels), time to goal
 over the reference, decision latency p99 and max. Speed is reported, never asserted.
 
-The default is small (5 seeds of each generated family, 4 micromouse windows, 60 s of simulated time
-per run, 5 s of planning per reference; about ten minutes); ``--seeds``, ``--micromouse`` and
-``--time-limit`` make it larger.
+By default 10 seeds of each generated family and 8 micromouse windows, 60 s of simulated time per
+run, 5 s of planning per reference (about 7 minutes for one cost-to-go variant); ``--seeds``,
+``--micromouse`` and ``--time-limit`` change that.
 """
 
 import argparse
@@ -241,8 +241,8 @@ def main(argv=None):
                    help=f"generated families, comma separated (default {','.join(GENERATED)})")
     p.add_argument("--costs", default="xy", help=f"cost-to-go variants, comma separated ({', '.join(COSTS)}; "
                                                   "default xy, today's)")
-    p.add_argument("--seeds", type=int, default=5, help="seeds of each generated family (default 5)")
-    p.add_argument("--micromouse", type=int, default=4, help="micromouse windows (default 4)")
+    p.add_argument("--seeds", type=int, default=10, help="seeds of each generated family (default 10)")
+    p.add_argument("--micromouse", type=int, default=8, help="micromouse windows (default 8)")
     p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds per run (default 60)")
     p.add_argument("--budget", type=float, default=5.0, help="OMPL planning seconds per case and car (default 5)")
     p.add_argument("--out", default=str(ROOT / "bench"), help="folder for tight.md and tight.json")
