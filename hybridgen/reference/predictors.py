@@ -224,25 +224,39 @@ def _lambdify(args, exprs, functions):
 
 
 def _cost_to_go(field):
-    """The running costs' ``cost_to_go(x, y)``: the kernels' bilinear interpolation of ``field``.
+    """The running costs' ``cost_to_go(x, y)`` and ``cost_to_go(x, y, theta)``: the kernels'
+    interpolation of ``field``.
 
-    ``field`` is ``(values, (x0, y0), step)`` as for :class:`~hybridgen.kernels.compiled.Environment`
-    (values[i, j] at ``(x0 + i step, y0 + j step)``), clamped to the grid; None gives 0.
+    ``field`` is ``(values, (x0, y0), step)`` as for :class:`~hybridgen.kernels.compiled.Environment`:
+    values[i, j] at ``(x0 + i step, y0 + j step)``, bilinear and clamped to the grid; or
+    values[k, i, j], heading layer k standing for theta = 2 pi k / nk, linear between the two
+    layers either side of theta round the full turn (a 2-D field ignores theta). None gives 0.
     """
     if field is None:
-        return lambda x, y: np.zeros(np.broadcast(x, y).shape)[()]
+        return lambda x, y, theta=0.0: np.zeros(np.broadcast(x, y, theta).shape)[()]
     values, (x0, y0), step = field
     values = np.asarray(values, dtype=float)
-    nx, ny = values.shape
+    layers = values if values.ndim == 3 else values[None]
+    nk, nx, ny = layers.shape
 
-    def cost_to_go(x, y):
+    def cost_to_go(x, y, theta=0.0):
         fx = np.clip((np.asarray(x, dtype=float) - x0) / step, 0.0, nx - 1)
         fy = np.clip((np.asarray(y, dtype=float) - y0) / step, 0.0, ny - 1)
         i = np.minimum(np.floor(fx), nx - 2).astype(int)
         j = np.minimum(np.floor(fy), ny - 2).astype(int)
         ax, ay = fx - i, fy - j
-        return ((1.0 - ax) * ((1.0 - ay) * values[i, j] + ay * values[i, j + 1])
-                + ax * ((1.0 - ay) * values[i + 1, j] + ay * values[i + 1, j + 1]))
+
+        def plane(k):
+            f = layers
+            return ((1.0 - ax) * ((1.0 - ay) * f[k, i, j] + ay * f[k, i, j + 1])
+                    + ax * ((1.0 - ay) * f[k, i + 1, j] + ay * f[k, i + 1, j + 1]))
+
+        if nk == 1:
+            return plane(0)
+        fk = np.mod(np.asarray(theta, dtype=float) / (2 * np.pi) * nk, nk)
+        k0 = np.minimum(np.floor(fk), nk - 1).astype(int)
+        ak = fk - k0
+        return (1.0 - ak) * plane(k0) + ak * plane((k0 + 1) % nk)
 
     return cost_to_go
 
