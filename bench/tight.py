@@ -223,7 +223,7 @@ def report(res):
     f = res.get("field_cost")
     if f is not None:
         lines += ["", "### Heading-aware cost-to-go: its cost", "",
-                  f"`hybridgen/world/heading.py` (a prototype, not yet read by the compiled search) on a 20 m x "
+                  f"`hybridgen/world/heading.py` (a prototype) on a 20 m x "
                   f"20 m maze ({f['maze']}, every wall known, the tracked car): {f['headings']} headings, "
                   f"{f['resolution']:g} m cells, forward and reverse, Dijkstra in SciPy; best of the repeats, "
                   "against the 5 ms deadline budget of issue 12. The window's border takes the (x, y) "

@@ -99,6 +99,9 @@ def test_the_explorer_gives_a_window_that_follows_the_car_and_new_walls(body):
     assert (x0, y0) == pytest.approx((0.0, 0.0))  # the window is clipped to the maze
     assert not explorer.window_stale(2.5, 1.0) and explorer.window_stale(3.1, 1.0)
     assert explorer.heading_field(2.5, 1.0)[0] is values  # no new walls, near the centre: the same
+    # at (2, 0.3) the body facing south crosses the wall y = 0: that pose takes the cell's best + cusp
+    i, j = round((2.0 - x0) / h), round((0.3 - y0) / h)
+    assert values[12, i, j] == pytest.approx(values[[0, 8], i, j].min() + 0.5)
     assert explorer.sense((5.0, 1.0, 0.0))  # the wall at x = 7 comes into view
     assert explorer.window_stale(2.0, 1.0)
 
@@ -115,3 +118,68 @@ def test_a_heading_aware_field_needs_a_cost_that_reads_the_heading(tmp_path, cap
     assert main(["run", str(scenario), "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "explore.heading" in err[0]
+
+
+@pytest.fixture(scope="module")
+def heading_kernels(tmp_path_factory):
+    """The tracked car's heading-aware variant (bench/tight.py's): compiled kernels and the model."""
+    from bench.tight import heading_model
+    from hybridgen.kernels.compiled import compile_model
+
+    path = heading_model("tracked_car", tmp_path_factory.mktemp("heading_model"))
+    return compile_model(path), load_model(path)
+
+
+def test_the_compiled_cost_reads_the_heading_layers_as_the_reference_does(heading_kernels):
+    from hybridgen.reference.predictors import LambdifyPredictor
+    from hybridgen.solve.cascade import solve_model
+
+    k, model = heading_kernels
+    rng = np.random.default_rng(21)
+    values = rng.uniform(0.0, 10.0, (16, 17, 9))  # 16 headings over an 8 m x 4 m box
+    field = (values, (0.0, 0.0), 0.5)
+    params = {"w_goal": 0.0, "w_path": 1.0}
+    env = k.environment(np.zeros((0, 4)), params, field=field)
+    reference = LambdifyPredictor(model, solve_model(model), np.zeros((0, 4)), params, field=field)
+    flat = k.environment(np.zeros((0, 4)), params, field=(values[0], (0.0, 0.0), 0.5))
+    differs = 0
+    for i in range(30):
+        mode = model.modes[i % len(model.modes)].name
+        x0 = np.array([rng.uniform(-0.5, 8.5), rng.uniform(-0.5, 4.5), rng.uniform(-2 * math.pi, 2 * math.pi)])
+        t = rng.uniform(0.0, 1.0)
+        expected = reference.segment_cost(mode, x0, t)
+        got = k.segment_cost(mode, x0, t, env)
+        assert abs(got - expected) <= 1e-8 * max(abs(expected), 1e-300), (mode, x0, t, got, expected)
+        differs += abs(k.segment_cost(mode, x0, t, flat) - got) > 1e-6
+    assert differs >= 25  # the heading layers are read: one layer alone gives other costs
+
+
+def test_a_field_of_one_layer_ignores_the_heading(heading_kernels):
+    k, model = heading_kernels
+    values = np.random.default_rng(22).uniform(0.0, 10.0, (17, 9))
+    params = {"w_goal": 0.0, "w_path": 1.0}
+    plain = k.environment(np.zeros((0, 4)), params, field=(values, (0.0, 0.0), 0.5))
+    layered = k.environment(np.zeros((0, 4)), params, field=(values[None].repeat(16, axis=0), (0.0, 0.0), 0.5))
+    x0 = np.array([3.0, 2.0, 0.7])
+    for mode in model.modes:
+        a, b = k.segment_cost(mode.name, x0, 0.6, plain), k.segment_cost(mode.name, x0, 0.6, layered)
+        assert a == pytest.approx(b, rel=1e-12)
+
+
+def test_in_a_bay_the_heading_aware_cost_backs_the_tracked_car_out_where_the_xy_one_stalls(tmp_path):
+    """alcove_4: with the (x, y) cost-to-go the tracked car stops nose first against the bay's
+    corner for good (bench/tight.md); the heading-aware one reaches the goal, without collision."""
+    from bench.fullmap import Footprint, path_clear
+    from bench.tight import scenario_file
+    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.simulate.run import run_scenario
+    from hybridgen.world.families import generate
+
+    case = generate("alcove", 4)
+    out = {}
+    for cost in ("xy", "heading"):
+        sc = load_scenario(scenario_file(case, "tracked_car", tmp_path, 20.0, cost))
+        record = run_scenario(sc, compile_model(sc.model.path))
+        poses = np.array([s.state[:3] for s in record.samples])
+        out[cost] = (record.reached, path_clear(Footprint(case.walls, sc.model.body), poses))
+    assert out["xy"][0] is False and out["heading"] == (True, True)

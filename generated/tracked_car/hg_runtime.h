@@ -54,7 +54,7 @@ static hg_real hg_body_margin(const hg_real *x, const hg_env *env);
 
 #if HG_WITH_FIELD
 /* cost_to_go(x, y): the cost-to-go grid of env, interpolated. */
-static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y);
+static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y, hg_real theta);
 #endif
 
 #if HG_WITH_RK4

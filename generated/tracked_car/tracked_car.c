@@ -132,7 +132,7 @@ static hg_real running_cost_forward_left(const hg_real *hg_x, const tracked_car_
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -229,7 +229,7 @@ static hg_real running_cost_forward_straight(const hg_real *hg_x, const tracked_
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -330,7 +330,7 @@ static hg_real running_cost_forward_right(const hg_real *hg_x, const tracked_car
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -431,7 +431,7 @@ static hg_real running_cost_reverse_left(const hg_real *hg_x, const tracked_car_
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -528,7 +528,7 @@ static hg_real running_cost_reverse_straight(const hg_real *hg_x, const tracked_
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -628,7 +628,7 @@ static hg_real running_cost_reverse_right(const hg_real *hg_x, const tracked_car
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -729,7 +729,7 @@ static hg_real segment_cost_stop(const hg_real *hg_x0, hg_real t, const tracked_
     /* intermediate terms */
     const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0));
     return hg_J;
 }
 

@@ -52,10 +52,13 @@ typedef struct {
     two_tanks_real grid_x0;        /* lower-left corner of the grid (m) */
     two_tanks_real grid_y0;
     two_tanks_real grid_cell;      /* cell side (m) */
-    const two_tanks_real *field;   /* optional cost-to-go grid for cost_to_go(x, y): field_nx*field_ny values
-                                      (m), x-major (value of cell i, j at i*field_ny + j), or NULL (= 0) */
+    const two_tanks_real *field;   /* optional cost-to-go grid for cost_to_go(x, y[, theta]):
+                                      field_nk layers of field_nx*field_ny values (m), x-major (cell i, j
+                                      of layer k at (k*field_nx + i)*field_ny + j), or NULL (= 0) */
     int field_nx;
     int field_ny;
+    int field_nk;                  /* heading layers, layer k at theta = 2 pi k / field_nk; 0 or 1: one
+                                      layer, theta not read */
     two_tanks_real field_x0;       /* position of value 0, 0 (m) */
     two_tanks_real field_y0;
     two_tanks_real field_h;        /* grid step (m) */

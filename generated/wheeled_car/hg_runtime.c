@@ -12,14 +12,11 @@
  */
 
 #if HG_WITH_FIELD
-/* cost_to_go(x, y): bilinear interpolation of env->field, clamped to the grid; 0 without one. */
-static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y)
+/* One heading layer of env->field at (x, y): bilinear, clamped to the grid. */
+static hg_real hg_field_layer(const hg_env *env, const hg_real *layer, hg_real x, hg_real y)
 {
     hg_real fx, fy, ax, ay;
     int i, j;
-    if (env->field == NULL) {
-        return HG_R(0.0);
-    }
     fx = hg_fmin(hg_fmax((x - env->field_x0) / env->field_h, HG_R(0.0)), (hg_real)(env->field_nx - 1));
     fy = hg_fmin(hg_fmax((y - env->field_y0) / env->field_h, HG_R(0.0)), (hg_real)(env->field_ny - 1));
     i = (int)hg_fmin(hg_floor(fx), (hg_real)(env->field_nx - 2));
@@ -27,10 +24,34 @@ static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y)
     ax = fx - i;
     ay = fy - j;
     {
-        const hg_real *f = env->field + (size_t)i * env->field_ny + j;
+        const hg_real *f = layer + (size_t)i * env->field_ny + j;
         return (HG_R(1.0) - ax) * ((HG_R(1.0) - ay) * f[0] + ay * f[1])
                + ax * ((HG_R(1.0) - ay) * f[env->field_ny] + ay * f[env->field_ny + 1]);
     }
+}
+
+/* cost_to_go(x, y) and cost_to_go(x, y, theta): env->field at (x, y), and with field_nk > 1 heading
+ * layers (layer k stands for theta = 2 pi k / field_nk) linear between the two layers either side of
+ * theta, round the full turn; a field of one layer ignores theta. 0 without a field. */
+static hg_real hg_field_value(const hg_env *env, hg_real x, hg_real y, hg_real theta)
+{
+    hg_real turns, ak;
+    int k0;
+    size_t layer;
+    if (env->field == NULL) {
+        return HG_R(0.0);
+    }
+    if (env->field_nk <= 1) {
+        return hg_field_layer(env, env->field, x, y);
+    }
+    turns = theta / (HG_R(2.0) * HG_PI);
+    turns -= hg_floor(turns);                      /* in [0, 1] (1 only by rounding) */
+    ak = turns * (hg_real)env->field_nk;
+    k0 = (int)hg_fmin(hg_floor(ak), (hg_real)(env->field_nk - 1));
+    ak -= (hg_real)k0;
+    layer = (size_t)env->field_nx * env->field_ny;
+    return (HG_R(1.0) - ak) * hg_field_layer(env, env->field + (size_t)k0 * layer, x, y)
+           + ak * hg_field_layer(env, env->field + (size_t)((k0 + 1) % env->field_nk) * layer, x, y);
 }
 #endif /* HG_WITH_FIELD */
 

@@ -158,7 +158,7 @@ static hg_real running_cost_steer_left_fwd(const hg_real *hg_x, const wheeled_ca
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -268,7 +268,7 @@ static hg_real segment_cost_steer_left_stop(const hg_real *hg_x0, hg_real t, con
     /* intermediate terms */
     const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0));
     return hg_J;
 }
 
@@ -378,7 +378,7 @@ static hg_real running_cost_steer_left_rev(const hg_real *hg_x, const wheeled_ca
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -486,7 +486,7 @@ static hg_real running_cost_hold_fwd(const hg_real *hg_x, const wheeled_car_env 
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -591,7 +591,7 @@ static hg_real segment_cost_hold_stop(const hg_real *hg_x0, hg_real t, const whe
     /* intermediate terms */
     const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0));
     return hg_J;
 }
 
@@ -684,7 +684,7 @@ static hg_real running_cost_hold_rev(const hg_real *hg_x, const wheeled_car_env 
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -810,7 +810,7 @@ static hg_real running_cost_steer_right_fwd(const hg_real *hg_x, const wheeled_c
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 
@@ -920,7 +920,7 @@ static hg_real segment_cost_steer_right_stop(const hg_real *hg_x0, hg_real t, co
     /* intermediate terms */
     const hg_real hg_c0 = 2.0*w_goal;
     /* outputs (31 operations) */
-    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0));
+    hg_J = t*(pow(goal_x, 2.0)*w_goal - goal_x*hg_c0*x + pow(goal_y, 2.0)*w_goal - goal_y*hg_c0*y + w_goal*pow(x, 2.0) + w_goal*pow(y, 2.0) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0));
     return hg_J;
 }
 
@@ -1030,7 +1030,7 @@ static hg_real running_cost_steer_right_rev(const hg_real *hg_x, const wheeled_c
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
     /* outputs (18 operations) */
-    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta)), 2.0);
+    hg_g = w_goal*(pow(-goal_x + x, 2.0) + pow(-goal_y + y, 2.0)) + w_path*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 2.0);
     return hg_g;
 }
 

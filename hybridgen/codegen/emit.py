@@ -74,8 +74,9 @@ class _Printer(C99CodePrinter):
         return f"hg_fresnel_s({self._print(expr.args[0])})"
 
     def _print_Function(self, expr):
-        if expr.func.__name__ == "cost_to_go":
-            return f"hg_field_value(env, {self._print(expr.args[0])}, {self._print(expr.args[1])})"
+        if expr.func.__name__ == "cost_to_go":  # cost_to_go(x, y) reads no heading: 0 stands in
+            args = [self._print(a) for a in expr.args] + ([] if len(expr.args) == 3 else [self._number(0)])
+            return f"hg_field_value(env, {', '.join(args)})"
         return super()._print_Function(expr)
 
 

@@ -25,10 +25,11 @@ FUNCTIONS = {
     "exp": sp.exp, "log": sp.log, "sqrt": sp.sqrt, "abs": sp.Abs,
     "min": sp.Min, "max": sp.Max,
 }
-# cost_to_go(x, y): the run-time cost-to-go field (m), for running costs only (see hybridgen.world.explore)
+# cost_to_go(x, y) and cost_to_go(x, y, theta): the run-time cost-to-go field (m), for running costs only
+# (see hybridgen.world.explore; the heading is read when the field has heading layers)
 COST_TO_GO = sp.Function("cost_to_go", real=True, nonnegative=True)
 COST_FUNCTIONS = {**FUNCTIONS, "cost_to_go": COST_TO_GO}
-ARITY = {"cost_to_go": (2, 2), "atan2": (2, 2), "min": (2, 8), "max": (2, 8)}
+ARITY = {"cost_to_go": (2, 3), "atan2": (2, 2), "min": (2, 8), "max": (2, 8)}
 CONSTANTS = {"pi": sp.pi}
 
 _BINOPS = {ast.Add: sp.Add, ast.Sub: None, ast.Mult: sp.Mul, ast.Div: None, ast.Pow: None}

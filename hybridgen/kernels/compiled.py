@@ -52,7 +52,9 @@ class Environment:
 
     Build one per maze and reuse it: it owns the C-side view of its arrays, and with more than
     a few walls a uniform grid over them so each margin visits only nearby walls. ``field`` is
-    an optional ``(values, (x0, y0), step)`` grid read by ``cost_to_go(x, y)`` in running costs.
+    an optional ``(values, (x0, y0), step)`` grid read by ``cost_to_go(x, y)`` in running costs:
+    values nx x ny, or nk x nx x ny with layer k for the heading 2 pi k / nk, read by
+    ``cost_to_go(x, y, theta)`` (see :mod:`hybridgen.reference.predictors` for the interpolation).
     """
 
     def __init__(self, kernels, walls=None, params=None, safety=0.0,
@@ -92,11 +94,14 @@ class Environment:
         if field is not None:
             values, (fx0, fy0), step = field
             values = np.ascontiguousarray(values, dtype=real)
-            if values.ndim != 2 or min(values.shape) < 2 or not np.all(np.isfinite(values)):
-                raise KernelError("field must be a finite nx x ny array with nx, ny >= 2")
+            if (values.ndim not in (2, 3) or min(values.shape[-2:]) < 2 or values.shape[0] < 1
+                    or not np.all(np.isfinite(values))):
+                raise KernelError("field must be a finite nx x ny array, or nk x nx x ny (nk heading layers), "
+                                  "with nx, ny >= 2")
             self._keep.append(values)
             c.field = kernels._ptr(values)
-            c.field_nx, c.field_ny = values.shape
+            c.field_nx, c.field_ny = values.shape[-2:]
+            c.field_nk = values.shape[0] if values.ndim == 3 else 1
             c.field_x0, c.field_y0, c.field_h = float(fx0), float(fy0), float(step)
         self.c = c
         self.kernels = kernels

@@ -195,14 +195,21 @@ class Explorer:
     def heading_field(self, x, y):
         """Give the heading-aware cost-to-go ``(values, (x0, y0), step)`` over the window round
         (x, y) (m), for ``Environment(field=...)``: values (headings x nx x ny, m) of the better of
-        driving on forward or in reverse, its border valued by :meth:`field`. Poses the lattice
-        cannot use (on or too near a known wall, or cut off from the goal) get the largest finite
-        value plus 1 m."""
+        driving on forward or in reverse, its border valued by :meth:`field`.
+
+        A pose the lattice cannot use (the body too near a known wall at that heading, or cut off
+        from the goal) takes the best heading of its cell plus ``cusp``: the search's own poses lie
+        between the lattice's, and read the poses round them, which in a tight passage are mostly
+        of headings the body does not fit at; a cliff there would leave the search no slope to
+        follow. A cell with no usable heading gets the largest finite value plus 1 m."""
         if self.window_stale(x, y):
             values, origin, step = self.heading.window(self.known_walls, self.goal, self.tolerance, (x, y),
                                                        self.window_m / 2, self.field()[0])
             best = values.min(axis=0)
             finite = np.isfinite(best)
-            best[~finite] = (best[finite].max() if finite.any() else 0.0) + 1.0
+            top = (best[finite].max() if finite.any() else 0.0) + 1.0
+            cell = np.where(finite, best, np.inf).min(axis=0)
+            fill = np.where(np.isfinite(cell), cell + self.heading.cusp, top)
+            best = np.where(finite, best, fill[None])
             self._window = ((np.ascontiguousarray(best), origin, step), (x, y))
         return self._window[0]

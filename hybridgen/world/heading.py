@@ -10,10 +10,10 @@ directions, as the models' δ asks), each end pose rounded to the nearest lattic
 free when the body rectangle at it, grown by ``inflate``, covers no cell on a known wall. The field
 is computed backwards from the goal (every pose within the tolerance, any heading) by Dijkstra.
 
-Over the whole of a large maze that is too slow for a decision (``bench/tight.py --field`` measures
-it); :meth:`HeadingField.window` computes it over a square round the car instead, its edge valued
-by the (x, y) cost-to-go, which keeps the cost bounded whatever the maze's size. Not yet read by
-the compiled search: the running cost reads ``cost_to_go(x, y)`` only.
+Over the whole of a large maze that is too slow for a decision (``bench/tight.py`` measures it);
+:meth:`HeadingField.window` computes it over a square round the car instead, its edge valued by
+the (x, y) cost-to-go, which keeps the cost bounded whatever the maze's size. The Explorer hands
+the window to the kernels as heading layers, read by a running cost's ``cost_to_go(x, y, theta)``.
 """
 
 import math

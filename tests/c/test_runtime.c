@@ -35,6 +35,7 @@ typedef struct {
     const double *field;
     int field_nx;
     int field_ny;
+    int field_nk;
     double field_x0;
     double field_y0;
     double field_h;
@@ -217,7 +218,7 @@ static void cost_bound_terms(const double *p, double *out)
 static double running_cost(const double *x, const hg_env *env)
 {
     return (x[0] - GOAL_X) * (x[0] - GOAL_X) + (x[1] - GOAL_Y) * (x[1] - GOAL_Y)
-           + hg_field_value(env, x[0], x[1]);
+           + hg_field_value(env, x[0], x[1], 0.0);
 }
 
 static double segment_cost_any(int mode, const double *x0, double t, const hg_env *env)
@@ -299,6 +300,7 @@ static hg_env plain_env(const double *walls, int n_walls)
     env.grid_nx = env.grid_ny = 0;
     env.grid_x0 = env.grid_y0 = env.grid_cell = 0.0;
     env.field = NULL;
+    env.field_nk = 1;
     env.field_nx = env.field_ny = 0;
     env.field_x0 = env.field_y0 = env.field_h = 0.0;
     return env;
@@ -791,14 +793,32 @@ static void test_rk4_field_and_checks(void)
     CHECK(fabs(x_rk4[0] - x_exact[0]) < 1e-12 && fabs(x_rk4[1] - x_exact[1]) < 1e-12, "RK4 on a straight line");
     CHECK(fabs(J - segment_cost_any(0, x0, 1.3, &env)) < 1e-9, "RK4 cost %.12g, quadrature %.12g", J,
           segment_cost_any(0, x0, 1.3, &env));
-    CHECK(hg_field_value(&env, 0.3, 0.4) == 0.0, "no field: 0");
+    CHECK(hg_field_value(&env, 0.3, 0.4, 0.0) == 0.0, "no field: 0");
     env.field = field;
     env.field_nx = env.field_ny = 3;
     env.field_x0 = env.field_y0 = 0.0;
     env.field_h = 0.5;
-    CHECK(fabs(hg_field_value(&env, 0.3, 0.4) - (0.6 + 0.8)) < 1e-15, "the field is bilinear: %.17g",
-          hg_field_value(&env, 0.3, 0.4));
-    CHECK(hg_field_value(&env, -5.0, 9.0) == 2.0, "the field is clamped to its grid");
+    CHECK(fabs(hg_field_value(&env, 0.3, 0.4, 0.0) - (0.6 + 0.8)) < 1e-15, "the field is bilinear: %.17g",
+          hg_field_value(&env, 0.3, 0.4, 0.0));
+    CHECK(hg_field_value(&env, -5.0, 9.0, 0.0) == 2.0, "the field is clamped to its grid");
+    {   /* four heading layers, constant k*k on layer k: linear between layers, round the turn */
+        double layers[36];
+        int k, n;
+        for (k = 0; k < 4; k++) {
+            for (n = 0; n < 9; n++) {
+                layers[9 * k + n] = (double)(k * k);
+            }
+        }
+        env.field = layers;
+        env.field_nk = 4;
+        CHECK(fabs(hg_field_value(&env, 0.3, 0.4, 2.0 * HG_PI * 1.5 / 4.0) - 2.5) < 1e-12, "between layers 1 and 2");
+        CHECK(fabs(hg_field_value(&env, 0.3, 0.4, 2.0 * HG_PI * 3.5 / 4.0) - 4.5) < 1e-12, "between layers 3 and 0");
+        CHECK(fabs(hg_field_value(&env, 0.3, 0.4, -2.0 * HG_PI * 0.25 / 4.0) - 2.25) < 1e-12,
+              "a negative heading: %.17g", hg_field_value(&env, 0.3, 0.4, -2.0 * HG_PI * 0.25 / 4.0));
+        CHECK(fabs(hg_field_value(&env, 0.3, 0.4, 2.0 * HG_PI * 6.0) - 0.0) < 1e-9, "six turns: layer 0");
+        env.field = field;
+        env.field_nk = 1;
+    }
     {
         const double nan_state[3] = {0.0, NAN, 0.0};
         double x[3];
