@@ -99,7 +99,7 @@ bench-deadlines: venv
 # full-map reference (bench/fullmap.py, the bench extra); writes bench/tight.md.
 bench-tight: venv
 	$(PY) -m pip install --quiet -e '.[bench]'
-	$(PY) bench/tight.py
+	$(PY) bench/tight.py --costs xy,heading --figures
 	$(PY) bench/benchmarks.py --render
 
 # The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c

@@ -161,6 +161,23 @@ def field_cost(repeats=3):
     return {"maze": case.description, "headings": field.k, "resolution": field.h, "rows": rows}
 
 
+def figures(folder, time_limit=20.0):
+    """The README's figures: the tracked car in the bay of alcove_4 with each cost-to-go,
+    written as docs/tight_alcove_<cost>.png; give {cost: reached}."""
+    from hybridgen.report.plot import plot_run
+
+    case, out = generate("alcove", 4), {}
+    for cost in COSTS:
+        sc = load_scenario(scenario_file(case, "tracked_car", folder, time_limit, cost))
+        record = run_scenario(sc, compile_model(sc.model.path))
+        run_dir = folder / f"figure_{cost}"
+        run_dir.mkdir()
+        maze_png = next(p for p in plot_run(record, run_dir) if Path(p).name == "maze.png")
+        Path(maze_png).replace(ROOT / "docs" / f"tight_alcove_{cost}.png")
+        out[cost] = record.reached
+    return out
+
+
 def _pct(v):
     return f"{100 * v:.0f} %"
 
@@ -246,6 +263,8 @@ def main(argv=None):
     p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds per run (default 60)")
     p.add_argument("--budget", type=float, default=5.0, help="OMPL planning seconds per case and car (default 5)")
     p.add_argument("--out", default=str(ROOT / "bench"), help="folder for tight.md and tight.json")
+    p.add_argument("--figures", action="store_true",
+                   help="also draw the README's figures (docs/tight_alcove_xy.png, docs/tight_alcove_heading.png)")
     args = p.parse_args(argv)
     families = [f for f in args.families.split(",") if f]
     unknown = [f for f in families if f not in GENERATED]
@@ -272,6 +291,8 @@ def main(argv=None):
                         res["runs"].append(row)
                         print(f"  {case.name} {car} {cost}: reached {row['reached']}, {row['time_to_goal']}, "
                               f"reference {res['references'][-1]['time_s']:.1f} s", file=sys.stderr, flush=True)
+            if args.figures:
+                res["figures"] = figures(Path(tmp))
     except HybridgenError as exc:
         print(f"bench: error: {exc}", file=sys.stderr)
         return 2
