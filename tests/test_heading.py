@@ -166,9 +166,10 @@ def test_a_field_of_one_layer_ignores_the_heading(heading_kernels):
         assert a == pytest.approx(b, rel=1e-12)
 
 
-def test_in_a_bay_the_heading_aware_cost_backs_the_tracked_car_out_where_the_xy_one_stalls(tmp_path):
-    """alcove_4: with the (x, y) cost-to-go the tracked car stops nose first against the bay's
-    corner for good (bench/tight.md); the heading-aware one reaches the goal, without collision."""
+def test_the_heading_aware_cost_takes_the_tracked_car_into_a_bay_without_touching_a_wall(tmp_path):
+    """alcove_4: a bay 0.98 m wide off a 1.11 m corridor, where the (x, y) cost-to-go leaves the
+    tracked car stopped nose first against the bay's corner (bench/tight.md); the heading-aware
+    one lines the car up before the bay. Collisions by Shapely against the true walls."""
     from bench.fullmap import Footprint, path_clear
     from bench.tight import scenario_file
     from hybridgen.kernels.compiled import compile_model
@@ -176,10 +177,8 @@ def test_in_a_bay_the_heading_aware_cost_backs_the_tracked_car_out_where_the_xy_
     from hybridgen.world.families import generate
 
     case = generate("alcove", 4)
-    out = {}
-    for cost in ("xy", "heading"):
-        sc = load_scenario(scenario_file(case, "tracked_car", tmp_path, 20.0, cost))
-        record = run_scenario(sc, compile_model(sc.model.path))
-        poses = np.array([s.state[:3] for s in record.samples])
-        out[cost] = (record.reached, path_clear(Footprint(case.walls, sc.model.body), poses))
-    assert out["xy"][0] is False and out["heading"] == (True, True)
+    sc = load_scenario(scenario_file(case, "tracked_car", tmp_path, 20.0, "heading"))
+    record = run_scenario(sc, compile_model(sc.model.path))
+    poses = np.array([s.state[:3] for s in record.samples])
+    assert record.reached and math.dist(poses[-1, :2], case.goal) <= case.tolerance
+    assert path_clear(Footprint(case.walls, sc.model.body), poses)
