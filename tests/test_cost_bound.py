@@ -91,3 +91,17 @@ def test_a_shifted_square_keeps_a_bound_whose_constant_is_checked_when_run(tmp_p
     p = {s.name: s for s in m.parameter_symbols}
     assert sp.simplify(b.a - (p["goal_x"] + 1 / (2 * p["w_goal"]))) == 0
     assert sp.simplify(b.weights[0] - (-p["goal_x"] - 1 / (4 * p["w_goal"]))) == 0
+
+
+def test_the_cost_to_go_read_at_the_pose_point_is_a_nonnegative_term(tmp_path):
+    """w_path cost_to_go(x, y)² is a function of the pose point but no polynomial in it: one of the
+    nonnegative terms, as when it is read ahead of the pose (it raised SymPy's PolynomialError)."""
+    text = (MODELS / "tracked_car.yaml").read_text()
+    start = text.index("\ncost:")
+    end = text.index("\n", start + 1)
+    (tmp_path / "m.yaml").write_text(text[:start] + "\ncost: w_goal*((x - goal_x)**2 + (y - goal_y)**2)"
+                                     " + w_path*cost_to_go(x, y)**2" + text[end:])
+    m, b = _bound(tmp_path / "m.yaml")
+    p = {s.name: s for s in m.parameter_symbols}
+    assert (b.c, b.a, b.b) == (p["w_goal"], p["goal_x"], p["goal_y"])
+    assert b.weights == (p["w_path"],)

@@ -62,7 +62,9 @@ def cost_bound(model, rhs_by_mode):
     g = costs.pop()
     quadratic, weights = sp.Integer(0), []
     for term in sp.Add.make_args(g):
-        if (term.free_symbols - {px, py}) <= params and sp.Poly(term, px, py).total_degree() <= 2:
+        # a term of the pose point that is no polynomial in it (cost_to_go(x, y)**2) is one of r's
+        if ((term.free_symbols - {px, py}) <= params and term.is_polynomial(px, py)
+                and sp.Poly(term, px, py).total_degree() <= 2):
             quadratic += term
             continue
         if term.free_symbols & inputs:
