@@ -12,7 +12,7 @@
  *
  * Before this header, the model's C defines (all at file scope):
  *   typedefs   hg_env, hg_search_opts, hg_trace    the model's public structs (fields of api.h.jinja)
- *   macros     N_STATES, N_PARAMS, N_MODES, MAX_MARGINS   the model's sizes
+ *   macros     N_STATES, N_PARAMS, N_MODES, MAX_MARGINS, MAX_SEGMENTS   the model's sizes
  *              RK4_MAX_STEP                        s, the longest RK4 step of a mode without closed form
  *              HG_WITH_BODY, HG_WITH_RK4, HG_WITH_QUADRATURE, HG_WITH_FIELD, HG_WITH_COST_BOUND
  *                                                  0 or 1: the parts used
@@ -46,6 +46,7 @@
 #include "hg_constants.h"
 
 #define HG_INT_LIMIT ((int)(~0u >> 1))  /* INT_MAX, without <limits.h> */
+#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this: one segment to spare */
 
 #if HG_WITH_BODY
 /* no_collision margin of the body at state x: min over walls of the signed clearance (m). */

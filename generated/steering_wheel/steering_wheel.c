@@ -31,7 +31,6 @@ typedef steering_wheel_controller hg_controller;
 #define N_MODES STEERING_WHEEL_N_MODES
 #define MAX_MARGINS STEERING_WHEEL_MAX_MARGINS
 #define MAX_SEGMENTS STEERING_WHEEL_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
-#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
 #define RK4_MAX_STEP HG_R(0.001)  /* s */
 #define HG_WITH_BODY 0
 #define HG_WITH_RK4 0

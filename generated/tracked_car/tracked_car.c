@@ -31,7 +31,6 @@ typedef tracked_car_controller hg_controller;
 #define N_MODES TRACKED_CAR_N_MODES
 #define MAX_MARGINS TRACKED_CAR_MAX_MARGINS
 #define MAX_SEGMENTS TRACKED_CAR_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
-#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
 #define RK4_MAX_STEP HG_R(0.001)  /* s */
 #define HG_WITH_BODY 1
 #define HG_WITH_RK4 0

@@ -31,7 +31,6 @@ typedef two_tanks_controller hg_controller;
 #define N_MODES TWO_TANKS_N_MODES
 #define MAX_MARGINS TWO_TANKS_MAX_MARGINS
 #define MAX_SEGMENTS TWO_TANKS_MAX_SEGMENTS  /* longest trace the search returns (dwell segments) */
-#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)  /* horizon / t_min may be at most this */
 #define RK4_MAX_STEP HG_R(0.005)  /* s */
 #define HG_WITH_BODY 0
 #define HG_WITH_RK4 1

@@ -66,7 +66,6 @@ typedef struct {
 #define POSE_Y 1
 #define POSE_THETA 2
 #define MAX_SEGMENTS 64                        /* longest trace (the model's C derives it) */
-#define MAX_HORIZON_DWELLS (MAX_SEGMENTS - 1)
 
 #include "hg_math.h"  /* hg_real (double here) and HG_R, which hg_constants.h uses */
 #include "hg_constants.h"
