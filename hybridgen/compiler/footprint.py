@@ -23,7 +23,7 @@ from hybridgen.errors import BuildError
 
 __all__ = ["Footprint", "measure", "parse_callgraph", "deepest_path", "STRUCTS"]
 
-STRUCTS = ("workspace", "controller", "command", "controller_opts", "env")  # <name>_<struct>, by size
+STRUCTS = ("workspace", "controller", "command")  # <name>_<struct>: the caller-owned memory of a controller
 _NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"\\]+)\\n[^"\\]*(?:\\n(\d+) bytes \((\w+)[^"]*)?"')
 _EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 
@@ -124,4 +124,4 @@ def measure(src_dir, name, target, cc="cc", flags="-O2"):
     if entry is None:
         raise BuildError(f"{name}_controller_step is not in the call graph of {name}.c")
     stack, path, external = deepest_path(frames, calls, entry)
-    return Footprint(target, version, flags, {s: sizes[s] for s in STRUCTS}, stack, path, external)
+    return Footprint(target, version, flags, sizes, stack, path, external)
