@@ -88,11 +88,11 @@ class _FloatPrinter(_Printer):
         super().__init__({"type_aliases": {real_type: float32}})
 
     def _number(self, value):
-        text = super()._number(value)
-        single = str(np.float32(float(text)))
-        if not np.isfinite(np.float32(float(text))):
+        single = np.float32(float(super()._number(value)))  # the double's checks first
+        if not np.isfinite(single):
             raise ValueError(f"constant {value} does not fit a float")
-        return (single if ("." in single or "e" in single) else single + ".0") + "f"
+        text = str(single)
+        return (text if ("." in text or "e" in text) else text + ".0") + "f"
 
 
 _PRINTERS = {"double": _Printer(), "float": _FloatPrinter()}
