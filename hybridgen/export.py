@@ -239,7 +239,8 @@ def export_model(model_path: str | PathLike[str], out_dir: str | PathLike[str],
             shutil.copyfile(EXPORT_TEMPLATES / rel, work / rel)
         footprints, not_measured = _footprints(work / "src", name, progress)
         context = dict(name=name, NAME=name.upper(), version=__version__, model_file=model_path.name, real=real,
-                       max_segments=max_segments, boards=BOARDS, footprints=footprints, not_measured=not_measured,
+                       max_segments=max_segments, boards=BOARDS, default_cflags=FOOTPRINT_FLAGS,
+                       footprints=footprints, not_measured=not_measured,
                        **_scenario_context(scenario, scenario_file))
         env = _templates()
         for template, rel in RENDERED.items():
