@@ -23,7 +23,7 @@ family                    what it is
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -153,13 +153,9 @@ def micromouse(seed, path, cell_size=1.0, window=6):
     goal = max(depth, key=lambda c: (depth[c], c))
     di, dj = open_steps(*start)[0]
     c = float(cell_size)
-    hj, hi = np.nonzero(horizontal)
-    vj, vi = np.nonzero(vertical)
-    walls = np.vstack([np.column_stack([hi * c, hj * c, (hi + 1) * c, hj * c]),
-                       np.column_stack([vi * c, vj * c, vi * c, (vj + 1) * c])]).astype(float)
-    return Case("micromouse", int(seed), walls, (0.0, 0.0, window * c, window * c),
-                ((start[0] + 0.5) * c, (start[1] + 0.5) * c, math.atan2(dj, di)),
-                ((goal[0] + 0.5) * c, (goal[1] + 0.5) * c), 0.3,
+    cut = replace(mm, cols=window, rows=window, horizontal=horizontal, vertical=vertical)
+    return Case("micromouse", int(seed), cut.walls(c), cut.bounds(c), (*cut.centre(start, c), math.atan2(dj, di)),
+                cut.centre(goal, c), 0.3,
                 f"{window} x {window} cells of {c:g} m from {Path(path).name} at cell ({i0}, {j0}), "
                 f"goal {depth[goal]} cells away")
 
