@@ -78,11 +78,10 @@ def _turns(cells):
     """Count the path's U-turns (two turns the same way on consecutive cells) and lone 90-degree turns."""
     heads = [_STEPS.index((b[0] - a[0], b[1] - a[1])) for a, b in zip(cells, cells[1:])]
     turn = [(h1 - h0) % 4 for h0, h1 in zip(heads, heads[1:])]  # 1 left, 3 right, 0 straight
-    u_turns = sum(1 for a, b in zip(turn, turn[1:]) if a == b != 0)
-    in_u = {k for k, (a, b) in enumerate(zip(turn, turn[1:])) if a == b != 0} | \
-           {k + 1 for k, (a, b) in enumerate(zip(turn, turn[1:])) if a == b != 0}
+    u = [k for k, (a, b) in enumerate(zip(turn, turn[1:])) if a == b != 0]  # a U-turn's first turn
+    in_u = set(u) | {k + 1 for k in u}
     lone = sum(1 for k, t in enumerate(turn) if t and k not in in_u)
-    return u_turns, lone
+    return len(u), lone
 
 
 def corridor(seed, cells=(10, 14)):
