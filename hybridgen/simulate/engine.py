@@ -194,13 +194,11 @@ class EnginePlant(Plant):
             positions.append([(x1 + x2) / 2, (y1 + y2) / 2, s.wall_height / 2])
             orientations.append(p.getQuaternionFromEuler([0, 0, math.atan2(y2 - y1, x2 - x1)]))
         n = len(walls) - 1
+        links = [_relative(p, positions[0], orientations[0], q, o) for q, o in zip(positions[1:], orientations[1:])]
         return p.createMultiBody(baseMass=0, baseCollisionShapeIndex=shapes[0], basePosition=positions[0],
                                  baseOrientation=orientations[0], linkMasses=[0] * n,
                                  linkCollisionShapeIndices=shapes[1:], linkVisualShapeIndices=[-1] * n,
-                                 linkPositions=[_relative(p, positions[0], orientations[0], q, o)[0]
-                                                for q, o in zip(positions[1:], orientations[1:])],
-                                 linkOrientations=[_relative(p, positions[0], orientations[0], q, o)[1]
-                                                   for q, o in zip(positions[1:], orientations[1:])],
+                                 linkPositions=[q for q, _ in links], linkOrientations=[o for _, o in links],
                                  linkInertialFramePositions=[[0, 0, 0]] * n,
                                  linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
                                  linkParentIndices=[0] * n, linkJointTypes=[p.JOINT_FIXED] * n,
