@@ -150,7 +150,7 @@ class Explorer:
     def distance(self, x, y, last=False):
         """Give the cost-to-go (m) at (x, y), from the nearest grid point; ``last``: of the field
         computed last, without bringing it up to date with walls seen since (when there is one)."""
-        values = (self._last if last and self._field is None and self._last is not None else self.field())[0]
+        values = (self._last if last and self._last is not None else self.field())[0]  # _field, when set, is _last
         return float(values.ravel()[self._cell(x, y)])
 
     def field(self):
