@@ -247,9 +247,8 @@ def _cost_to_go(field):
         ax, ay = fx - i, fy - j
 
         def plane(k):
-            f = layers
-            return ((1.0 - ax) * ((1.0 - ay) * f[k, i, j] + ay * f[k, i, j + 1])
-                    + ax * ((1.0 - ay) * f[k, i + 1, j] + ay * f[k, i + 1, j + 1]))
+            return ((1.0 - ax) * ((1.0 - ay) * layers[k, i, j] + ay * layers[k, i, j + 1])
+                    + ax * ((1.0 - ay) * layers[k, i + 1, j] + ay * layers[k, i + 1, j + 1]))
 
         if nk == 1:
             return plane(0)
