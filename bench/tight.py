@@ -303,8 +303,9 @@ def main(argv=None):
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "tight.json").write_text(json.dumps(res, indent=1) + "\n")
-    (out / "tight.md").write_text(report(res))
-    print(report(res))
+    text = report(res)
+    (out / "tight.md").write_text(text)
+    print(text)
     return 0
 
 
