@@ -27,7 +27,6 @@ import sympy as sp
 
 from hybridgen.errors import ScenarioError
 from hybridgen.simulate.plant import Plant
-from hybridgen.simulate.record import _stats
 
 __all__ = ["EngineSpec", "Motor", "EnginePlant", "ROBOTS", "measure_robot", "CLEARANCE_CAP"]
 
@@ -331,10 +330,12 @@ class EnginePlant(Plant):
 
     def summary(self):
         """Give summary.json's ``engine`` entry."""
+        steps = np.array(self.step_ms) if self.step_ms else np.zeros(1)
         return {"robot": self.spec.robot, "rate_hz": self.spec.rate, "steps": len(self.step_ms),
                 "contacts": self.contacts, "contact_steps": self.contact_steps,
                 "min_clearance": None if self.min_clearance == math.inf else float(self.min_clearance),
-                "step_ms": _stats(self.step_ms)}
+                "step_ms": {"median": float(np.median(steps)), "p99": float(np.percentile(steps, 99)),
+                            "max": float(steps.max())}}
 
     def close(self):
         """Disconnect the engine."""
