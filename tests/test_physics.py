@@ -117,10 +117,14 @@ def _drive(plant, mode, seconds):
     return plant.advance(mode, plant.measure(), times, plant.kernels.environment(None, {}))
 
 
+FEED_FORWARD = {"maze": None, "plant.track": False}  # the motors without their feedback terms
+
+
 def test_racecar_joints_follow_the_commands(kernels):
-    """In hold_fwd at u = 2 1/m the wheels turn at v (1 + 0.048 u^2) / 0.05 and the hinges stand at
-    atan(u (0.325 + 0.027 u^2)), the mapping the scenario writes down (u as measured at the start)."""
-    _, plant = _plant("racecar", kernels, scenario=_scenario("racecar", **{"maze": None}), start=[0, 0, 0, 2.0])
+    """In hold_fwd at u = 2 1/m, fed forward, the wheels turn at v (1 + 0.048 u^2) / 0.05 and the
+    hinges stand at atan(u (0.325 + 0.027 u^2)), the mapping the plant file writes down (u as
+    measured at the start)."""
+    _, plant = _plant("racecar", kernels, scenario=_scenario("racecar", **FEED_FORWARD), start=[0, 0, 0, 2.0])
     try:
         v, u = 0.655, plant.measure()[3]  # hold_fwd holds the curvature it starts at
         assert u == pytest.approx(2.0, rel=0.03)
@@ -134,10 +138,11 @@ def test_racecar_joints_follow_the_commands(kernels):
 
 
 def test_husky_wheels_follow_the_commands(kernels):
-    _, plant = _plant("husky", kernels, scenario=_scenario("husky", **{"maze": None}), start=[0, 0, 0])
+    """Fed forward in forward_left, the left and right wheels turn at v (1 -+ 0.77 u) / 0.17775."""
+    _, plant = _plant("husky", kernels, scenario=_scenario("husky", **FEED_FORWARD), start=[0, 0, 0])
     try:
         _drive(plant, "forward_left", 1.0)
-        v, u = 1.442, 1.387
+        v, u = 1.0, 1.387
         left, right = [w for _, w in plant.joint_states((2, 4))], [w for _, w in plant.joint_states((3, 5))]
         assert left == pytest.approx([v * (1 - 0.77 * u) / 0.17775] * 2, rel=0.05, abs=0.1)
         assert right == pytest.approx([v * (1 + 0.77 * u) / 0.17775] * 2, rel=0.05)
@@ -145,13 +150,15 @@ def test_husky_wheels_follow_the_commands(kernels):
         plant.close()
 
 
-@pytest.mark.parametrize("robot, mode, start, u", [("racecar", "hold_fwd", [0, 0, 0, 2.0], 2.0),
-                                                   ("racecar", "hold_fwd", [0, 0, 0, -1.0], -1.0),
-                                                   ("husky", "forward_left", [0, 0, 0], 1.387)])
-def test_the_engine_drives_the_model_curvature_in_a_steady_circle(robot, mode, start, u, kernels):
-    """The calibrations of the scenarios: the heading turned over the arc length driven, after a
-    second to settle, is the model's curvature to 10 % (the racecar with its rear wheels driven)."""
-    _, plant = _plant(robot, kernels, scenario=_scenario(robot, **{"maze": None}), start=start)
+@pytest.mark.parametrize("robot, mode, start, u, track", [("racecar", "hold_fwd", [0, 0, 0, 2.0], 2.0, False),
+                                                          ("racecar", "hold_fwd", [0, 0, 0, -1.0], -1.0, False),
+                                                          ("husky", "forward_left", [0, 0, 0], 1.387, True)])
+def test_the_engine_drives_the_model_curvature_in_a_steady_circle(robot, mode, start, u, track, kernels):
+    """The heading turned over the arc length driven, after a second to settle, is the model's
+    curvature to 10 %: the racecar's calibration fed forward (its rear wheels driven); the Husky
+    with its feedback (fed forward at 1 m/s it turns in stick-slip, 0.6 to 2.6 1/m over 0.5 s
+    windows, README)."""
+    _, plant = _plant(robot, kernels, scenario=_scenario(robot, **{"maze": None, "plant.track": track}), start=start)
     try:
         _drive(plant, mode, 1.0)
         xs = _drive(plant, mode, 2.0)
@@ -159,6 +166,45 @@ def test_the_engine_drives_the_model_curvature_in_a_steady_circle(robot, mode, s
         assert (xs[-1, 2] - xs[0, 2]) / arc == pytest.approx(u, rel=0.10)
     finally:
         plant.close()
+
+
+def test_the_tracking_errors_are_the_reference_in_the_robot_frame(kernels):
+    """Facing north (+y), a reference 0.3 m east and 0.1 m north of the pose point, turned 0.2 rad
+    further, is 0.1 m along the heading and 0.3 m to the right (across = -0.3), by hand."""
+    _, plant = _plant("husky", kernels, scenario=_scenario("husky", maze=None), start=[1.0, 2.0, math.pi / 2])
+    try:
+        x = plant.measure()
+        along, across, heading = plant.tracking_error(x + [0.3, 0.1, 0.2])[0]
+        assert (along, across, heading) == pytest.approx((0.1, -0.3, 0.2), abs=1e-6)
+    finally:
+        plant.close()
+
+
+@pytest.mark.parametrize("robot, modes, factor", [("husky", ("forward_straight", "forward_left"), 0.3),
+                                                  ("racecar", ("hold_fwd", "steer_left_fwd"), 0.85)])
+def test_tracking_keeps_the_robot_on_the_model_flow(robot, modes, factor, kernels):
+    """Straight for 0.5 s, then into a turn for 0.4 s: at the end of the turn the engine's heading
+    is nearer the compiled flow's prediction (from the state the turn began at) with the motors'
+    feedback than fed forward, by ``factor`` (measured: Husky 0.04 against 0.33 rad, racecar 0.056
+    against 0.078), the position no farther, and the motors run at the commands they were sent."""
+    start = [0, 0, 0] if robot == "husky" else [0, 0, 0, 0]
+    errors = {}
+    for track in (True, False):
+        sc = _scenario(robot, **{"maze": None, "plant.track": track})
+        _, plant = _plant(robot, kernels, scenario=sc, start=start)
+        try:
+            _drive(plant, modes[0], 0.5)
+            x = plant.measure()
+            turned = _drive(plant, modes[1], 0.4)[-1]
+            predicted = kernels[robot].flow(modes[1], x[None, :], np.array([0.4]), None)[0]
+            errors[track] = (np.hypot(*(turned[:2] - predicted[:2])), abs(turned[2] - predicted[2]))
+            wheels = sc.plant.motors[0]
+            speed = np.mean([w for _, w in plant.joint_states(wheels.joints)])
+            assert speed == pytest.approx(plant.sent[0], rel=0.05, abs=0.2)
+        finally:
+            plant.close()
+    assert errors[True][1] < factor * errors[False][1], errors
+    assert errors[True][0] < errors[False][0] + 0.01
 
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))

@@ -7,10 +7,15 @@
 # Measured from the URDF with hybridgen.simulate.engine.measure_robot("husky", pose_joints=(2, 3, 4, 5)):
 # the union of the bounding boxes (getAABB) of every link's collision shapes, loaded at the origin
 # facing +x: x +-0.5047 m (the chassis box), y +-0.3455 m (the wheels). tests/test_physics.py
-# measures it again and compares. Speeds and curvatures are the paper's tracked vehicle scaled by
-# 1.442 (this body's length over the paper's 0.7 m): v = 1.442 m/s, u = 2 / 1.442 1/m.
+# measures it again and compares. Curvatures are the paper's tracked vehicle scaled by 1.442 (this
+# body's length over the paper's 0.7 m): u = 2 / 1.442 1/m. The speed is the Husky's own top
+# speed, 1 m/s (Clearpath's data sheet), not the paper's 1 m/s scaled to 1.442 m/s: a wheel on
+# the ground brakes at most at mu g (mu = 1 in the URDF), and from 1.442 m/s the robot slides
+# v^2 / (2 mu g) = 0.106 m after a stop, beyond the 0.072 m margin; from 1 m/s it slides 0.05 m
+# (measured: 0.098 and 0.047 m, whatever the motors' force). The scenarios look ahead 1.4 s, the
+# paper's 1.43 body lengths.
 name: husky
-description: PyBullet's Clearpath Husky as a tracked vehicle (u in {-1.387, 0, 1.387}, v in {-1.442, 0, 1.442}).
+description: PyBullet's Clearpath Husky as a tracked vehicle (u in {-1.387, 0, 1.387}, v in {-1, 0, 1}).
 
 states:
   x:     {unit: m,   description: "centre of the wheel axes, east"}
@@ -41,7 +46,7 @@ invariants: [no_collision]
 modes:
   - family: "{v}_{u}"
     values:
-      v: {forward: 1.442, reverse: -1.442}
+      v: {forward: 1.0, reverse: -1.0}
       u: {left: 1.387, straight: 0, right: -1.387}
   - name: stop
     inputs: {v: 0, u: 0}

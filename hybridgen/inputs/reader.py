@@ -71,6 +71,12 @@ class Reader:
             self.fail(keys, "expected a whole number >= 0")
         return value
 
+    def flag(self, value, keys):
+        """Give ``value``, checked to be true or false."""
+        if not isinstance(value, bool):
+            self.fail(keys, f"expected true or false, got {kind(value)}")
+        return value
+
     def text(self, value, keys):
         """Give ``value``, checked to be a string."""
         if not isinstance(value, str):

@@ -5,8 +5,10 @@ engine step each motor group of the scenario's ``plant:`` block is sent the valu
 expression (``velocity``, rad/s, for wheels under velocity control with a force limit;
 ``position``, rad, for steering hinges under position control with a rate limit
 ``max_velocity``). The expressions read the mode's inputs and the model state the mode's flow
-predicts from the measured state it started at: the reference the low-level controller tracks.
-Joints in no motor group roll free.
+predicts from the measured state it started at: the reference the low-level controller tracks,
+and, where they name them, the TRACKING_ERRORS of the pose measured at that step from the
+reference (a feedback law; with ``track: false`` they read zero). Joints in no motor group roll
+free.
 
 The state the supervisor decides from is measured: the pose point is the midpoint of the
 ``pose`` joints' child links on the ground, the heading the base's yaw, and every other state
@@ -28,10 +30,14 @@ import sympy as sp
 from hybridgen.errors import ScenarioError
 from hybridgen.simulate.plant import Plant
 
-__all__ = ["EngineSpec", "Motor", "EnginePlant", "ROBOTS", "measure_robot", "CLEARANCE_CAP"]
+__all__ = ["EngineSpec", "Motor", "EnginePlant", "ROBOTS", "TRACKING_ERRORS", "measure_robot", "CLEARANCE_CAP"]
 
 # The robots PyBullet ships in pybullet_data: URDF path and joint count (checked by tests/test_physics.py).
 ROBOTS = {"racecar": ("racecar/racecar.urdf", 12), "husky": ("husky/husky.urdf", 10)}
+# The pose point's error from the motors' reference, in the robot's measured frame: along its
+# heading (m), across it to the left (m), and the reference heading less the measured one (rad).
+# A motor expression that reads them is a tracking controller.
+TRACKING_ERRORS = sp.symbols("e_along e_across e_heading")
 CLEARANCE_CAP = 1.0  # m: getClosestPoints looks this far; a clearance beyond it is reported as the cap
 SETTLE_S = 0.25      # s the robot settles on its wheels before the run's clock starts
 
@@ -58,6 +64,7 @@ class EngineSpec:
     states: dict            # model state -> SymPy expression of q<j>, w<j>
     inflate: float          # the safety margin grows by this times the largest prediction error so far (m/m)
     redecide: float         # m: a dwell ends early where a body corner strays this far from the prediction; 0: never
+    track: bool             # the motors read the tracking errors (False: they read zero, feed-forward only)
     raw: dict               # the block as written (for the run folder's scenario.yaml)
 
 
@@ -171,8 +178,10 @@ class EnginePlant(Plant):
         self.index = {s.name: i for i, s in enumerate(model.states)}
         self.robot = self._place(start)
         self.contacts, self.contact_steps, self.min_clearance, self.step_ms = 0, 0, math.inf, []
-        args = [model.state_symbols, list(model.inputs), model.parameter_symbols]
+        args = [model.state_symbols, list(model.inputs), model.parameter_symbols, list(TRACKING_ERRORS)]
         self._motors = [(m, sp.lambdify(args, m.expr, modules="numpy")) for m in spec.motors]
+        self._tracking = spec.track and any(m.expr.free_symbols & set(TRACKING_ERRORS) for m in spec.motors)
+        self.sent = []  # the command of each motor group at the last step
         n = ROBOTS[spec.robot][1]
         joint_args = [sp.Symbol(f"q{j}") for j in range(n)] + [sp.Symbol(f"w{j}") for j in range(n)]
         self._states = {name: sp.lambdify([joint_args], e, modules="math") for name, e in spec.states.items()}
@@ -223,33 +232,44 @@ class EnginePlant(Plant):
     def _hold(self, x):
         """Set the position motors to their command at ``x`` standing still, and let the robot settle."""
         stop = np.zeros(len(self.model.inputs))
-        for motor, f in self._motors:
-            if motor.kind == "position":
-                value = float(f(x, stop, self.model.parameter_values(self._params)))
-                for j in motor.joints:
-                    self.p.resetJointState(self.robot, j, value, physicsClientId=self.client)
         commands = self._commands(x[None, :], stop[None, :])
+        for (motor, _), values in zip(self._motors, commands):
+            if motor.kind == "position":
+                for j in motor.joints:
+                    self.p.resetJointState(self.robot, j, float(values[0]), physicsClientId=self.client)
         for _ in range(int(round(SETTLE_S * self.spec.rate))):
             self._send(commands, 0)
             self.p.stepSimulation(physicsClientId=self.client)
 
     # -- running ----------------------------------------------------------------------------------
-    def _commands(self, xs, us):
-        """Give each motor's command at the reference states ``xs`` with inputs ``us`` (one row a step)."""
+    def _commands(self, xs, us, errors=None):
+        """Give each motor's command at the reference states ``xs`` with inputs ``us`` and the
+        tracking errors ``errors`` (one row a step; None: zero)."""
         params = self.model.parameter_values(self._params)
-        return [np.broadcast_to(np.asarray(f(xs.T, us.T, params), dtype=float), (len(xs),))
+        errors = np.zeros((len(xs), len(TRACKING_ERRORS))) if errors is None else errors
+        return [np.broadcast_to(np.asarray(f(xs.T, us.T, params, errors.T), dtype=float), (len(xs),))
                 for _, f in self._motors]
+
+    def tracking_error(self, x_ref):
+        """Give the TRACKING_ERRORS of the reference state ``x_ref`` now (1 x 3: m, m, rad): the
+        pose point's offset to the reference in the measured robot's frame, and the heading's."""
+        i, j, k = (self.index[n] for n in self.model.body.pose)
+        x = self.measure()
+        dx, dy = x_ref[i] - x[i], x_ref[j] - x[j]
+        c, s = math.cos(x[k]), math.sin(x[k])
+        return np.array([[c * dx + s * dy, c * dy - s * dx, x_ref[k] - x[k]]])
 
     def _send(self, commands, k):
         p, c, r = self.p, self.client, self.robot
-        for (motor, _), values in zip(self._motors, commands):
+        self.sent = [float(values[k]) for values in commands]
+        for (motor, _), command in zip(self._motors, self.sent):
             n = len(motor.joints)
             if motor.kind == "velocity":
-                p.setJointMotorControlArray(r, motor.joints, p.VELOCITY_CONTROL, targetVelocities=[values[k]] * n,
+                p.setJointMotorControlArray(r, motor.joints, p.VELOCITY_CONTROL, targetVelocities=[command] * n,
                                             forces=[motor.force] * n, physicsClientId=c)
             else:
                 for j in motor.joints:  # the array call takes no maxVelocity: the rate limit needs one call each
-                    p.setJointMotorControl2(r, j, p.POSITION_CONTROL, targetPosition=values[k], force=motor.force,
+                    p.setJointMotorControl2(r, j, p.POSITION_CONTROL, targetPosition=command, force=motor.force,
                                             maxVelocity=motor.max_velocity, physicsClientId=c)
 
     def advance(self, mode, x, times, environment, resume=False):
@@ -271,12 +291,16 @@ class EnginePlant(Plant):
         commands = []
         if n:
             refs = self.kernels.flow(mode, np.repeat(x_ref[None, :], n, axis=0), ref_t, environment)
-            commands = self._commands(refs, self.controls(mode, refs))
+            us = self.controls(mode, refs)
+            commands = self._commands(refs, us)
         out, k = np.empty((len(times), len(x))), 0
         for i, end in enumerate(ends):
             while k < end:
                 start = time.perf_counter()
-                self._send(commands, k)
+                if self._tracking:  # the low-level controllers close their loop at every step
+                    self._send(self._commands(refs[k:k + 1], us[k:k + 1], self.tracking_error(refs[k])), 0)
+                else:
+                    self._send(commands, k)
                 p.stepSimulation(physicsClientId=c)
                 # Bullet keeps contact points up to a small distance apart: a contact is one at distance <= 0
                 touching = [pt for pt in (p.getContactPoints(self.robot, self.walls, physicsClientId=c)

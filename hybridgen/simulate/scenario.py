@@ -255,16 +255,18 @@ MIN_ENGINE_RATE = 100.0  # Hz: at least one engine step between two trajectory s
 
 def _engine(scenario_reader, raw, base, model, safety, noise):
     """Read ``plant: {engine: pybullet, robot:, rate:, walls:, pose:, motors:, states:, inflate:,
-    redecide:}`` into an EngineSpec; ``plant: {file:, inflate:, redecide:}`` reads the robot's block
-    (all but the two controller options) from a file relative to the scenario, so the scenarios of
-    one robot share it."""
-    from hybridgen.simulate.engine import ROBOTS, EngineSpec, Motor
+    redecide:, track:}`` into an EngineSpec; ``plant: {file:, inflate:, redecide:, track:}`` reads the
+    robot's block (all but the three controller options) from a file relative to the scenario, so
+    the scenarios of one robot share it."""
+    from hybridgen.simulate.engine import ROBOTS, TRACKING_ERRORS, EngineSpec, Motor
 
     r, keys = scenario_reader, ("plant",)
     inflate = r.number(r.mapping(raw, keys).get("inflate", 0.0), keys + ("inflate",), nonnegative=True)
     redecide = r.number(raw.get("redecide", 0.0), keys + ("redecide",), nonnegative=True)
+    track = r.flag(raw.get("track", True), keys + ("track",))
+    options = ("inflate", "redecide", "track")
     if "file" in raw:
-        r.mapping(raw, keys, ("file", "inflate", "redecide"))
+        r.mapping(raw, keys, ("file",) + options)
         name = r.text(raw["file"], keys + ("file",))
         if not (base / name).is_file():
             r.fail(keys + ("file",), f"no such file: {name}")
@@ -272,7 +274,7 @@ def _engine(scenario_reader, raw, base, model, safety, noise):
         r, raw, keys = _NumberReader(src), src.data, ()
         allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "description")
     else:
-        allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states", "inflate", "redecide")
+        allowed = ("engine", "robot", "rate", "walls", "pose", "motors", "states") + options
     r.mapping(raw, keys, allowed, required=("engine", "robot", "pose", "motors"))
     if raw["engine"] != "pybullet":
         r.fail(keys + ("engine",), f"unknown engine {raw['engine']!r} (engines: pybullet)")
@@ -310,8 +312,12 @@ def _engine(scenario_reader, raw, base, model, safety, noise):
             r.fail(at, str(exc))
 
     pose = joints(raw["pose"], keys + ("pose",))
-    inputs = {**{sym.name: sym for sym in model.state_symbols}, **{sym.name: sym for sym in model.inputs},
-              **{sym.name: sym for sym in model.parameter_symbols}}
+    inputs = {sym.name: sym for sym in [*model.state_symbols, *model.inputs, *model.parameter_symbols]}
+    for sym in TRACKING_ERRORS:
+        if sym.name in inputs:
+            scenario_reader.fail(("plant",), f"model {model.name} names a symbol {sym.name!r}, which the motor "
+                                             f"expressions read as a tracking error")
+        inputs[sym.name] = sym
     motors = []
     for i, item in enumerate(r.items(raw["motors"], keys + ("motors",), "{joints:, velocity: or position:, force:}")):
         at = keys + ("motors", i)
@@ -339,8 +345,8 @@ def _engine(scenario_reader, raw, base, model, safety, noise):
         if st.name not in model.body.pose and st.name not in states:
             r.fail(keys + ("states",), f"missing how state {st.name!r} is measured (from the joints q<j>, w<j>)")
     block = {k: v for k, v in raw.items() if k != "description"}
-    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate, redecide,
-                      {**block, "inflate": inflate, "redecide": redecide})
+    return EngineSpec(raw["robot"], rate, height, thickness, pose, tuple(motors), states, inflate, redecide, track,
+                      {**block, "inflate": inflate, "redecide": redecide, "track": track})
 
 
 def _maze(src, raw, base):

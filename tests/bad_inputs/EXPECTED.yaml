@@ -104,6 +104,7 @@ scenarios:
   plant_file_missing.yaml: {line: 6, key: "plant.file", says: "no such file: no_such_robot.plant.yaml"}
   plant_inflate_negative.yaml: {line: 6, key: "plant.inflate", says: "expected a number >= 0, got -1"}
   plant_with_noise.yaml: {line: 6, key: "noise", says: "with an engine plant the robot is the plant"}
+  plant_track_not_a_flag.yaml: {line: 6, key: "plant.track", says: "expected true or false, got a number"}
   plant_joint_out_of_range.yaml: {line: 6, key: "plant.pose[3]", says: "expected a joint index of husky (0 to 9)"}
   plant_position_without_rate.yaml: {line: 12, key: "plant.motors[1]", says: "a position motor needs 'max_velocity'"}
   plant_safety_below_wall.yaml: {line: 5, key: "safety", says: "safety must cover their half thickness, 0.01 m"}

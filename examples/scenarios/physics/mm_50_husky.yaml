@@ -7,7 +7,7 @@ maze: {file: ../../../../shared/mazes/micromouse/50.txt, cell_size: 1.73}
 start: {from_maze: true, theta: 1.5707963267948966, mode: stop}
 goal: {from_maze: true, tolerance: 0.5768}
 parameters: {w_goal: 0, w_path: 1}
-controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4}
+controller: {horizon: 1.4, t_min: 0.1, t_max: 0.4}
 limits: {time: 400}
 safety: 0.072          # m: the paper's 0.05 scaled (covers the walls' half thickness); 0.172, with the Husky's coast, reached fewer goals (README)
 sensing: {range: 3.605}

@@ -7,7 +7,7 @@ maze: {file: ../../../../shared/mazes/micromouse/training-8x8-test1.txt, cell_si
 start: {x: 0.8652, y: 1.082, theta: 1.5707963267948966, mode: stop}   # the centre of the paper car at (0.6, 0.6), x 1.442
 goal: {x: 12.98, y: 12.98, tolerance: 0.5768}   # (9, 9) x 1.442
 parameters: {w_goal: 0, w_path: 1}
-controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4}
+controller: {horizon: 1.4, t_min: 0.1, t_max: 0.4}
 limits: {time: 400}
 safety: 0.072          # m: the paper's 0.05 scaled (covers the walls' half thickness); 0.172, with the Husky's coast, reached fewer goals (README)
 sensing: {range: 3.605}

@@ -7,7 +7,7 @@ model: ../../models/husky.yaml
 maze: {file: ../../mazes/paper.yaml, scale: 1.442}
 start: {x: 1.37, y: 1.154, theta: 0.0, mode: stop}
 goal: {x: 10.094, y: 2.884, tolerance: 0.36}
-controller: {horizon: 1.0, t_min: 0.1, t_max: 0.4}
+controller: {horizon: 1.4, t_min: 0.1, t_max: 0.4}
 limits: {time: 60}
 safety: 0.072          # m: the paper's 0.05 scaled (covers the walls' half thickness); 0.172, with the Husky's coast, reached fewer goals (README)
 plant: {file: husky.plant.yaml}   # the robot, its motors and its measured state
