@@ -17,6 +17,7 @@ help:
 	@echo "make bench-deadlines  decisions within a deadline: bench/deadlines.md (~15 min)"
 	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~15 min)"
 	@echo "make bench-mcu both cars on Cortex-M4F and M7 under QEMU: instructions, size, stack -> bench/mcu.md"
+	@echo "make bench-physics PyBullet's racecar and Husky through the mazes (issue 13): bench/physics.md (~40 min)"
 	@echo "make mcu-tools install the Arm cross toolchain, newlib, qemu-system-arm and cmake where missing"
 
 $(VENV)/.installed: pyproject.toml
@@ -88,7 +89,7 @@ bench-mcu: venv mcu-tools
 clean:
 	rm -rf runs .cache build *.egg-info
 
-.PHONY: bench bench-deadlines bench-tight
+.PHONY: bench bench-deadlines bench-tight bench-physics
 bench: venv
 	$(PY) bench/benchmarks.py
 
@@ -100,6 +101,12 @@ bench-deadlines: venv
 bench-tight: venv
 	$(PY) -m pip install --quiet -e '.[bench]'
 	$(PY) bench/tight.py --costs xy,heading --figures
+	$(PY) bench/benchmarks.py --render
+
+# examples/sweeps/physics.yaml (both PyBullet robots, pybullet is in the test extra; resumable in
+# runs/physics); writes bench/physics.md and docs/physics_sweep.png.
+bench-physics: venv
+	$(PY) bench/physics.py
 	$(PY) bench/benchmarks.py --render
 
 # The emitted C of every example model (generated/<name>/) with the C suite tests/c/test_kernels.c

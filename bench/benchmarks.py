@@ -56,7 +56,8 @@ WALL_COUNTS = (20, 100, 1000)
 SPARSE_BOX = (0.0, 0.0, 40.0, 25.0)  # m: 1000 walls here are about as dense as the paper maze's 31 in 8 x 4
 TIE = 1e-9  # relative difference in J under which two traces are a tie
 FRAGMENTS = (("bench/deadlines.md", "make bench-deadlines"), ("bench/mcu.md", "make bench-mcu"),
-             ("bench/revisions.md", "python bench/revisions.py"), ("bench/tight.md", "make bench-tight"))
+             ("bench/revisions.md", "python bench/revisions.py"), ("bench/tight.md", "make bench-tight"),
+             ("bench/physics.md", "make bench-physics"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1018,8 +1019,8 @@ def main(argv=None):
                    help="measure section 5 (the exploration sweep) again; keep sections 1-4 from bench/results.json")
     p.add_argument("--render", action="store_true",
                    help="measure nothing: write BENCHMARKS.md again from bench/results.json and the sections of\n"
-                        "make bench-deadlines, make bench-mcu and make bench-tight (bench/deadlines.md,\n"
-                        "bench/mcu.md, bench/tight.md)")
+                        "make bench-deadlines, make bench-mcu, make bench-tight and make bench-physics\n"
+                        "(bench/deadlines.md, bench/mcu.md, bench/tight.md, bench/physics.md)")
     args = p.parse_args(argv)
     started = time.perf_counter()
     if args.render:

@@ -36,8 +36,11 @@ COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_go
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 # What a sweep may override: these scenario key paths, and NAME under these groups.
 OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
-             "safety", "plant.inflate", "plant.redecide")
+             "safety", "plant.inflate", "plant.redecide", "plant.track", "plant")
 OVERRIDE_GROUPS = ("noise", "parameters", "goal")
+# The overrides whose values are not numbers: the motors' feedback on or off, and no engine plant
+# (the model as its own plant, a variant's baseline).
+FLAGS, NULLS = ("plant.track",), ("plant",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,8 +99,15 @@ def load_sweep(path: str | os.PathLike[str]) -> Sweep:
         if not isinstance(overrides, dict) or not overrides:
             r.fail(("variants", vname), "expected a mapping of overrides")
         for key, value in overrides.items():
-            check_key(("variants", vname, key), key)
-            r.number(value, ("variants", vname, key), what="a finite number")
+            at = ("variants", vname, key)
+            check_key(at, key)
+            if key in FLAGS:
+                r.flag(value, at)
+            elif key in NULLS:
+                if value is not None:
+                    r.fail(at, "expected null (the model as its own plant)")
+            else:
+                r.number(value, at, what="a finite number")
         variants[vname] = dict(overrides)
     grid = {}
     for key, values in r.mapping(optional(data, "grid", {}), ("grid",)).items():

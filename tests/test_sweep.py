@@ -1,6 +1,7 @@
 """Sweep outcomes a user relies on: the exit status, failures named and retried, goal overrides."""
 
 import csv
+import re
 
 import pytest
 
@@ -8,7 +9,7 @@ from hybridgen import sweep as sweep_module
 from hybridgen.cli import main
 from hybridgen.errors import ScenarioError
 from hybridgen.simulate.scenario import load_scenario
-from hybridgen.sweep import apply_overrides
+from hybridgen.sweep import apply_overrides, load_sweep
 
 from conftest import ROOT
 
@@ -76,3 +77,23 @@ def test_an_override_is_validated_like_the_file_it_overrides(tmp_path, capsys, h
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 1
     err = capsys.readouterr().err
     assert "t_min (0.5 s) must not exceed t_max (0.4 s) (the value 0.5 is an override)" in err
+
+
+@pytest.mark.parametrize("variant, says", [("{plant.track: 0.5}", "expected true or false"),
+                                           ("{plant: 1}", "expected null (the model as its own plant)"),
+                                           ("{safety: true}", "expected a finite number")])
+def test_variant_values_are_checked_by_kind(tmp_path, variant, says):
+    path = tmp_path / "sweep.yaml"
+    path.write_text(f"scenarios: [{SCENARIOS / 'paper_tracked.yaml'}]\nvariants:\n  v: {variant}\n")
+    with pytest.raises(ScenarioError, match=re.escape(says)):
+        load_sweep(path)
+
+
+def test_the_physics_sweep_runs_each_scenario_tracked_fed_forward_and_on_the_model():
+    sweep = load_sweep(ROOT / "examples" / "sweeps" / "physics.yaml")
+    variants = {name: overrides for _, name, overrides in sweep.runs}
+    assert variants == {"plain": {"plant.track": True}, "feed_forward": {"plant.track": False},
+                        "model": {"plant": None}}
+    assert len(sweep.runs) == 3 * len(sweep.scenarios)
+    scenario = load_scenario(sweep.scenarios[0], variants["model"])
+    assert scenario.plant is None and load_scenario(sweep.scenarios[0]).plant.track

@@ -1,11 +1,14 @@
-# Both PyBullet robots (issue 13) through the paper maze, the three example mazes (paper cost) and
-# the four shared micromouse mazes (exploration cost, no map), each maze scaled by the robot's
-# length over the paper car's 0.7 m (racecar 0.655, Husky 1.442); three controller variants: plain,
-# the margin grown by the largest prediction error seen (plant.inflate: 1), and a dwell ended early
-# where a body corner strays 5 cm from the prediction (plant.redecide: 0.05); 60 runs. The
-# racecar runs the micromouse mazes twice: cells scaled by its length (0.786 m) and by its turning
-# radius (1.44 m, *_wide). The micromouse files come from ../shared/mazes next to this repository.
-description: engine plants, both robots, the example and micromouse mazes, three controller variants
+# Both PyBullet robots (issue 13) through the paper maze, the three example mazes and the four
+# shared micromouse mazes, each maze scaled by the robot's length over the paper car's 0.7 m
+# (racecar 0.655, Husky 1.442). The paper maze, stairs and dead end use the paper's plain cost; the
+# slalom and the micromouse mazes the exploration cost (no map; with the plain cost the model, as
+# its own plant too, stalls in front of the slalom's first fin). The racecar runs the micromouse
+# mazes twice: cells scaled by its length (0.786 m) and by its turning radius (1.44 m, *_wide).
+# Three variants: the plant files as written (the motors track the model's flow), the motors fed
+# forward only (plant.track: false), and the model as its own plant (plant: null), the baseline of
+# the decision latency. `make bench-physics` runs it and writes bench/physics.md; the micromouse
+# files come from ../shared/mazes next to this repository.
+description: engine plants, both robots, the example and micromouse mazes; tracked, fed forward, model plant
 save_runs: true
 scenarios:
   - ../scenarios/physics/paper_racecar.yaml
@@ -29,6 +32,6 @@ scenarios:
   - ../scenarios/physics/mm_zigzag_husky.yaml
   - ../scenarios/physics/mm_training_husky.yaml
 variants:
-  plain: {plant.inflate: 0}
-  inflate: {plant.inflate: 1}
-  redecide: {plant.redecide: 0.05}
+  plain: {plant.track: true}
+  feed_forward: {plant.track: false}
+  model: {plant: null}
