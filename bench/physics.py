@@ -29,7 +29,9 @@ from hybridgen.sweep import load_sweep, run_sweep  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ROOT / "examples" / "sweeps" / "physics.yaml"
 ROBOTS = ("racecar", "husky")
-PLAIN, MODEL = "plain", "model"  # the variant with the plant files as written, and the model as its own plant
+# the variants: the plant files as written, fed forward, and the model as its own plant
+PLAIN, FED, MODEL = "plain", "feed_forward", "model"
+MOVED = 1e-3  # m or rad: a dwell whose prediction moves the pose less than this is a stop
 
 
 def _robot(scenario):
@@ -37,135 +39,179 @@ def _robot(scenario):
 
 
 def _errors(run_dir):
-    """The run's per-dwell prediction errors (n x 3: position m, heading rad, body corners m)."""
+    """The prediction errors of the run's dwells in which the robot moved (n x 3: position m,
+    heading rad, body corners m); a dwell starts from the state the one before ended in."""
     path = Path(run_dir) / "predictions.csv"
     if not path.is_file():
         return np.zeros((0, 3))
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    return np.array([[float(r["position_error [m]"]), float(r["heading_error [rad]"]), float(r["body_error [m]"])]
-                     for r in rows]).reshape(-1, 3)
+
+    def pose(row, which):  # (x, y, heading) of the predicted or the plant state: the first three states
+        names = [k for k in row if k.endswith(f" {which}")][:3]
+        return np.array([float(row[k]) for k in names])
+
+    errors = [[float(r["position_error [m]"]), float(r["heading_error [rad]"]), float(r["body_error [m]"])]
+              for before, r in zip(rows, rows[1:])
+              if np.abs(pose(r, "predicted") - pose(before, "plant")).max() > MOVED]
+    return np.array(errors).reshape(-1, 3)
 
 
 def _cell(row):
     if row is None:
         return "-"
     reached = f"{float(row['time_to_goal']):.1f} s" if row["reached"] == "True" else "no"
-    return f"{reached} / {int(float(row['contacts'] or 0))}"
+    if row["contacts"] in ("", "None"):  # the model as its own plant: no engine to count contacts
+        return reached
+    return f"{reached} / {int(float(row['contacts']))}"
 
 
 def _stat(values, q):
     return float(np.percentile(values, q)) if len(values) else float("nan")
 
 
-def report(rows, out, machine, minutes):
-    """Give (markdown, json-able dict) of the sweep's ``rows``, run in ``minutes`` on ``machine``;
-    the run folders are in ``out``/runs."""
-    variants = list(dict.fromkeys(r["variant"] for r in rows))
-    table = {}
-    for r in rows:
-        table.setdefault(r["scenario"], {})[r["variant"]] = r
-    scenarios = sorted(table, key=lambda s: (ROBOTS.index(_robot(s)), s))
-    head = ["scenario"] + [f"{v}" for v in variants] + [
-        "engine clearance (m)", "prediction error (m)", "body corners p99 (m)", "latency (ms)", "engine step (ms)"]
+def _sets(scenario):
+    """The sets of the per-robot table a scenario is in: the racecar's micromouse mazes are scaled
+    by its length or (``_wide``) by its turning radius, its other mazes are in both sets."""
+    robot = _robot(scenario)
+    if robot != "racecar":
+        return [robot]
+    if not scenario.startswith("mm_"):
+        return [f"{robot}, by length", f"{robot}, micromouse by turning radius"]
+    return [f"{robot}, micromouse by turning radius" if scenario.endswith("_wide") else f"{robot}, by length"]
+
+
+def _aggregate(table, out):
+    """Per set of :func:`_sets` and variant: runs, goals reached, runs with a contact, the
+    prediction errors of every dwell that moved (engine plants only) and the runs' median latencies."""
+    sets = {}
+    for s, by_variant in table.items():
+        for name in _sets(s):
+            for variant, row in by_variant.items():
+                a = sets.setdefault(name, {}).setdefault(
+                    variant, {"runs": 0, "reached": 0, "contact_runs": 0, "errors": [], "latency": []})
+                a["runs"] += 1
+                a["reached"] += row["reached"] == "True"
+                a["contact_runs"] += row["contacts"] not in ("", "None") and float(row["contacts"]) > 0
+                a["latency"].append(float(row["latency_median_ms"]))
+                if row["contacts"] not in ("", "None"):
+                    a["errors"].append(_errors(out / "runs" / row["run_id"]))
+    for by_variant in sets.values():
+        for a in by_variant.values():
+            e = np.vstack(a.pop("errors")) if a["errors"] else np.zeros((0, 3))
+            a["dwells"] = len(e)
+            for k, name in enumerate(("position_m", "heading_rad", "body_m")):
+                a[f"{name}_median"], a[f"{name}_p99"] = _stat(e[:, k], 50), _stat(e[:, k], 99)
+            a["latency_median_ms"] = float(np.median(a.pop("latency")))
+    return sets
+
+
+def _scenario_lines(table, variants, out):
+    head = ["scenario"] + variants + ["engine clearance (m)", "prediction error (m)", "body corners p99 (m)",
+                                      "latency (ms)", "engine step (ms)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    per_robot = {robot: {"runs": 0, "reached": 0, "contact_runs": 0, "errors": [], "latency": [], "model_latency": []}
-                 for robot in ROBOTS}
-    for s in scenarios:
-        plain, robot = table[s].get(PLAIN), _robot(s)
+    for s in sorted(table, key=lambda s: (ROBOTS.index(_robot(s)), s)):
         cells = [f"`{s}`"] + [_cell(table[s].get(v)) for v in variants]
+        plain = table[s].get(PLAIN)
         if plain is not None:
-            errors = _errors(out / "runs" / plain["run_id"])
-            agg = per_robot[robot]
-            agg["runs"] += 1
-            agg["reached"] += plain["reached"] == "True"
-            agg["contact_runs"] += float(plain["contacts"] or 0) > 0
-            agg["errors"].append(errors)
-            agg["latency"].append(float(plain["latency_median_ms"]))
-            if MODEL in table[s]:
-                agg["model_latency"].append(float(table[s][MODEL]["latency_median_ms"]))
+            e = _errors(out / "runs" / plain["run_id"])
             cells += [f"{float(plain['engine_min_clearance']):.3f}",
-                      f"{_stat(errors[:, 0], 50):.3f} / {_stat(errors[:, 0], 99):.3f}",
-                      f"{_stat(errors[:, 2], 99):.3f}",
+                      f"{_stat(e[:, 0], 50):.3f} / {_stat(e[:, 0], 99):.3f}", f"{_stat(e[:, 2], 99):.3f}",
                       f"{float(plain['latency_median_ms']):.2f} / {float(plain['latency_p99_ms']):.1f}",
                       f"{float(plain['engine_step_median_ms']):.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
-    summary = {}
-    target_lines = ["| robot | plain runs | reached | runs with a contact | prediction error, pose point (m) | "
-                    "heading (rad) | body corners (m) | median latency, engine / model plant (ms) |",
-                    "|---|---:|---:|---:|---:|---:|---:|---:|"]
-    for robot, agg in per_robot.items():
-        if not agg["runs"]:
-            continue
-        e = np.vstack(agg["errors"]) if agg["errors"] else np.zeros((0, 3))
-        summary[robot] = {"runs": agg["runs"], "reached": agg["reached"], "contact_runs": agg["contact_runs"],
-                          "dwells": len(e), **{f"{name}_median": _stat(e[:, k], 50) for k, name in
-                                                enumerate(("position_m", "heading_rad", "body_m"))},
-                          **{f"{name}_p99": _stat(e[:, k], 99) for k, name in
-                             enumerate(("position_m", "heading_rad", "body_m"))},
-                          "latency_median_ms": float(np.median(agg["latency"])),
-                          "model_latency_median_ms": (float(np.median(agg["model_latency"]))
-                                                      if agg["model_latency"] else None)}
-        m = summary[robot]
-        model = f"{m['model_latency_median_ms']:.2f}" if m["model_latency_median_ms"] is not None else "-"
-        target_lines.append(
-            f"| {robot} | {m['runs']} | {m['reached']} ({m['reached'] / m['runs']:.0%}) | {m['contact_runs']} | "
-            f"{m['position_m_median']:.3f} / {m['position_m_p99']:.3f} | "
-            f"{m['heading_rad_median']:.3f} / {m['heading_rad_p99']:.3f} | "
-            f"{m['body_m_median']:.3f} / {m['body_m_p99']:.3f} | {m['latency_median_ms']:.2f} / {model} |")
+    return lines
+
+
+def _set_lines(sets):
+    lines = ["| robot, mazes | runs | reached (contact runs): tracked / fed forward / the model as plant | "
+             "prediction error p99, tracked / fed forward: pose point (m) | heading (rad) | body corners (m) | "
+             "median latency, tracked / the model as plant (ms) |",
+             "|---|---:|---|---|---|---|---|"]
+    for name, v in sets.items():
+        plain, fed, model = v[PLAIN], v.get(FED), v.get(MODEL)
+
+        def both(key):
+            return f"{plain[key]:.3f} / {fed[key]:.3f}" if fed else f"{plain[key]:.3f}"
+
+        reached = [f"{a['reached']} ({a['contact_runs']})" for a in (plain, fed) if a]
+        reached.append(f"{model['reached']}" if model else "-")
+        latency = f"{plain['latency_median_ms']:.2f} / " + (f"{model['latency_median_ms']:.2f}" if model else "-")
+        lines.append(f"| {name} | {plain['runs']} | {' / '.join(reached)} | {both('position_m_p99')} | "
+                     f"{both('heading_rad_p99')} | {both('body_m_p99')} | {latency} |")
+    return lines
+
+
+def report(rows, out, variants, machine, minutes):
+    """Give (markdown, json-able dict) of the sweep's ``rows`` in its ``variants``, run in
+    ``minutes`` on ``machine``; the run folders are in ``out``/runs."""
+    table = {}
+    for r in rows:
+        table.setdefault(r["scenario"], {})[r["variant"]] = r
+    sets = _aggregate(table, out)
     md = "\n".join([
         "## Real robots in a physics engine",
         "",
         "`make bench-physics` (`python bench/physics.py`) runs `examples/sweeps/physics.yaml`: PyBullet's",
         "racecar and Husky through the paper maze, the example mazes and the four micromouse mazes, scaled",
         "by robot length over the paper car's 0.7 m (the racecar's micromouse mazes also by its turning",
-        "radius, `*_wide`), each in the variants of the sweep file. A cell is reached (time to goal) /",
-        "the engine's robot-wall contact points. The columns after the variants are the plain run's:",
-        "the engine's smallest robot-wall distance, the pose point's prediction error at the end of a",
-        "dwell (median / p99), the body corners' (p99), decision latency (median / p99) and the",
-        "engine's step with its contact query, outside the decision.",
+        "radius, `*_wide`), in the sweep file's variants: the plant files as written (`plain`, the motors",
+        "track the prediction), fed forward (`plant.track: false`) and the model as its own plant.",
         "",
         f"Measured at {_revision() or 'an unknown revision'} in {minutes:.0f} minutes (2 workers) on",
         f"{_machine_text(machine, own_load=2)}",
         "",
-        *lines,
+        "Per robot and set of mazes (the racecar's mazes other than the micromouse ones are in both of",
+        "its sets; prediction errors pooled over the dwells in which the robot moved; latency: the",
+        "median of the runs' medians):",
+        "",
+        *_set_lines(sets),
+        "",
+        "Per run: reached (time to goal) / the engine's robot-wall contact points; then, of the plain",
+        "run, the engine's smallest robot-wall distance, the pose point's prediction error at the end",
+        "of a dwell (median / p99), the body corners' (p99), the decision latency (median / p99) and",
+        "the engine's step with its contact query, outside the decision.",
+        "",
+        *_scenario_lines(table, variants, out),
         "",
         "![physics sweep](docs/physics_sweep.png)",
         "",
-        "Per robot, plain runs (prediction errors pooled over every dwell: median / p99; latency: the",
-        "median of the runs' medians, with the engine and with the model as its own plant):",
-        "",
-        *target_lines,
-        "",
     ])
-    return md, {"machine": machine, "revision": _revision(), "minutes": minutes, "robots": summary, "rows": rows}
+    return md, {"machine": machine, "revision": _revision(), "minutes": minutes, "sets": sets, "rows": rows}
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--sweep", default=str(SWEEP), help="the sweep file (default examples/sweeps/physics.yaml)")
     p.add_argument("--out", default=str(ROOT / "runs" / "physics"), help="the sweep's folder (default runs/physics)")
     p.add_argument("--workers", type=int, default=2, help="runs at once (default 2)")
+    p.add_argument("--md", default=str(ROOT / "bench" / "physics.md"),
+                   help="the report (default bench/physics.md; its .json beside it)")
+    p.add_argument("--figure", default=str(ROOT / "docs" / "physics_sweep.png"),
+                   help="the sweep's figure (default docs/physics_sweep.png)")
     p.add_argument("--render", action="store_true", help="run nothing: write the report from --out/results.csv")
     args = p.parse_args(argv)
-    out = Path(args.out)
+    out, md_path = Path(args.out), Path(args.md)
+    sweep = load_sweep(args.sweep)
     if args.render:  # the machine and the time as the last measurement recorded them
-        data = json.loads((ROOT / "bench" / "physics.json").read_text())
+        data = json.loads(md_path.with_suffix(".json").read_text())
         machine, minutes = data["machine"], data["minutes"]
         with open(out / "results.csv", newline="") as fh:
             rows = list(csv.DictReader(fh))
     else:
         machine, start = _machine(), time.perf_counter()
         with _LoadWatch() as load:
-            rows = run_sweep(load_sweep(SWEEP), out, workers=args.workers).rows
+            rows = run_sweep(sweep, out, workers=args.workers).rows
         machine.update(load_average_end=list(os.getloadavg()), load_average_max=load.max)
         minutes = (time.perf_counter() - start) / 60
-    md, data = report(rows, out, machine, minutes)
-    (ROOT / "bench" / "physics.md").write_text(md)
-    (ROOT / "bench" / "physics.json").write_text(json.dumps(data, indent=1) + "\n")
-    shutil.copyfile(out / "summary.png", ROOT / "docs" / "physics_sweep.png")
-    print(f"bench/physics.md, bench/physics.json and docs/physics_sweep.png written ({len(rows)} runs)")
+    md, data = report(rows, out, list(sweep.variants), machine, minutes)
+    md_path.write_text(md)
+    md_path.with_suffix(".json").write_text(json.dumps(data, indent=1) + "\n")
+    shutil.copyfile(out / "summary.png", args.figure)
+    print(f"{md_path}, its .json and {args.figure} written ({len(rows)} runs)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
