@@ -142,9 +142,9 @@ def _set_lines(sets):
     return lines
 
 
-def report(rows, out, variants, machine, minutes):
-    """Give (markdown, json-able dict) of the sweep's ``rows`` in its ``variants``, run in
-    ``minutes`` on ``machine``; the run folders are in ``out``/runs."""
+def report(rows, out, variants, machine, minutes, revision):
+    """Give (markdown, json-able dict) of the sweep's ``rows`` in its ``variants``, run at
+    ``revision`` in ``minutes`` on ``machine``; the run folders are in ``out``/runs."""
     table = {}
     for r in rows:
         table.setdefault(r["scenario"], {})[r["variant"]] = r
@@ -158,7 +158,7 @@ def report(rows, out, variants, machine, minutes):
         "radius, `*_wide`), in the sweep file's variants: the plant files as written (`plain`, the motors",
         "track the prediction), fed forward (`plant.track: false`) and the model as its own plant.",
         "",
-        f"Measured at {_revision() or 'an unknown revision'} in {minutes:.0f} minutes (2 workers) on",
+        f"Measured at {revision or 'an unknown revision'} in {minutes:.0f} minutes (2 workers) on",
         f"{_machine_text(machine, own_load=2)}",
         "",
         "Per robot and set of mazes (the racecar's mazes other than the micromouse ones are in both of",
@@ -177,7 +177,7 @@ def report(rows, out, variants, machine, minutes):
         "![physics sweep](docs/physics_sweep.png)",
         "",
     ])
-    return md, {"machine": machine, "revision": _revision(), "minutes": minutes, "sets": sets, "rows": rows}
+    return md, {"machine": machine, "revision": revision, "minutes": minutes, "sets": sets, "rows": rows}
 
 
 def main(argv=None):
@@ -194,18 +194,18 @@ def main(argv=None):
     args = p.parse_args(argv)
     out, md_path = Path(args.out), Path(args.md)
     sweep = load_sweep(args.sweep)
-    if args.render:  # the machine and the time as the last measurement recorded them
+    if args.render:  # the machine, time and revision as the last measurement recorded them
         data = json.loads(md_path.with_suffix(".json").read_text())
-        machine, minutes = data["machine"], data["minutes"]
+        machine, minutes, revision = data["machine"], data["minutes"], data["revision"]
         with open(out / "results.csv", newline="") as fh:
             rows = list(csv.DictReader(fh))
     else:
-        machine, start = _machine(), time.perf_counter()
+        machine, start, revision = _machine(), time.perf_counter(), _revision()
         with _LoadWatch() as load:
             rows = run_sweep(sweep, out, workers=args.workers).rows
         machine.update(load_average_end=list(os.getloadavg()), load_average_max=load.max)
         minutes = (time.perf_counter() - start) / 60
-    md, data = report(rows, out, list(sweep.variants), machine, minutes)
+    md, data = report(rows, out, list(sweep.variants), machine, minutes, revision)
     md_path.write_text(md)
     md_path.with_suffix(".json").write_text(json.dumps(data, indent=1) + "\n")
     shutil.copyfile(out / "summary.png", args.figure)
