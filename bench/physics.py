@@ -123,8 +123,8 @@ def _scenario_lines(table, variants, out):
     return lines
 
 
-def _set_lines(sets):
-    lines = ["| robot, mazes | runs | reached (contact runs): tracked / fed forward / the model as plant | "
+def _set_lines(sets, variants):
+    lines = ["| robot, mazes | runs | reached (runs with a contact): " + " / ".join(variants) + " | "
              "prediction error p99, tracked / fed forward: pose point (m) | heading (rad) | body corners (m) | "
              "median latency, tracked / the model as plant (ms) |",
              "|---|---:|---|---|---|---|---|"]
@@ -134,17 +134,23 @@ def _set_lines(sets):
         def both(key):
             return f"{plain[key]:.3f} / {fed[key]:.3f}" if fed else f"{plain[key]:.3f}"
 
-        reached = [f"{a['reached']} ({a['contact_runs']})" for a in (plain, fed) if a]
-        reached.append(f"{model['reached']}" if model else "-")
+        reached = " / ".join("-" if variant not in v else f"{v[variant]['reached']}" + (
+            "" if variant == MODEL else f" ({v[variant]['contact_runs']})") for variant in variants)
         latency = f"{plain['latency_median_ms']:.2f} / " + (f"{model['latency_median_ms']:.2f}" if model else "-")
-        lines.append(f"| {name} | {plain['runs']} | {' / '.join(reached)} | {both('position_m_p99')} | "
+        lines.append(f"| {name} | {plain['runs']} | {reached} | {both('position_m_p99')} | "
                      f"{both('heading_rad_p99')} | {both('body_m_p99')} | {latency} |")
     return lines
 
 
-def report(rows, out, variants, machine, minutes, revision):
-    """Give (markdown, json-able dict) of the sweep's ``rows`` in its ``variants``, run at
-    ``revision`` in ``minutes`` on ``machine``; the run folders are in ``out``/runs."""
+def _measured(sessions):
+    """``sessions`` (revision, minutes, runs of each call that ran some) as a phrase."""
+    parts = [f"{s['revision'] or 'an unknown revision'} ({s['runs']} runs, {s['minutes']:.0f} min)" for s in sessions]
+    return " and ".join(parts)
+
+
+def report(rows, out, variants, machine, sessions):
+    """Give (markdown, json-able dict) of the sweep's ``rows`` in its ``variants``, run in
+    ``sessions`` (the last on ``machine``); the run folders are in ``out``/runs."""
     table = {}
     for r in rows:
         table.setdefault(r["scenario"], {})[r["variant"]] = r
@@ -158,14 +164,14 @@ def report(rows, out, variants, machine, minutes, revision):
         "radius, `*_wide`), in the sweep file's variants: the plant files as written (`plain`, the motors",
         "track the prediction), fed forward (`plant.track: false`) and the model as its own plant.",
         "",
-        f"Measured at {revision or 'an unknown revision'} in {minutes:.0f} minutes (2 workers) on",
+        f"Measured at {_measured(sessions)}, 2 workers, on",
         f"{_machine_text(machine, own_load=2)}",
         "",
         "Per robot and set of mazes (the racecar's mazes other than the micromouse ones are in both of",
         "its sets; prediction errors pooled over the dwells in which the robot moved; latency: the",
         "median of the runs' medians):",
         "",
-        *_set_lines(sets),
+        *_set_lines(sets, variants),
         "",
         "Per run: reached (time to goal) / the engine's robot-wall contact points; then, of the plain",
         "run, the engine's smallest robot-wall distance, the pose point's prediction error at the end",
@@ -177,7 +183,7 @@ def report(rows, out, variants, machine, minutes, revision):
         "![physics sweep](docs/physics_sweep.png)",
         "",
     ])
-    return md, {"machine": machine, "revision": revision, "minutes": minutes, "sets": sets, "rows": rows}
+    return md, {"machine": machine, "sessions": sessions, "sets": sets, "rows": rows}
 
 
 def main(argv=None):
@@ -194,18 +200,28 @@ def main(argv=None):
     args = p.parse_args(argv)
     out, md_path = Path(args.out), Path(args.md)
     sweep = load_sweep(args.sweep)
-    if args.render:  # the machine, time and revision as the last measurement recorded them
-        data = json.loads(md_path.with_suffix(".json").read_text())
-        machine, minutes, revision = data["machine"], data["minutes"], data["revision"]
+    json_path = md_path.with_suffix(".json")
+    before = json.loads(json_path.read_text()) if json_path.is_file() else {}
+    sessions = before.get("sessions", [])
+    if args.render:  # the machine and the sessions as the measurements recorded them
+        machine = before["machine"]
         with open(out / "results.csv", newline="") as fh:
             rows = list(csv.DictReader(fh))
     else:
+        done = 0  # runs finished before this call (a resumed sweep keeps them)
+        if (out / "results.csv").is_file():
+            with open(out / "results.csv", newline="") as fh:
+                done = sum(1 for _ in csv.DictReader(fh))
+        else:
+            sessions = []  # a new sweep: the sessions recorded were of another folder
         machine, start, revision = _machine(), time.perf_counter(), _revision()
         with _LoadWatch() as load:
             rows = run_sweep(sweep, out, workers=args.workers).rows
         machine.update(load_average_end=list(os.getloadavg()), load_average_max=load.max)
-        minutes = (time.perf_counter() - start) / 60
-    md, data = report(rows, out, list(sweep.variants), machine, minutes, revision)
+        if len(rows) > done:
+            sessions = sessions + [{"revision": revision, "minutes": (time.perf_counter() - start) / 60,
+                                    "runs": len(rows) - done}]
+    md, data = report(rows, out, list(sweep.variants), machine, sessions)
     md_path.write_text(md)
     md_path.with_suffix(".json").write_text(json.dumps(data, indent=1) + "\n")
     shutil.copyfile(out / "summary.png", args.figure)

@@ -89,11 +89,11 @@ def test_variant_values_are_checked_by_kind(tmp_path, variant, says):
         load_sweep(path)
 
 
-def test_the_physics_sweep_runs_each_scenario_tracked_fed_forward_and_on_the_model():
+def test_the_physics_sweep_runs_each_scenario_in_its_five_variants():
     sweep = load_sweep(ROOT / "examples" / "sweeps" / "physics.yaml")
     variants = {name: overrides for _, name, overrides in sweep.runs}
     assert variants == {"plain": {"plant.track": True}, "feed_forward": {"plant.track": False},
-                        "model": {"plant": None}}
-    assert len(sweep.runs) == 3 * len(sweep.scenarios)
+                        "model": {"plant": None}, "inflate": {"plant.inflate": 1}, "redecide": {"plant.redecide": 0.05}}
+    assert len(sweep.runs) == 5 * len(sweep.scenarios)
     scenario = load_scenario(sweep.scenarios[0], variants["model"])
     assert scenario.plant is None and load_scenario(sweep.scenarios[0]).plant.track

@@ -4,11 +4,13 @@
 # slalom and the micromouse mazes the exploration cost (no map; with the plain cost the model, as
 # its own plant too, stalls in front of the slalom's first fin). The racecar runs the micromouse
 # mazes twice: cells scaled by its length (0.786 m) and by its turning radius (1.44 m, *_wide).
-# Three variants: the plant files as written (the motors track the model's flow), the motors fed
-# forward only (plant.track: false), and the model as its own plant (plant: null), the baseline of
-# the decision latency. `make bench-physics` runs it and writes bench/physics.md; the micromouse
+# Five variants: the plant files as written (the motors track the model's flow), the motors fed
+# forward only (plant.track: false), the model as its own plant (plant: null, the baseline of the
+# decision latency), and the two robustness options: the margin grown by the largest body error
+# seen (plant.inflate: 1) and a dwell ended early where a body corner strays 5 cm from the
+# prediction (plant.redecide: 0.05). `make bench-physics` runs it and writes bench/physics.md; the micromouse
 # files come from ../shared/mazes next to this repository.
-description: engine plants, both robots, the example and micromouse mazes; tracked, fed forward, model plant
+description: engine plants, both robots, the example and micromouse mazes; tracked, fed forward, model plant, two options
 save_runs: true
 scenarios:
   - ../scenarios/physics/paper_racecar.yaml
@@ -35,3 +37,5 @@ variants:
   plain: {plant.track: true}
   feed_forward: {plant.track: false}
   model: {plant: null}
+  inflate: {plant.inflate: 1}
+  redecide: {plant.redecide: 0.05}
