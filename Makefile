@@ -17,7 +17,7 @@ help:
 	@echo "make bench-deadlines  decisions within a deadline: bench/deadlines.md (~15 min)"
 	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~15 min)"
 	@echo "make bench-mcu both cars on Cortex-M4F and M7 under QEMU: instructions, size, stack -> bench/mcu.md"
-	@echo "make bench-physics PyBullet's racecar and Husky through the mazes (issue 13): bench/physics.md (~40 min)"
+	@echo "make bench-physics PyBullet's racecar and Husky through the mazes (issue 13): bench/physics.md (~50 min)"
 	@echo "make mcu-tools install the Arm cross toolchain, newlib, qemu-system-arm and cmake where missing"
 
 $(VENV)/.installed: pyproject.toml

@@ -7,7 +7,7 @@ goal) and the engine's contact points; for the plain variant the engine's smalle
 distance, the prediction error at the end of a dwell, the decision latency and the engine's step
 time; per robot the issue's targets, the prediction error pooled over every dwell, and the
 decision latency beside the model-plant runs of the same scenarios. Speed is reported, never
-asserted. About 40 minutes on 2 cores.
+asserted. About 50 minutes on 2 cores (100 runs).
 """
 
 import argparse
@@ -162,7 +162,8 @@ def report(rows, out, variants, machine, sessions):
         "racecar and Husky through the paper maze, the example mazes and the four micromouse mazes, scaled",
         "by robot length over the paper car's 0.7 m (the racecar's micromouse mazes also by its turning",
         "radius, `*_wide`), in the sweep file's variants: the plant files as written (`plain`, the motors",
-        "track the prediction), fed forward (`plant.track: false`) and the model as its own plant.",
+        "track the prediction), fed forward (`plant.track: false`), the model as its own plant (`model`)",
+        "and the two robustness options (`inflate: 1`, `redecide: 0.05`).",
         "",
         f"Measured at {_measured(sessions)}, 2 workers, on",
         f"{_machine_text(machine, own_load=2)}",
