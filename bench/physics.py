@@ -12,6 +12,7 @@ asserted. About 50 minutes on 2 cores (100 runs).
 
 import argparse
 import csv
+import functools
 import json
 import os
 import shutil
@@ -38,6 +39,7 @@ def _robot(scenario):
     return next(r for r in ROBOTS if f"_{r}" in scenario)
 
 
+@functools.lru_cache(maxsize=None)  # both tables read the plain runs' errors
 def _errors(run_dir):
     """The prediction errors of the run's dwells in which the robot moved (n x 3: position m,
     heading rad, body corners m); a dwell starts from the state the one before ended in."""
