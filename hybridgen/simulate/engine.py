@@ -292,7 +292,8 @@ class EnginePlant(Plant):
         if n:
             refs = self.kernels.flow(mode, np.repeat(x_ref[None, :], n, axis=0), ref_t, environment)
             us = self.controls(mode, refs)
-            commands = self._commands(refs, us)
+            if not self._tracking:  # fed forward, every step's command is known now
+                commands = self._commands(refs, us)
         out, k = np.empty((len(times), len(x))), 0
         for i, end in enumerate(ends):
             while k < end:
