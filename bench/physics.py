@@ -59,13 +59,16 @@ def _errors(run_dir):
     return np.array(errors).reshape(-1, 3)
 
 
+def _engine(row):
+    """True for a run with an engine plant (the model as its own plant has no contacts to count)."""
+    return row["contacts"] not in ("", "None")
+
+
 def _cell(row):
     if row is None:
         return "-"
     reached = f"{float(row['time_to_goal']):.1f} s" if row["reached"] == "True" else "no"
-    if row["contacts"] in ("", "None"):  # the model as its own plant: no engine to count contacts
-        return reached
-    return f"{reached} / {int(float(row['contacts']))}"
+    return f"{reached} / {int(float(row['contacts']))}" if _engine(row) else reached
 
 
 def _stat(values, q):
@@ -94,9 +97,9 @@ def _aggregate(table, out):
                     variant, {"runs": 0, "reached": 0, "contact_runs": 0, "errors": [], "latency": []})
                 a["runs"] += 1
                 a["reached"] += row["reached"] == "True"
-                a["contact_runs"] += row["contacts"] not in ("", "None") and float(row["contacts"]) > 0
                 a["latency"].append(float(row["latency_median_ms"]))
-                if row["contacts"] not in ("", "None"):
+                if _engine(row):
+                    a["contact_runs"] += float(row["contacts"]) > 0
                     a["errors"].append(_errors(out / "runs" / row["run_id"]))
     for by_variant in sets.values():
         for a in by_variant.values():
@@ -146,7 +149,8 @@ def _set_lines(sets, variants):
 
 def _measured(sessions):
     """``sessions`` (revision, minutes, runs of each call that ran some) as a phrase."""
-    parts = [f"{s['revision'] or 'an unknown revision'} ({s['runs']} runs, {s['minutes']:.0f} min)" for s in sessions]
+    parts = [f"{s['revision'] or 'an unknown revision'} ({s['runs']} runs, {s['minutes']:.0f} min, "
+             f"{s['workers']} workers)" for s in sessions]
     return " and ".join(parts)
 
 
@@ -167,7 +171,7 @@ def report(rows, out, variants, machine, sessions):
         "track the prediction), fed forward (`plant.track: false`), the model as its own plant (`model`)",
         "and the two robustness options (`inflate: 1`, `redecide: 0.05`).",
         "",
-        f"Measured at {_measured(sessions)}, 2 workers, on",
+        f"Measured at {_measured(sessions)} on",
         f"{_machine_text(machine, own_load=2)}",
         "",
         "Per robot and set of mazes (the racecar's mazes other than the micromouse ones are in both of",
@@ -223,7 +227,7 @@ def main(argv=None):
         machine.update(load_average_end=list(os.getloadavg()), load_average_max=load.max)
         if len(rows) > done:
             sessions = sessions + [{"revision": revision, "minutes": (time.perf_counter() - start) / 60,
-                                    "runs": len(rows) - done}]
+                                    "runs": len(rows) - done, "workers": args.workers}]
     md, data = report(rows, out, list(sweep.variants), machine, sessions)
     md_path.write_text(md)
     md_path.with_suffix(".json").write_text(json.dumps(data, indent=1) + "\n")
