@@ -22,6 +22,7 @@ from hybridgen.world.heading import HeadingField
 
 __all__ = ["Explorer"]
 
+_SIGHT_CHUNK = 32  # fresh walls tested at once: bounds the arrays of sight lines x occluders
 _NEIGHBOURS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
@@ -100,27 +101,28 @@ class Explorer:
         fresh = [i for i in near if not self.seen[i]]
         if not fresh:
             return False
-        occluders = self.walls[near]
-        found = []
-        ts = np.linspace(0.0, 1.0, self.samples)
-        eye = np.repeat(np.array(eyes), self.samples, axis=0)  # every eye against every sample point
-        for i in fresh:
-            w = self.walls[i]
-            points = np.tile(np.stack([w[0] + ts * (w[2] - w[0]), w[1] + ts * (w[3] - w[1])], axis=1), (len(eyes), 1))
-            rays = np.hypot(points[:, 0] - eye[:, 0], points[:, 1] - eye[:, 1]) <= self.range
-            if not rays.any():
-                continue
-            ex, ey, px, py = (a[rays, None] for a in (eye[:, 0], eye[:, 1], points[:, 0], points[:, 1]))
-            others = occluders[near != i].T[:, None, :]
-            # touching blocks: a ray through a wall's end, a post or along a wall is stopped
-            if not segments_meet(ex, ey, px, py, *others).any(axis=1).all():
-                found.append(i)
-        if not found:
+        found = np.concatenate([self._visible(np.array(chunk), near, eyes)
+                                for chunk in np.array_split(fresh, math.ceil(len(fresh) / _SIGHT_CHUNK))])
+        if not len(found):
             return False
         self.seen[found] = True
         self._block(self.walls[found])
         self._field = self._window = None
         return True
+
+    def _visible(self, fresh, near, eyes):
+        """Give the walls of ``fresh`` (indices) that some eye sees a sample point of: a sight line
+        within range that meets none of the other walls of ``near`` (touching blocks)."""
+        w = self.walls[fresh]
+        ts = np.linspace(0.0, 1.0, self.samples)
+        px = (w[:, 0, None] + ts * (w[:, 2] - w[:, 0])[:, None])[:, None, :, None]  # wall, eye, sample, occluder
+        py = (w[:, 1, None] + ts * (w[:, 3] - w[:, 1])[:, None])[:, None, :, None]
+        ex, ey = (np.array(eyes)[:, k][None, :, None, None] for k in (0, 1))
+        occluders = self.walls[near].T[:, None, None, None, :]
+        other = (near[None, :] != fresh[:, None])[:, None, None, :]
+        blocked = (segments_meet(ex, ey, px, py, *occluders) & other).any(axis=3)
+        in_range = np.hypot(px - ex, py - ey)[..., 0] <= self.range
+        return fresh[(in_range & ~blocked).any(axis=(1, 2))]
 
     def _block(self, walls):
         for w in walls:
