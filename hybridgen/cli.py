@@ -234,6 +234,7 @@ def _export(args):
 
 
 def _check(args):
+    from hybridgen.codegen.emit import formula
     from hybridgen.model.properness import check_model
     from hybridgen.model.system import load_model
     from hybridgen.solve.cascade import solve_model
@@ -245,6 +246,7 @@ def _check(args):
     print("inputs:     " + (", ".join(s.name for s in model.inputs) or "none"))
     print("parameters: " + (", ".join(f"{p.name} = {p.default:g}" for p in model.parameters) or "none"))
     print(f"clock:      t_min = {model.t_min:g} s, t_max = {model.t_max:g} s;  safe mode: {model.safe_mode or 'none'}")
+    print(f"terminal:   {'none' if model.terminal is None else 'phi = ' + formula(model.terminal)}")
     print(f"modes ({len(model.modes)}):")
     for ms in solution.modes:
         m = ms.mode
@@ -309,6 +311,8 @@ def _show(args):
             print("-- emitted C:")
             print(code[ms.mode.name], end="")
         print()
+    if model.terminal is not None:
+        print(f"== terminal cost phi = {formula(model.terminal)} (added where a trace reaches the horizon)")
     return 0
 
 

@@ -14,15 +14,17 @@ def test_a_tiny_tight_benchmark_writes_its_section(tmp_path):
                  "--budget", "0.3", "--out", str(tmp_path)]) == 0
     text = (tmp_path / "tight.md").read_text()
     assert text.startswith("## Tight passages")
-    assert ("| family | car | cost-to-go | runs | success | collisions | median time / reference | p99 (ms) | "
+    assert ("| family | car | variant | runs | success | collisions | median time / reference | p99 (ms) | "
             "max (ms) |") in text
     res = json.loads((tmp_path / "tight.json").read_text())
     runs = {(r["case"], r["car"]) for r in res["runs"]}
     assert runs == {("wall_end_0", "tracked_car"), ("wall_end_0", "wheeled_car")}
     # the goal is a lane (0.8-1 m) away, tolerance 0.3 m, a wall between: round its end is longer
     assert all(r["found"] and r["time_s"] > 0.5 for r in res["references"])
+    assert "| variant | runs | reached | worst family and car |" in text  # the targets, per variant
     for r in res["runs"]:
         assert r["cost"] == "xy"  # the default: today's (x, y) cost-to-go
+        assert r["cusps"] >= 0 and (r["cusps"] > 0) <= (r["reverse_s"] > 0)  # no cusp without a reverse
         assert isinstance(r["collision"], bool) and r["clearance"] >= 0 and r["decisions"] >= 1
 
 

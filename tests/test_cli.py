@@ -72,8 +72,8 @@ def test_show_prints_only_the_chosen_modes_c(tmp_path, hybridgen_cache):
 
 def test_the_c_cites_each_family_value_and_each_transition_line():
     text = (ROOT / "generated" / "wheeled_car" / "wheeled_car.c").read_text()
-    assert "Mode 3: hold_fwd (wheeled_car.yaml, line 37: du = hold at line 43; v = fwd at line 47)" in text
-    assert "/* steer_left_rev (line 53) */" in text and "/* hold_stop (line 54) */" in text
+    assert "Mode 3: hold_fwd (wheeled_car.yaml, line 38: du = hold at line 44; v = fwd at line 48)" in text
+    assert "/* steer_left_rev (line 54) */" in text and "/* hold_stop (line 55) */" in text
 
 
 def test_a_guard_is_cited_as_written_with_its_line(tmp_path, hybridgen_cache):

@@ -34,6 +34,7 @@ parameters:
   goal_y: {default: 1.3, unit: m, from_goal: y}
   w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
   w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
+  w_tail: {default: 0, description: "weight of the terminal cost: the cost-to-go's running cost still to come"}
 
 plant:
   x: v*cos(theta)
@@ -70,3 +71,7 @@ transitions:
 # the paper's cost by default; exploring scenarios weight the cost-to-go, read at the body's centre
 # (0.177 m ahead of the rear axle: length / 2 - rear_offset)
 cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x + 0.177*cos(theta), y + 0.177*sin(theta))**2
+
+# terminal cost phi(x(H)) (off by default, w_tail = 0): the running cost w_path*c^2 still to come
+# if the robot went on along the cost-to-go c at its top speed, 0.655 m/s (see tracked_car.yaml)
+terminal: w_tail*w_path*cost_to_go(x + 0.177*cos(theta), y + 0.177*sin(theta))**3/(3*0.655)

@@ -20,6 +20,7 @@ parameters:
   goal_y: {default: 2, unit: m, from_goal: y}
   w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
   w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
+  w_tail: {default: 0, description: "weight of the terminal cost: the cost-to-go's running cost still to come"}
 
 plant:
   x: v*cos(theta)
@@ -57,3 +58,9 @@ transitions:
 # the body's centre (0.15 m ahead of the rear axle: length / 2 - rear_offset): following it with the
 # rear axle alone cuts corners, and in 1.2 m cells the front then wedges against the wall
 cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x + 0.15*cos(theta), y + 0.15*sin(theta))**2
+
+# terminal cost phi(x(H)), added to a trace that reaches the horizon: the running cost w_path*c^2
+# still to come after it if the car went on along the cost-to-go c at 1 m/s, the integral of
+# w_path*(c - s)^2 over s from 0 to c (the paper's J has none: w_tail = 0 leaves it out). It lets a
+# manoeuvre that backs away now to end nearer win over waiting where the car is.
+terminal: w_tail*w_path*cost_to_go(x + 0.15*cos(theta), y + 0.15*sin(theta))**3/3

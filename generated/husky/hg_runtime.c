@@ -645,8 +645,9 @@ static int hg_first_violation(int mode, const hg_real *x0, hg_real t_cap, hg_rea
  * hint's mode before them while the path follows the hint) and a branch whose running cost (or
  * its lower bound after the shortest possible dwell) already reaches the best complete trace is
  * cut; with opts->bound = 2, that lower bound also counts the cost still to come up to the horizon
- * (hg_rest_bound). The cost is a sum of nonnegative segment costs and both bounds are below it, so
- * the chosen trace is the same as without them, up to ties. A complete trace is known early (the cheapest successor is
+ * (hg_rest_bound). The cost is a sum of nonnegative segment costs, plus with HG_WITH_TERMINAL the
+ * nonnegative terminal cost phi(x(H)) of a trace that reaches the horizon, and both bounds are
+ * below it, so the chosen trace is the same as without them, up to ties. A complete trace is known early (the cheapest successor is
  * followed to the horizon first), so a search stopped by its budget is anytime: it gives the best
  * complete trace found so far, and can be resumed. */
 /* A lower bound of the cost over [t0, t1] s from state x: with g >= c |p - (a, b)|^2 and the pose
@@ -850,6 +851,13 @@ static int hg_search_run(hg_workspace *ws, const hg_env *env, const hg_search_op
             ws->forced_first = next_forced;
         }
         if (f->elapsed + dwell >= o->horizon - DWELL_EPS) {
+#if HG_WITH_TERMINAL
+            {
+                hg_real xe[N_STATES];
+                flow_any(q, c->xr, dwell, env, xe);
+                total += terminal_cost(xe, env);
+            }
+#endif
             best->explored += 1;
             if (best->n_segments == 0 || total < best->cost) {
                 int k;
@@ -1011,6 +1019,27 @@ static int hg_segment_cost(int mode, const hg_real *x0, hg_real t, const hg_env 
         return HG_ERR_NULL;
     }
     *J = segment_cost_any(mode, x0, t, env);
+    return HG_OK;
+}
+
+/* phi = the terminal cost at state x (0 for a model without one). */
+static int hg_terminal(const hg_real *x, const hg_env *env, hg_real *phi)
+{
+    int status = hg_check_env(env);
+    if (status == HG_OK) {
+        status = hg_check_state(x);
+    }
+    if (status != HG_OK) {
+        return status;
+    }
+    if (phi == NULL) {
+        return HG_ERR_NULL;
+    }
+#if HG_WITH_TERMINAL
+    *phi = terminal_cost(x, env);
+#else
+    *phi = HG_R(0.0);
+#endif
     return HG_OK;
 }
 

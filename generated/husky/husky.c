@@ -37,6 +37,7 @@ typedef husky_controller hg_controller;
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
 #define HG_WITH_COST_BOUND 1
+#define HG_WITH_TERMINAL 1
 
 /* The body in its own frame (origin at the pose point (x, y), x axis along the heading theta):
  * the rectangle [X_BACK, X_FRONT] x [Y_RIGHT, Y_LEFT], length 1.0094 m, width 0.6911 m, rear offset 0.5047 m. */
@@ -52,17 +53,17 @@ static const hg_real BODY_RADIUS = HG_R(0.6116591309708374);  /* farthest corner
 #include "hg_runtime.h"
 
 /* ==========================================================================================
- * Mode 0: forward_left (husky.yaml, line 42: v = forward at line 44; u = left at line 45)
- * control function: u = 1387/1000, v = 721/500
- * plant: x' = 721*cos(theta)/500
- * plant: y' = 721*sin(theta)/500
- * plant: theta' = 1000027/500000
+ * Mode 0: forward_left (husky.yaml, line 48: v = forward at line 50; u = left at line 51)
+ * control function: u = 1387/1000, v = 1
+ * plant: x' = cos(theta)
+ * plant: y' = sin(theta)
+ * plant: theta' = 1387/1000
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = 721*t*cos(1000027*t/1000000 + theta0)*sinc(1000027*t/1000000)/500 + x0
- * y(t) = 721*t*sin(1000027*t/1000000 + theta0)*sinc(1000027*t/1000000)/500 + y0
- * theta(t) = 1000027*t/500000 + theta0
+ * x(t) = t*cos(1387*t/2000 + theta0)*sinc(1387*t/2000) + x0
+ * y(t) = t*sin(1387*t/2000 + theta0)*sinc(1387*t/2000) + y0
+ * theta(t) = 1387*t/1000 + theta0
  */
 static void flow_forward_left(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_real *hg_out)
 {
@@ -73,17 +74,17 @@ static void flow_forward_left(const hg_real *hg_x0, hg_real t, const husky_env *
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const hg_real hg_c0 = (1.000027)*t;
+    const hg_real hg_c0 = (0.6935)*t;
     const hg_real hg_c1 = hg_c0 + theta;
-    const hg_real hg_c2 = (1.442)*t*hg_sinc(hg_c0);
-    /* outputs (16 operations) */
+    const hg_real hg_c2 = t*hg_sinc(hg_c0);
+    /* outputs (14 operations) */
     hg_out[0] = hg_c2*cos(hg_c1) + x;
     hg_out[1] = hg_c2*sin(hg_c1) + y;
-    hg_out[2] = (2.000054)*t + theta;
+    hg_out[2] = (1.387)*t + theta;
 }
 
 /* Margins of the invariants of forward_left (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_forward_left(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -92,18 +93,18 @@ static void margins_forward_left(const hg_real *hg_x, const husky_env *env, hg_r
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 1000027*sqrt(149650757)/10000000000 + 721/500
+ * [0] 1387*sqrt(149650757)/20000000 + 1
  */
 static void rates_forward_left(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
-    /* outputs (6 operations) */
-    hg_out[0] = (0.0001000027)*sqrt(149650757.0) + 1.442;
+    /* outputs (5 operations) */
+    hg_out[0] = (6.935e-05)*sqrt(149650757.0) + 1.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= 1000054000729*sqrt(149650757)/5000000000000000 + 721019467/250000000
+ * |a| <= 1923769*sqrt(149650757)/20000000000 + 1387/1000
  */
 static hg_real accel_forward_left(const hg_real *hg_x, const hg_real *hg_p)
 {
@@ -111,7 +112,7 @@ static hg_real accel_forward_left(const hg_real *hg_x, const hg_real *hg_p)
     (void)hg_p;
     (void)hg_x;
     /* outputs (6 operations) */
-    hg_a = (0.0002000108001458)*sqrt(149650757.0) + 2.884077868;
+    hg_a = (9.618845e-05)*sqrt(149650757.0) + 1.387;
     return hg_a;
 }
 
@@ -153,16 +154,16 @@ static hg_real segment_cost_forward_left(const hg_real *hg_x0, hg_real t, const 
 }
 
 /* ==========================================================================================
- * Mode 1: forward_straight (husky.yaml, line 42: v = forward at line 44; u = straight at line 45)
- * control function: u = 0, v = 721/500
- * plant: x' = 721*cos(theta)/500
- * plant: y' = 721*sin(theta)/500
+ * Mode 1: forward_straight (husky.yaml, line 48: v = forward at line 50; u = straight at line 51)
+ * control function: u = 0, v = 1
+ * plant: x' = cos(theta)
+ * plant: y' = sin(theta)
  * plant: theta' = 0
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = 721*t*cos(theta0)/500 + x0
- * y(t) = 721*t*sin(theta0)/500 + y0
+ * x(t) = t*cos(theta0) + x0
+ * y(t) = t*sin(theta0) + y0
  * theta(t) = theta0
  */
 static void flow_forward_straight(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_real *hg_out)
@@ -173,16 +174,14 @@ static void flow_forward_straight(const hg_real *hg_x0, hg_real t, const husky_e
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
-    /* intermediate terms */
-    const hg_real hg_c0 = (1.442)*t;
-    /* outputs (8 operations) */
-    hg_out[0] = hg_c0*cos(theta) + x;
-    hg_out[1] = hg_c0*sin(theta) + y;
+    /* outputs (6 operations) */
+    hg_out[0] = t*cos(theta) + x;
+    hg_out[1] = t*sin(theta) + y;
     hg_out[2] = theta;
 }
 
 /* Margins of the invariants of forward_straight (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_forward_straight(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -191,14 +190,14 @@ static void margins_forward_straight(const hg_real *hg_x, const husky_env *env, 
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 721/500
+ * [0] 1
  */
 static void rates_forward_straight(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
-    /* outputs (1 operations) */
-    hg_out[0] = 1.442;
+    /* outputs (0 operations) */
+    hg_out[0] = 1.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
@@ -252,17 +251,17 @@ static hg_real segment_cost_forward_straight(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 2: forward_right (husky.yaml, line 42: v = forward at line 44; u = right at line 45)
- * control function: u = -1387/1000, v = 721/500
- * plant: x' = 721*cos(theta)/500
- * plant: y' = 721*sin(theta)/500
- * plant: theta' = -1000027/500000
+ * Mode 2: forward_right (husky.yaml, line 48: v = forward at line 50; u = right at line 51)
+ * control function: u = -1387/1000, v = 1
+ * plant: x' = cos(theta)
+ * plant: y' = sin(theta)
+ * plant: theta' = -1387/1000
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = 721*t*cos(1000027*t/1000000 - theta0)*sinc(1000027*t/1000000)/500 + x0
- * y(t) = -721*t*sin(1000027*t/1000000 - theta0)*sinc(1000027*t/1000000)/500 + y0
- * theta(t) = -1000027*t/500000 + theta0
+ * x(t) = t*cos(1387*t/2000 - theta0)*sinc(1387*t/2000) + x0
+ * y(t) = -t*sin(1387*t/2000 - theta0)*sinc(1387*t/2000) + y0
+ * theta(t) = -1387*t/1000 + theta0
  */
 static void flow_forward_right(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_real *hg_out)
 {
@@ -273,18 +272,18 @@ static void flow_forward_right(const hg_real *hg_x0, hg_real t, const husky_env 
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const hg_real hg_c0 = (1.000027)*t;
+    const hg_real hg_c0 = (0.6935)*t;
     const hg_real hg_c1 = -theta;
     const hg_real hg_c2 = hg_c0 + hg_c1;
-    const hg_real hg_c3 = (1.442)*t*hg_sinc(hg_c0);
-    /* outputs (18 operations) */
+    const hg_real hg_c3 = t*hg_sinc(hg_c0);
+    /* outputs (16 operations) */
     hg_out[0] = hg_c3*cos(hg_c2) + x;
     hg_out[1] = -hg_c3*sin(hg_c2) + y;
-    hg_out[2] = -hg_c1 - 2.000054*t;
+    hg_out[2] = -hg_c1 - 1.387*t;
 }
 
 /* Margins of the invariants of forward_right (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_forward_right(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -293,18 +292,18 @@ static void margins_forward_right(const hg_real *hg_x, const husky_env *env, hg_
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 1000027*sqrt(149650757)/10000000000 + 721/500
+ * [0] 1387*sqrt(149650757)/20000000 + 1
  */
 static void rates_forward_right(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
-    /* outputs (6 operations) */
-    hg_out[0] = (0.0001000027)*sqrt(149650757.0) + 1.442;
+    /* outputs (5 operations) */
+    hg_out[0] = (6.935e-05)*sqrt(149650757.0) + 1.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= 1000054000729*sqrt(149650757)/5000000000000000 + 721019467/250000000
+ * |a| <= 1923769*sqrt(149650757)/20000000000 + 1387/1000
  */
 static hg_real accel_forward_right(const hg_real *hg_x, const hg_real *hg_p)
 {
@@ -312,7 +311,7 @@ static hg_real accel_forward_right(const hg_real *hg_x, const hg_real *hg_p)
     (void)hg_p;
     (void)hg_x;
     /* outputs (6 operations) */
-    hg_a = (0.0002000108001458)*sqrt(149650757.0) + 2.884077868;
+    hg_a = (9.618845e-05)*sqrt(149650757.0) + 1.387;
     return hg_a;
 }
 
@@ -354,17 +353,17 @@ static hg_real segment_cost_forward_right(const hg_real *hg_x0, hg_real t, const
 }
 
 /* ==========================================================================================
- * Mode 3: reverse_left (husky.yaml, line 42: v = reverse at line 44; u = left at line 45)
- * control function: u = 1387/1000, v = -721/500
- * plant: x' = -721*cos(theta)/500
- * plant: y' = -721*sin(theta)/500
- * plant: theta' = -1000027/500000
+ * Mode 3: reverse_left (husky.yaml, line 48: v = reverse at line 50; u = left at line 51)
+ * control function: u = 1387/1000, v = -1
+ * plant: x' = -cos(theta)
+ * plant: y' = -sin(theta)
+ * plant: theta' = -1387/1000
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = -721*t*cos(1000027*t/1000000 - theta0)*sinc(1000027*t/1000000)/500 + x0
- * y(t) = 721*t*sin(1000027*t/1000000 - theta0)*sinc(1000027*t/1000000)/500 + y0
- * theta(t) = -1000027*t/500000 + theta0
+ * x(t) = -t*cos(1387*t/2000 - theta0)*sinc(1387*t/2000) + x0
+ * y(t) = t*sin(1387*t/2000 - theta0)*sinc(1387*t/2000) + y0
+ * theta(t) = -1387*t/1000 + theta0
  */
 static void flow_reverse_left(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_real *hg_out)
 {
@@ -375,18 +374,18 @@ static void flow_reverse_left(const hg_real *hg_x0, hg_real t, const husky_env *
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const hg_real hg_c0 = (1.000027)*t;
+    const hg_real hg_c0 = (0.6935)*t;
     const hg_real hg_c1 = -theta;
     const hg_real hg_c2 = hg_c0 + hg_c1;
-    const hg_real hg_c3 = (1.442)*t*hg_sinc(hg_c0);
-    /* outputs (18 operations) */
+    const hg_real hg_c3 = t*hg_sinc(hg_c0);
+    /* outputs (16 operations) */
     hg_out[0] = -hg_c3*cos(hg_c2) + x;
     hg_out[1] = hg_c3*sin(hg_c2) + y;
-    hg_out[2] = -hg_c1 - 2.000054*t;
+    hg_out[2] = -hg_c1 - 1.387*t;
 }
 
 /* Margins of the invariants of reverse_left (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_reverse_left(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -395,18 +394,18 @@ static void margins_reverse_left(const hg_real *hg_x, const husky_env *env, hg_r
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 1000027*sqrt(149650757)/10000000000 + 721/500
+ * [0] 1387*sqrt(149650757)/20000000 + 1
  */
 static void rates_reverse_left(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
-    /* outputs (6 operations) */
-    hg_out[0] = (0.0001000027)*sqrt(149650757.0) + 1.442;
+    /* outputs (5 operations) */
+    hg_out[0] = (6.935e-05)*sqrt(149650757.0) + 1.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= 1000054000729*sqrt(149650757)/5000000000000000 + 721019467/250000000
+ * |a| <= 1923769*sqrt(149650757)/20000000000 + 1387/1000
  */
 static hg_real accel_reverse_left(const hg_real *hg_x, const hg_real *hg_p)
 {
@@ -414,7 +413,7 @@ static hg_real accel_reverse_left(const hg_real *hg_x, const hg_real *hg_p)
     (void)hg_p;
     (void)hg_x;
     /* outputs (6 operations) */
-    hg_a = (0.0002000108001458)*sqrt(149650757.0) + 2.884077868;
+    hg_a = (9.618845e-05)*sqrt(149650757.0) + 1.387;
     return hg_a;
 }
 
@@ -456,16 +455,16 @@ static hg_real segment_cost_reverse_left(const hg_real *hg_x0, hg_real t, const 
 }
 
 /* ==========================================================================================
- * Mode 4: reverse_straight (husky.yaml, line 42: v = reverse at line 44; u = straight at line 45)
- * control function: u = 0, v = -721/500
- * plant: x' = -721*cos(theta)/500
- * plant: y' = -721*sin(theta)/500
+ * Mode 4: reverse_straight (husky.yaml, line 48: v = reverse at line 50; u = straight at line 51)
+ * control function: u = 0, v = -1
+ * plant: x' = -cos(theta)
+ * plant: y' = -sin(theta)
  * plant: theta' = 0
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = -721*t*cos(theta0)/500 + x0
- * y(t) = -721*t*sin(theta0)/500 + y0
+ * x(t) = -t*cos(theta0) + x0
+ * y(t) = -t*sin(theta0) + y0
  * theta(t) = theta0
  */
 static void flow_reverse_straight(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_real *hg_out)
@@ -476,16 +475,14 @@ static void flow_reverse_straight(const hg_real *hg_x0, hg_real t, const husky_e
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
-    /* intermediate terms */
-    const hg_real hg_c0 = (1.442)*t;
-    /* outputs (8 operations) */
-    hg_out[0] = -hg_c0*cos(theta) + x;
-    hg_out[1] = -hg_c0*sin(theta) + y;
+    /* outputs (6 operations) */
+    hg_out[0] = -t*cos(theta) + x;
+    hg_out[1] = -t*sin(theta) + y;
     hg_out[2] = theta;
 }
 
 /* Margins of the invariants of reverse_straight (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_reverse_straight(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -494,14 +491,14 @@ static void margins_reverse_straight(const hg_real *hg_x, const husky_env *env, 
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 721/500
+ * [0] 1
  */
 static void rates_reverse_straight(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
-    /* outputs (1 operations) */
-    hg_out[0] = 1.442;
+    /* outputs (0 operations) */
+    hg_out[0] = 1.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
@@ -555,17 +552,17 @@ static hg_real segment_cost_reverse_straight(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 5: reverse_right (husky.yaml, line 42: v = reverse at line 44; u = right at line 45)
- * control function: u = -1387/1000, v = -721/500
- * plant: x' = -721*cos(theta)/500
- * plant: y' = -721*sin(theta)/500
- * plant: theta' = 1000027/500000
+ * Mode 5: reverse_right (husky.yaml, line 48: v = reverse at line 50; u = right at line 51)
+ * control function: u = -1387/1000, v = -1
+ * plant: x' = -cos(theta)
+ * plant: y' = -sin(theta)
+ * plant: theta' = 1387/1000
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = -721*t*cos(1000027*t/1000000 + theta0)*sinc(1000027*t/1000000)/500 + x0
- * y(t) = -721*t*sin(1000027*t/1000000 + theta0)*sinc(1000027*t/1000000)/500 + y0
- * theta(t) = 1000027*t/500000 + theta0
+ * x(t) = -t*cos(1387*t/2000 + theta0)*sinc(1387*t/2000) + x0
+ * y(t) = -t*sin(1387*t/2000 + theta0)*sinc(1387*t/2000) + y0
+ * theta(t) = 1387*t/1000 + theta0
  */
 static void flow_reverse_right(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_real *hg_out)
 {
@@ -576,17 +573,17 @@ static void flow_reverse_right(const hg_real *hg_x0, hg_real t, const husky_env 
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     /* intermediate terms */
-    const hg_real hg_c0 = (1.000027)*t;
+    const hg_real hg_c0 = (0.6935)*t;
     const hg_real hg_c1 = hg_c0 + theta;
-    const hg_real hg_c2 = (1.442)*t*hg_sinc(hg_c0);
-    /* outputs (16 operations) */
+    const hg_real hg_c2 = t*hg_sinc(hg_c0);
+    /* outputs (14 operations) */
     hg_out[0] = -hg_c2*cos(hg_c1) + x;
     hg_out[1] = -hg_c2*sin(hg_c1) + y;
-    hg_out[2] = (2.000054)*t + theta;
+    hg_out[2] = (1.387)*t + theta;
 }
 
 /* Margins of the invariants of reverse_right (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_reverse_right(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -595,18 +592,18 @@ static void margins_reverse_right(const hg_real *hg_x, const husky_env *env, hg_
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 1000027*sqrt(149650757)/10000000000 + 721/500
+ * [0] 1387*sqrt(149650757)/20000000 + 1
  */
 static void rates_reverse_right(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
     (void)hg_p;
     (void)hg_x;
-    /* outputs (6 operations) */
-    hg_out[0] = (0.0001000027)*sqrt(149650757.0) + 1.442;
+    /* outputs (5 operations) */
+    hg_out[0] = (6.935e-05)*sqrt(149650757.0) + 1.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= 1000054000729*sqrt(149650757)/5000000000000000 + 721019467/250000000
+ * |a| <= 1923769*sqrt(149650757)/20000000000 + 1387/1000
  */
 static hg_real accel_reverse_right(const hg_real *hg_x, const hg_real *hg_p)
 {
@@ -614,7 +611,7 @@ static hg_real accel_reverse_right(const hg_real *hg_x, const hg_real *hg_p)
     (void)hg_p;
     (void)hg_x;
     /* outputs (6 operations) */
-    hg_a = (0.0002000108001458)*sqrt(149650757.0) + 2.884077868;
+    hg_a = (9.618845e-05)*sqrt(149650757.0) + 1.387;
     return hg_a;
 }
 
@@ -656,7 +653,7 @@ static hg_real segment_cost_reverse_right(const hg_real *hg_x0, hg_real t, const
 }
 
 /* ==========================================================================================
- * Mode 6: stop (husky.yaml, line 46)
+ * Mode 6: stop (husky.yaml, line 52)
  * control function: u = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -684,7 +681,7 @@ static void flow_stop(const hg_real *hg_x0, hg_real t, const husky_env *env, hg_
 }
 
 /* Margins of the invariants of stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 39)
+ * [0] body vs walls  (invariants[0], line 45)
  */
 static void margins_stop(const hg_real *hg_x, const husky_env *env, hg_real *hg_out)
 {
@@ -756,13 +753,13 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 1, 2, 6, -1 },  /* forward_left (line 52) */
-    { 1, 0, 2, 6, -1 },  /* forward_straight (line 52) */
-    { 2, 0, 1, 6, -1 },  /* forward_right (line 52) */
-    { 3, 4, 5, 6, -1 },  /* reverse_left (line 53) */
-    { 4, 3, 5, 6, -1 },  /* reverse_straight (line 53) */
-    { 5, 3, 4, 6, -1 },  /* reverse_right (line 53) */
-    { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop (line 54) */
+    { 0, 1, 2, 6, -1 },  /* forward_left (line 58) */
+    { 1, 0, 2, 6, -1 },  /* forward_straight (line 58) */
+    { 2, 0, 1, 6, -1 },  /* forward_right (line 58) */
+    { 3, 4, 5, 6, -1 },  /* reverse_left (line 59) */
+    { 4, 3, 5, 6, -1 },  /* reverse_straight (line 59) */
+    { 5, 3, 4, 6, -1 },  /* reverse_right (line 59) */
+    { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop (line 60) */
 };
 
 static void flow_any(int mode, const hg_real *x0, hg_real t, const husky_env *env, hg_real *out)
@@ -833,8 +830,8 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
 };
 
 /* The cost still to come is bounded below (hybridgen/solve/bound.py):
- * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most 721/500
- *     m/s in every mode.
+ * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most 1 m/s
+ *     in every mode.
  * hg_out: c, a, b, the speed bound (m/s) and the least residual weight. */
 static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
 {
@@ -843,12 +840,31 @@ static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
     const hg_real goal_y = hg_p[1];
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
-    /* outputs (1 operations) */
+    /* outputs (0 operations) */
     hg_out[0] = w_goal;
     hg_out[1] = goal_x;
     hg_out[2] = goal_y;
-    hg_out[3] = 1.442;
+    hg_out[3] = 1.0;
     hg_out[4] = w_path;
+}
+
+/* Terminal cost at the end of a trace (added to the running cost of a trace that reaches the horizon):
+ * phi = w_path*w_tail*cost_to_go(x + cos(theta)/4, y + sin(theta)/4)**3/3
+ */
+static hg_real terminal_cost(const hg_real *hg_x, const husky_env *env)
+{
+    const hg_real *hg_p = env->params;
+    hg_real hg_phi;
+    /* inputs */
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real w_path = hg_p[3];
+    const hg_real w_tail = hg_p[4];
+    /* outputs (11 operations) */
+    hg_phi = (0.3333333333333333)*w_path*w_tail*pow(hg_field_value(env, x + (0.25)*cos(theta), y + (0.25)*sin(theta), 0.0), 3.0);
+    (void)hg_p;
+    return hg_phi;
 }
 
 static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const husky_env *env)
@@ -924,6 +940,11 @@ int husky_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const hu
 int husky_segment_cost(int mode, const hg_real *x0, hg_real t, const husky_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
+}
+
+int husky_terminal_cost(const hg_real *x, const husky_env *env, hg_real *phi)
+{
+    return hg_terminal(x, env, phi);
 }
 
 int husky_transition(int from, int to, const hg_real *x, const husky_env *env, hg_real *x_out)

@@ -18,7 +18,7 @@ extern "C" {
 typedef double husky_real;
 #define HUSKY_REAL_FLOAT 0
 #define HUSKY_N_STATES 3
-#define HUSKY_N_PARAMS 4
+#define HUSKY_N_PARAMS 5
 #define HUSKY_N_MODES 7
 #define HUSKY_MAX_MARGINS 1
 #define HUSKY_MAX_SEGMENTS 64
@@ -40,7 +40,7 @@ typedef double husky_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const husky_real *params;  /* HUSKY_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
+    const husky_real *params;  /* HUSKY_N_PARAMS values: goal_x, goal_y, w_goal, w_path, w_tail */
     const husky_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
     husky_real safety;         /* clearance kept from every wall (m), >= 0 */
@@ -179,6 +179,7 @@ int husky_margins(int mode, const husky_real *x, const husky_env *env, husky_rea
 int husky_time_to_violation(int mode, const husky_real *x0, husky_real t_cap, const husky_env *env,
                                  husky_real *t_hit, int *which);
 int husky_segment_cost(int mode, const husky_real *x0, husky_real t, const husky_env *env, husky_real *J);
+int husky_terminal_cost(const husky_real *x, const husky_env *env, husky_real *phi);
 int husky_transition(int from, int to, const husky_real *x, const husky_env *env, husky_real *x_out);
 int husky_search(int mode, int forced, const husky_real *x0, const husky_env *env,
                       const husky_search_opts *opts, husky_workspace *ws, husky_trace *best);

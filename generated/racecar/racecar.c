@@ -37,6 +37,7 @@ typedef racecar_controller hg_controller;
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
 #define HG_WITH_COST_BOUND 1
+#define HG_WITH_TERMINAL 1
 
 /* The body in its own frame (origin at the pose point (x, y), x axis along the heading theta):
  * the rectangle [X_BACK, X_FRONT] x [Y_RIGHT, Y_LEFT], length 0.4585 m, width 0.3383 m, rear offset 0.052 m. */
@@ -52,7 +53,7 @@ static const hg_real BODY_RADIUS = HG_R(0.44028851052463314);  /* farthest corne
 #include "hg_runtime.h"
 
 /* ==========================================================================================
- * Mode 0: steer_left_fwd (racecar.yaml, line 51: du = steer_left at line 54; v = fwd at line 61)
+ * Mode 0: steer_left_fwd (racecar.yaml, line 52: du = steer_left at line 55; v = fwd at line 62)
  * control function: du = 6, v = 131/200
  * plant: x' = 131*cos(theta)/200
  * plant: y' = 131*sin(theta)/200
@@ -99,8 +100,8 @@ static void flow_steer_left_fwd(const hg_real *hg_x0, hg_real t, const racecar_e
 }
 
 /* Margins of the invariants of steer_left_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
- * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 56), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 49)
+ * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 57), forced -> hold_fwd
  */
 static void margins_steer_left_fwd(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -177,7 +178,7 @@ static hg_real segment_cost_steer_left_fwd(const hg_real *hg_x0, hg_real t, cons
 }
 
 /* ==========================================================================================
- * Mode 1: steer_left_stop (racecar.yaml, line 51: du = steer_left at line 54; v = stop at line 61)
+ * Mode 1: steer_left_stop (racecar.yaml, line 52: du = steer_left at line 55; v = stop at line 62)
  * control function: du = 6, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -208,8 +209,8 @@ static void flow_steer_left_stop(const hg_real *hg_x0, hg_real t, const racecar_
 }
 
 /* Margins of the invariants of steer_left_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
- * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 56), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 49)
+ * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 57), forced -> hold_stop
  */
 static void margins_steer_left_stop(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -271,7 +272,7 @@ static hg_real segment_cost_steer_left_stop(const hg_real *hg_x0, hg_real t, con
 }
 
 /* ==========================================================================================
- * Mode 2: steer_left_rev (racecar.yaml, line 51: du = steer_left at line 54; v = rev at line 61)
+ * Mode 2: steer_left_rev (racecar.yaml, line 52: du = steer_left at line 55; v = rev at line 62)
  * control function: du = 6, v = -131/200
  * plant: x' = -131*cos(theta)/200
  * plant: y' = -131*sin(theta)/200
@@ -318,8 +319,8 @@ static void flow_steer_left_rev(const hg_real *hg_x0, hg_real t, const racecar_e
 }
 
 /* Margins of the invariants of steer_left_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
- * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 56), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 49)
+ * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 57), forced -> hold_rev
  */
 static void margins_steer_left_rev(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -396,7 +397,7 @@ static hg_real segment_cost_steer_left_rev(const hg_real *hg_x0, hg_real t, cons
 }
 
 /* ==========================================================================================
- * Mode 3: hold_fwd (racecar.yaml, line 51: du = hold at line 57; v = fwd at line 61)
+ * Mode 3: hold_fwd (racecar.yaml, line 52: du = hold at line 58; v = fwd at line 62)
  * control function: du = 0, v = 131/200
  * plant: x' = 131*cos(theta)/200
  * plant: y' = 131*sin(theta)/200
@@ -432,7 +433,7 @@ static void flow_hold_fwd(const hg_real *hg_x0, hg_real t, const racecar_env *en
 }
 
 /* Margins of the invariants of hold_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
+ * [0] body vs walls  (invariants[0], line 49)
  */
 static void margins_hold_fwd(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -504,7 +505,7 @@ static hg_real segment_cost_hold_fwd(const hg_real *hg_x0, hg_real t, const race
 }
 
 /* ==========================================================================================
- * Mode 4: hold_stop (racecar.yaml, line 51: du = hold at line 57; v = stop at line 61)
+ * Mode 4: hold_stop (racecar.yaml, line 52: du = hold at line 58; v = stop at line 62)
  * control function: du = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -536,7 +537,7 @@ static void flow_hold_stop(const hg_real *hg_x0, hg_real t, const racecar_env *e
 }
 
 /* Margins of the invariants of hold_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
+ * [0] body vs walls  (invariants[0], line 49)
  */
 static void margins_hold_stop(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -593,7 +594,7 @@ static hg_real segment_cost_hold_stop(const hg_real *hg_x0, hg_real t, const rac
 }
 
 /* ==========================================================================================
- * Mode 5: hold_rev (racecar.yaml, line 51: du = hold at line 57; v = rev at line 61)
+ * Mode 5: hold_rev (racecar.yaml, line 52: du = hold at line 58; v = rev at line 62)
  * control function: du = 0, v = -131/200
  * plant: x' = -131*cos(theta)/200
  * plant: y' = -131*sin(theta)/200
@@ -630,7 +631,7 @@ static void flow_hold_rev(const hg_real *hg_x0, hg_real t, const racecar_env *en
 }
 
 /* Margins of the invariants of hold_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
+ * [0] body vs walls  (invariants[0], line 49)
  */
 static void margins_hold_rev(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -702,7 +703,7 @@ static hg_real segment_cost_hold_rev(const hg_real *hg_x0, hg_real t, const race
 }
 
 /* ==========================================================================================
- * Mode 6: steer_right_fwd (racecar.yaml, line 51: du = steer_right at line 58; v = fwd at line 61)
+ * Mode 6: steer_right_fwd (racecar.yaml, line 52: du = steer_right at line 59; v = fwd at line 62)
  * control function: du = -6, v = 131/200
  * plant: x' = 131*cos(theta)/200
  * plant: y' = 131*sin(theta)/200
@@ -749,8 +750,8 @@ static void flow_steer_right_fwd(const hg_real *hg_x0, hg_real t, const racecar_
 }
 
 /* Margins of the invariants of steer_right_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
- * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 60), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 49)
+ * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 61), forced -> hold_fwd
  */
 static void margins_steer_right_fwd(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -827,7 +828,7 @@ static hg_real segment_cost_steer_right_fwd(const hg_real *hg_x0, hg_real t, con
 }
 
 /* ==========================================================================================
- * Mode 7: steer_right_stop (racecar.yaml, line 51: du = steer_right at line 58; v = stop at line 61)
+ * Mode 7: steer_right_stop (racecar.yaml, line 52: du = steer_right at line 59; v = stop at line 62)
  * control function: du = -6, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -858,8 +859,8 @@ static void flow_steer_right_stop(const hg_real *hg_x0, hg_real t, const racecar
 }
 
 /* Margins of the invariants of steer_right_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
- * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 60), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 49)
+ * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 61), forced -> hold_stop
  */
 static void margins_steer_right_stop(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -921,7 +922,7 @@ static hg_real segment_cost_steer_right_stop(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 8: steer_right_rev (racecar.yaml, line 51: du = steer_right at line 58; v = rev at line 61)
+ * Mode 8: steer_right_rev (racecar.yaml, line 52: du = steer_right at line 59; v = rev at line 62)
  * control function: du = -6, v = -131/200
  * plant: x' = -131*cos(theta)/200
  * plant: y' = -131*sin(theta)/200
@@ -968,8 +969,8 @@ static void flow_steer_right_rev(const hg_real *hg_x0, hg_real t, const racecar_
 }
 
 /* Margins of the invariants of steer_right_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 48)
- * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 60), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 49)
+ * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 61), forced -> hold_rev
  */
 static void margins_steer_right_rev(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -1064,15 +1065,15 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 66) */
-    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 68) */
-    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 67) */
-    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 66) */
-    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 68) */
-    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 67) */
-    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 66) */
-    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 68) */
-    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 67) */
+    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 67) */
+    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 69) */
+    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 68) */
+    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 67) */
+    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 69) */
+    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 68) */
+    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 67) */
+    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 69) */
+    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 68) */
 };
 
 static void flow_any(int mode, const hg_real *x0, hg_real t, const racecar_env *env, hg_real *out)
@@ -1171,6 +1172,25 @@ static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
     hg_out[4] = w_path;
 }
 
+/* Terminal cost at the end of a trace (added to the running cost of a trace that reaches the horizon):
+ * phi = 200*w_path*w_tail*cost_to_go(x + 177*cos(theta)/1000, y + 177*sin(theta)/1000)**3/393
+ */
+static hg_real terminal_cost(const hg_real *hg_x, const racecar_env *env)
+{
+    const hg_real *hg_p = env->params;
+    hg_real hg_phi;
+    /* inputs */
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real w_path = hg_p[3];
+    const hg_real w_tail = hg_p[4];
+    /* outputs (14 operations) */
+    hg_phi = (0.5089058524173028)*w_path*w_tail*pow(hg_field_value(env, x + (0.177)*cos(theta), y + (0.177)*sin(theta), 0.0), 3.0);
+    (void)hg_p;
+    return hg_phi;
+}
+
 static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const racecar_env *env)
 {
     switch (mode) {
@@ -1246,6 +1266,11 @@ int racecar_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, const 
 int racecar_segment_cost(int mode, const hg_real *x0, hg_real t, const racecar_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
+}
+
+int racecar_terminal_cost(const hg_real *x, const racecar_env *env, hg_real *phi)
+{
+    return hg_terminal(x, env, phi);
 }
 
 int racecar_transition(int from, int to, const hg_real *x, const racecar_env *env, hg_real *x_out)

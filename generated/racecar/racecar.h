@@ -18,7 +18,7 @@ extern "C" {
 typedef double racecar_real;
 #define RACECAR_REAL_FLOAT 0
 #define RACECAR_N_STATES 4
-#define RACECAR_N_PARAMS 4
+#define RACECAR_N_PARAMS 5
 #define RACECAR_N_MODES 9
 #define RACECAR_MAX_MARGINS 2
 #define RACECAR_MAX_SEGMENTS 64
@@ -40,7 +40,7 @@ typedef double racecar_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const racecar_real *params;  /* RACECAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
+    const racecar_real *params;  /* RACECAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path, w_tail */
     const racecar_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
     racecar_real safety;         /* clearance kept from every wall (m), >= 0 */
@@ -179,6 +179,7 @@ int racecar_margins(int mode, const racecar_real *x, const racecar_env *env, rac
 int racecar_time_to_violation(int mode, const racecar_real *x0, racecar_real t_cap, const racecar_env *env,
                                  racecar_real *t_hit, int *which);
 int racecar_segment_cost(int mode, const racecar_real *x0, racecar_real t, const racecar_env *env, racecar_real *J);
+int racecar_terminal_cost(const racecar_real *x, const racecar_env *env, racecar_real *phi);
 int racecar_transition(int from, int to, const racecar_real *x, const racecar_env *env, racecar_real *x_out);
 int racecar_search(int mode, int forced, const racecar_real *x0, const racecar_env *env,
                       const racecar_search_opts *opts, racecar_workspace *ws, racecar_trace *best);

@@ -37,6 +37,7 @@ typedef steering_wheel_controller hg_controller;
 #define HG_WITH_QUADRATURE 0
 #define HG_WITH_FIELD 0
 #define HG_WITH_COST_BOUND 0
+#define HG_WITH_TERMINAL 0
 
 #include "hg_runtime.h"
 
@@ -327,6 +328,11 @@ int steering_wheel_time_to_violation(int mode, const hg_real *x0, hg_real t_cap,
 int steering_wheel_segment_cost(int mode, const hg_real *x0, hg_real t, const steering_wheel_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
+}
+
+int steering_wheel_terminal_cost(const hg_real *x, const steering_wheel_env *env, hg_real *phi)
+{
+    return hg_terminal(x, env, phi);
 }
 
 int steering_wheel_transition(int from, int to, const hg_real *x, const steering_wheel_env *env, hg_real *x_out)

@@ -179,6 +179,7 @@ int steering_wheel_margins(int mode, const steering_wheel_real *x, const steerin
 int steering_wheel_time_to_violation(int mode, const steering_wheel_real *x0, steering_wheel_real t_cap, const steering_wheel_env *env,
                                  steering_wheel_real *t_hit, int *which);
 int steering_wheel_segment_cost(int mode, const steering_wheel_real *x0, steering_wheel_real t, const steering_wheel_env *env, steering_wheel_real *J);
+int steering_wheel_terminal_cost(const steering_wheel_real *x, const steering_wheel_env *env, steering_wheel_real *phi);
 int steering_wheel_transition(int from, int to, const steering_wheel_real *x, const steering_wheel_env *env, steering_wheel_real *x_out);
 int steering_wheel_search(int mode, int forced, const steering_wheel_real *x0, const steering_wheel_env *env,
                       const steering_wheel_search_opts *opts, steering_wheel_workspace *ws, steering_wheel_trace *best);

@@ -37,6 +37,7 @@ typedef tracked_car_controller hg_controller;
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
 #define HG_WITH_COST_BOUND 1
+#define HG_WITH_TERMINAL 1
 
 /* The body in its own frame (origin at the pose point (x, y), x axis along the heading theta):
  * the rectangle [X_BACK, X_FRONT] x [Y_RIGHT, Y_LEFT], length 0.7 m, width 0.4 m, rear offset 0.2 m. */
@@ -52,7 +53,7 @@ static const hg_real BODY_RADIUS = HG_R(0.5385164807134504);  /* farthest corner
 #include "hg_runtime.h"
 
 /* ==========================================================================================
- * Mode 0: forward_left (tracked_car.yaml, line 39: v = forward at line 41; u = left at line 42)
+ * Mode 0: forward_left (tracked_car.yaml, line 40: v = forward at line 42; u = left at line 43)
  * control function: u = 2, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -82,7 +83,7 @@ static void flow_forward_left(const hg_real *hg_x0, hg_real t, const tracked_car
 }
 
 /* Margins of the invariants of forward_left (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_forward_left(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -152,7 +153,7 @@ static hg_real segment_cost_forward_left(const hg_real *hg_x0, hg_real t, const 
 }
 
 /* ==========================================================================================
- * Mode 1: forward_straight (tracked_car.yaml, line 39: v = forward at line 41; u = straight at line 42)
+ * Mode 1: forward_straight (tracked_car.yaml, line 40: v = forward at line 42; u = straight at line 43)
  * control function: u = 0, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -179,7 +180,7 @@ static void flow_forward_straight(const hg_real *hg_x0, hg_real t, const tracked
 }
 
 /* Margins of the invariants of forward_straight (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_forward_straight(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -249,7 +250,7 @@ static hg_real segment_cost_forward_straight(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 2: forward_right (tracked_car.yaml, line 39: v = forward at line 41; u = right at line 42)
+ * Mode 2: forward_right (tracked_car.yaml, line 40: v = forward at line 42; u = right at line 43)
  * control function: u = -2, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -280,7 +281,7 @@ static void flow_forward_right(const hg_real *hg_x0, hg_real t, const tracked_ca
 }
 
 /* Margins of the invariants of forward_right (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_forward_right(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -350,7 +351,7 @@ static hg_real segment_cost_forward_right(const hg_real *hg_x0, hg_real t, const
 }
 
 /* ==========================================================================================
- * Mode 3: reverse_left (tracked_car.yaml, line 39: v = reverse at line 41; u = left at line 42)
+ * Mode 3: reverse_left (tracked_car.yaml, line 40: v = reverse at line 42; u = left at line 43)
  * control function: u = 2, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -381,7 +382,7 @@ static void flow_reverse_left(const hg_real *hg_x0, hg_real t, const tracked_car
 }
 
 /* Margins of the invariants of reverse_left (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_reverse_left(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -451,7 +452,7 @@ static hg_real segment_cost_reverse_left(const hg_real *hg_x0, hg_real t, const 
 }
 
 /* ==========================================================================================
- * Mode 4: reverse_straight (tracked_car.yaml, line 39: v = reverse at line 41; u = straight at line 42)
+ * Mode 4: reverse_straight (tracked_car.yaml, line 40: v = reverse at line 42; u = straight at line 43)
  * control function: u = 0, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -478,7 +479,7 @@ static void flow_reverse_straight(const hg_real *hg_x0, hg_real t, const tracked
 }
 
 /* Margins of the invariants of reverse_straight (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_reverse_straight(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -548,7 +549,7 @@ static hg_real segment_cost_reverse_straight(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 5: reverse_right (tracked_car.yaml, line 39: v = reverse at line 41; u = right at line 42)
+ * Mode 5: reverse_right (tracked_car.yaml, line 40: v = reverse at line 42; u = right at line 43)
  * control function: u = -2, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -578,7 +579,7 @@ static void flow_reverse_right(const hg_real *hg_x0, hg_real t, const tracked_ca
 }
 
 /* Margins of the invariants of reverse_right (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_reverse_right(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -648,7 +649,7 @@ static hg_real segment_cost_reverse_right(const hg_real *hg_x0, hg_real t, const
 }
 
 /* ==========================================================================================
- * Mode 6: stop (tracked_car.yaml, line 43)
+ * Mode 6: stop (tracked_car.yaml, line 44)
  * control function: u = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -676,7 +677,7 @@ static void flow_stop(const hg_real *hg_x0, hg_real t, const tracked_car_env *en
 }
 
 /* Margins of the invariants of stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 36)
+ * [0] body vs walls  (invariants[0], line 37)
  */
 static void margins_stop(const hg_real *hg_x, const tracked_car_env *env, hg_real *hg_out)
 {
@@ -749,13 +750,13 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 1, 2, 6, -1 },  /* forward_left (line 49) */
-    { 1, 0, 2, 6, -1 },  /* forward_straight (line 49) */
-    { 2, 0, 1, 6, -1 },  /* forward_right (line 49) */
-    { 3, 4, 5, 6, -1 },  /* reverse_left (line 50) */
-    { 4, 3, 5, 6, -1 },  /* reverse_straight (line 50) */
-    { 5, 3, 4, 6, -1 },  /* reverse_right (line 50) */
-    { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop (line 51) */
+    { 0, 1, 2, 6, -1 },  /* forward_left (line 50) */
+    { 1, 0, 2, 6, -1 },  /* forward_straight (line 50) */
+    { 2, 0, 1, 6, -1 },  /* forward_right (line 50) */
+    { 3, 4, 5, 6, -1 },  /* reverse_left (line 51) */
+    { 4, 3, 5, 6, -1 },  /* reverse_straight (line 51) */
+    { 5, 3, 4, 6, -1 },  /* reverse_right (line 51) */
+    { 6, 0, 1, 2, 3, 4, 5, -1 },  /* stop (line 52) */
 };
 
 static void flow_any(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env, hg_real *out)
@@ -844,6 +845,25 @@ static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
     hg_out[4] = w_path;
 }
 
+/* Terminal cost at the end of a trace (added to the running cost of a trace that reaches the horizon):
+ * phi = w_path*w_tail*cost_to_go(x + 3*cos(theta)/20, y + 3*sin(theta)/20)**3/3
+ */
+static hg_real terminal_cost(const hg_real *hg_x, const tracked_car_env *env)
+{
+    const hg_real *hg_p = env->params;
+    hg_real hg_phi;
+    /* inputs */
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real w_path = hg_p[3];
+    const hg_real w_tail = hg_p[4];
+    /* outputs (13 operations) */
+    hg_phi = (0.3333333333333333)*w_path*w_tail*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 3.0);
+    (void)hg_p;
+    return hg_phi;
+}
+
 static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env)
 {
     switch (mode) {
@@ -917,6 +937,11 @@ int tracked_car_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, co
 int tracked_car_segment_cost(int mode, const hg_real *x0, hg_real t, const tracked_car_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
+}
+
+int tracked_car_terminal_cost(const hg_real *x, const tracked_car_env *env, hg_real *phi)
+{
+    return hg_terminal(x, env, phi);
 }
 
 int tracked_car_transition(int from, int to, const hg_real *x, const tracked_car_env *env, hg_real *x_out)

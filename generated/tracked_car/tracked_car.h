@@ -18,7 +18,7 @@ extern "C" {
 typedef double tracked_car_real;
 #define TRACKED_CAR_REAL_FLOAT 0
 #define TRACKED_CAR_N_STATES 3
-#define TRACKED_CAR_N_PARAMS 4
+#define TRACKED_CAR_N_PARAMS 5
 #define TRACKED_CAR_N_MODES 7
 #define TRACKED_CAR_MAX_MARGINS 1
 #define TRACKED_CAR_MAX_SEGMENTS 64
@@ -40,7 +40,7 @@ typedef double tracked_car_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const tracked_car_real *params;  /* TRACKED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
+    const tracked_car_real *params;  /* TRACKED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path, w_tail */
     const tracked_car_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
     tracked_car_real safety;         /* clearance kept from every wall (m), >= 0 */
@@ -179,6 +179,7 @@ int tracked_car_margins(int mode, const tracked_car_real *x, const tracked_car_e
 int tracked_car_time_to_violation(int mode, const tracked_car_real *x0, tracked_car_real t_cap, const tracked_car_env *env,
                                  tracked_car_real *t_hit, int *which);
 int tracked_car_segment_cost(int mode, const tracked_car_real *x0, tracked_car_real t, const tracked_car_env *env, tracked_car_real *J);
+int tracked_car_terminal_cost(const tracked_car_real *x, const tracked_car_env *env, tracked_car_real *phi);
 int tracked_car_transition(int from, int to, const tracked_car_real *x, const tracked_car_env *env, tracked_car_real *x_out);
 int tracked_car_search(int mode, int forced, const tracked_car_real *x0, const tracked_car_env *env,
                       const tracked_car_search_opts *opts, tracked_car_workspace *ws, tracked_car_trace *best);

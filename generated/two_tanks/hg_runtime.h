@@ -14,8 +14,8 @@
  *   typedefs   hg_env, hg_search_opts, hg_trace    the model's public structs (fields of api.h.jinja)
  *   macros     N_STATES, N_PARAMS, N_MODES, MAX_MARGINS, MAX_SEGMENTS   the model's sizes
  *              RK4_MAX_STEP                        s, the longest RK4 step of a mode without closed form
- *              HG_WITH_BODY, HG_WITH_RK4, HG_WITH_QUADRATURE, HG_WITH_FIELD, HG_WITH_COST_BOUND
- *                                                  0 or 1: the parts used
+ *              HG_WITH_BODY, HG_WITH_RK4, HG_WITH_QUADRATURE, HG_WITH_FIELD, HG_WITH_COST_BOUND,
+ *              HG_WITH_TERMINAL                    0 or 1: the parts used
  *   with HG_WITH_BODY, the rectangular body in its own frame (origin at the pose point, x along the
  *   heading) and where the pose is in the state:
  *              static const double X_BACK, X_FRONT, Y_RIGHT, Y_LEFT, BODY_RADIUS   (m)
@@ -33,6 +33,8 @@
  *   static int transition_any(int from, int to, const double *x, const double *p, double *x_out)
  * and with HG_WITH_COST_BOUND (1 when the running cost has the form hybridgen/solve/bound.py states):
  *   static void cost_bound_terms(const double *p, double *out)   c, a, b, v and the least residual weight
+ * and with HG_WITH_TERMINAL (the model has a terminal cost, >= 0 for the bounds of the search to hold):
+ *   static double terminal_cost(const double *x, const hg_env *env)   phi(x) at the end of a trace
  *
  * Only <math.h>, <float.h> and <stddef.h>; no allocation; no mutable globals. hybridgen copies this file
  * unchanged from templates/ into every generated/<name>/: edit templates/hg_runtime.h, not a copy.

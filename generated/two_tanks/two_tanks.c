@@ -37,6 +37,7 @@ typedef two_tanks_controller hg_controller;
 #define HG_WITH_QUADRATURE 0
 #define HG_WITH_FIELD 0
 #define HG_WITH_COST_BOUND 0
+#define HG_WITH_TERMINAL 0
 
 #include "hg_runtime.h"
 
@@ -305,6 +306,11 @@ int two_tanks_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, cons
 int two_tanks_segment_cost(int mode, const hg_real *x0, hg_real t, const two_tanks_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
+}
+
+int two_tanks_terminal_cost(const hg_real *x, const two_tanks_env *env, hg_real *phi)
+{
+    return hg_terminal(x, env, phi);
 }
 
 int two_tanks_transition(int from, int to, const hg_real *x, const two_tanks_env *env, hg_real *x_out)

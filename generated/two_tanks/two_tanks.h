@@ -179,6 +179,7 @@ int two_tanks_margins(int mode, const two_tanks_real *x, const two_tanks_env *en
 int two_tanks_time_to_violation(int mode, const two_tanks_real *x0, two_tanks_real t_cap, const two_tanks_env *env,
                                  two_tanks_real *t_hit, int *which);
 int two_tanks_segment_cost(int mode, const two_tanks_real *x0, two_tanks_real t, const two_tanks_env *env, two_tanks_real *J);
+int two_tanks_terminal_cost(const two_tanks_real *x, const two_tanks_env *env, two_tanks_real *phi);
 int two_tanks_transition(int from, int to, const two_tanks_real *x, const two_tanks_env *env, two_tanks_real *x_out);
 int two_tanks_search(int mode, int forced, const two_tanks_real *x0, const two_tanks_env *env,
                       const two_tanks_search_opts *opts, two_tanks_workspace *ws, two_tanks_trace *best);

@@ -37,6 +37,7 @@ typedef wheeled_car_controller hg_controller;
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
 #define HG_WITH_COST_BOUND 1
+#define HG_WITH_TERMINAL 1
 
 /* The body in its own frame (origin at the pose point (x, y), x axis along the heading theta):
  * the rectangle [X_BACK, X_FRONT] x [Y_RIGHT, Y_LEFT], length 0.7 m, width 0.4 m, rear offset 0.2 m. */
@@ -52,7 +53,7 @@ static const hg_real BODY_RADIUS = HG_R(0.5385164807134504);  /* farthest corner
 #include "hg_runtime.h"
 
 /* ==========================================================================================
- * Mode 0: steer_left_fwd (wheeled_car.yaml, line 37: du = steer_left at line 40; v = fwd at line 47)
+ * Mode 0: steer_left_fwd (wheeled_car.yaml, line 38: du = steer_left at line 41; v = fwd at line 48)
  * control function: du = 5, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -100,8 +101,8 @@ static void flow_steer_left_fwd(const hg_real *hg_x0, hg_real t, const wheeled_c
 }
 
 /* Margins of the invariants of steer_left_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
- * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 35)
+ * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 43), forced -> hold_fwd
  */
 static void margins_steer_left_fwd(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -178,7 +179,7 @@ static hg_real segment_cost_steer_left_fwd(const hg_real *hg_x0, hg_real t, cons
 }
 
 /* ==========================================================================================
- * Mode 1: steer_left_stop (wheeled_car.yaml, line 37: du = steer_left at line 40; v = stop at line 47)
+ * Mode 1: steer_left_stop (wheeled_car.yaml, line 38: du = steer_left at line 41; v = stop at line 48)
  * control function: du = 5, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -209,8 +210,8 @@ static void flow_steer_left_stop(const hg_real *hg_x0, hg_real t, const wheeled_
 }
 
 /* Margins of the invariants of steer_left_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
- * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 35)
+ * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 43), forced -> hold_stop
  */
 static void margins_steer_left_stop(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -272,7 +273,7 @@ static hg_real segment_cost_steer_left_stop(const hg_real *hg_x0, hg_real t, con
 }
 
 /* ==========================================================================================
- * Mode 2: steer_left_rev (wheeled_car.yaml, line 37: du = steer_left at line 40; v = rev at line 47)
+ * Mode 2: steer_left_rev (wheeled_car.yaml, line 38: du = steer_left at line 41; v = rev at line 48)
  * control function: du = 5, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -320,8 +321,8 @@ static void flow_steer_left_rev(const hg_real *hg_x0, hg_real t, const wheeled_c
 }
 
 /* Margins of the invariants of steer_left_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
- * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 42), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 35)
+ * [1] 3 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 43), forced -> hold_rev
  */
 static void margins_steer_left_rev(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -398,7 +399,7 @@ static hg_real segment_cost_steer_left_rev(const hg_real *hg_x0, hg_real t, cons
 }
 
 /* ==========================================================================================
- * Mode 3: hold_fwd (wheeled_car.yaml, line 37: du = hold at line 43; v = fwd at line 47)
+ * Mode 3: hold_fwd (wheeled_car.yaml, line 38: du = hold at line 44; v = fwd at line 48)
  * control function: du = 0, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -434,7 +435,7 @@ static void flow_hold_fwd(const hg_real *hg_x0, hg_real t, const wheeled_car_env
 }
 
 /* Margins of the invariants of hold_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 35)
  */
 static void margins_hold_fwd(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -506,7 +507,7 @@ static hg_real segment_cost_hold_fwd(const hg_real *hg_x0, hg_real t, const whee
 }
 
 /* ==========================================================================================
- * Mode 4: hold_stop (wheeled_car.yaml, line 37: du = hold at line 43; v = stop at line 47)
+ * Mode 4: hold_stop (wheeled_car.yaml, line 38: du = hold at line 44; v = stop at line 48)
  * control function: du = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -538,7 +539,7 @@ static void flow_hold_stop(const hg_real *hg_x0, hg_real t, const wheeled_car_en
 }
 
 /* Margins of the invariants of hold_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 35)
  */
 static void margins_hold_stop(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -595,7 +596,7 @@ static hg_real segment_cost_hold_stop(const hg_real *hg_x0, hg_real t, const whe
 }
 
 /* ==========================================================================================
- * Mode 5: hold_rev (wheeled_car.yaml, line 37: du = hold at line 43; v = rev at line 47)
+ * Mode 5: hold_rev (wheeled_car.yaml, line 38: du = hold at line 44; v = rev at line 48)
  * control function: du = 0, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -632,7 +633,7 @@ static void flow_hold_rev(const hg_real *hg_x0, hg_real t, const wheeled_car_env
 }
 
 /* Margins of the invariants of hold_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
+ * [0] body vs walls  (invariants[0], line 35)
  */
 static void margins_hold_rev(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -704,7 +705,7 @@ static hg_real segment_cost_hold_rev(const hg_real *hg_x0, hg_real t, const whee
 }
 
 /* ==========================================================================================
- * Mode 6: steer_right_fwd (wheeled_car.yaml, line 37: du = steer_right at line 44; v = fwd at line 47)
+ * Mode 6: steer_right_fwd (wheeled_car.yaml, line 38: du = steer_right at line 45; v = fwd at line 48)
  * control function: du = -5, v = 1
  * plant: x' = cos(theta)
  * plant: y' = sin(theta)
@@ -752,8 +753,8 @@ static void flow_steer_right_fwd(const hg_real *hg_x0, hg_real t, const wheeled_
 }
 
 /* Margins of the invariants of steer_right_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
- * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 35)
+ * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 47), forced -> hold_fwd
  */
 static void margins_steer_right_fwd(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -830,7 +831,7 @@ static hg_real segment_cost_steer_right_fwd(const hg_real *hg_x0, hg_real t, con
 }
 
 /* ==========================================================================================
- * Mode 7: steer_right_stop (wheeled_car.yaml, line 37: du = steer_right at line 44; v = stop at line 47)
+ * Mode 7: steer_right_stop (wheeled_car.yaml, line 38: du = steer_right at line 45; v = stop at line 48)
  * control function: du = -5, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -861,8 +862,8 @@ static void flow_steer_right_stop(const hg_real *hg_x0, hg_real t, const wheeled
 }
 
 /* Margins of the invariants of steer_right_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
- * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 35)
+ * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 47), forced -> hold_stop
  */
 static void margins_steer_right_stop(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -924,7 +925,7 @@ static hg_real segment_cost_steer_right_stop(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 8: steer_right_rev (wheeled_car.yaml, line 37: du = steer_right at line 44; v = rev at line 47)
+ * Mode 8: steer_right_rev (wheeled_car.yaml, line 38: du = steer_right at line 45; v = rev at line 48)
  * control function: du = -5, v = -1
  * plant: x' = -cos(theta)
  * plant: y' = -sin(theta)
@@ -972,8 +973,8 @@ static void flow_steer_right_rev(const hg_real *hg_x0, hg_real t, const wheeled_
 }
 
 /* Margins of the invariants of steer_right_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 34)
- * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 46), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 35)
+ * [1] u + 3 >= 0  (modes[0].values.du.steer_right.invariants[0], line 47), forced -> hold_rev
  */
 static void margins_steer_right_rev(const hg_real *hg_x, const wheeled_car_env *env, hg_real *hg_out)
 {
@@ -1068,15 +1069,15 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 52) */
-    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 54) */
-    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 53) */
-    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 52) */
-    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 54) */
-    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 53) */
-    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 52) */
-    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 54) */
-    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 53) */
+    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 53) */
+    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 55) */
+    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 54) */
+    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 53) */
+    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 55) */
+    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 54) */
+    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 53) */
+    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 55) */
+    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 54) */
 };
 
 static void flow_any(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env, hg_real *out)
@@ -1175,6 +1176,25 @@ static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
     hg_out[4] = w_path;
 }
 
+/* Terminal cost at the end of a trace (added to the running cost of a trace that reaches the horizon):
+ * phi = w_path*w_tail*cost_to_go(x + 3*cos(theta)/20, y + 3*sin(theta)/20)**3/3
+ */
+static hg_real terminal_cost(const hg_real *hg_x, const wheeled_car_env *env)
+{
+    const hg_real *hg_p = env->params;
+    hg_real hg_phi;
+    /* inputs */
+    const hg_real x = hg_x[0];
+    const hg_real y = hg_x[1];
+    const hg_real theta = hg_x[2];
+    const hg_real w_path = hg_p[3];
+    const hg_real w_tail = hg_p[4];
+    /* outputs (13 operations) */
+    hg_phi = (0.3333333333333333)*w_path*w_tail*pow(hg_field_value(env, x + (0.15)*cos(theta), y + (0.15)*sin(theta), 0.0), 3.0);
+    (void)hg_p;
+    return hg_phi;
+}
+
 static hg_real segment_cost_any(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env)
 {
     switch (mode) {
@@ -1250,6 +1270,11 @@ int wheeled_car_time_to_violation(int mode, const hg_real *x0, hg_real t_cap, co
 int wheeled_car_segment_cost(int mode, const hg_real *x0, hg_real t, const wheeled_car_env *env, hg_real *J)
 {
     return hg_segment_cost(mode, x0, t, env, J);
+}
+
+int wheeled_car_terminal_cost(const hg_real *x, const wheeled_car_env *env, hg_real *phi)
+{
+    return hg_terminal(x, env, phi);
 }
 
 int wheeled_car_transition(int from, int to, const hg_real *x, const wheeled_car_env *env, hg_real *x_out)

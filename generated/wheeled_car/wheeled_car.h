@@ -18,7 +18,7 @@ extern "C" {
 typedef double wheeled_car_real;
 #define WHEELED_CAR_REAL_FLOAT 0
 #define WHEELED_CAR_N_STATES 4
-#define WHEELED_CAR_N_PARAMS 4
+#define WHEELED_CAR_N_PARAMS 5
 #define WHEELED_CAR_N_MODES 9
 #define WHEELED_CAR_MAX_MARGINS 2
 #define WHEELED_CAR_MAX_SEGMENTS 64
@@ -40,7 +40,7 @@ typedef double wheeled_car_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const wheeled_car_real *params;  /* WHEELED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path */
+    const wheeled_car_real *params;  /* WHEELED_CAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path, w_tail */
     const wheeled_car_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
     wheeled_car_real safety;         /* clearance kept from every wall (m), >= 0 */
@@ -179,6 +179,7 @@ int wheeled_car_margins(int mode, const wheeled_car_real *x, const wheeled_car_e
 int wheeled_car_time_to_violation(int mode, const wheeled_car_real *x0, wheeled_car_real t_cap, const wheeled_car_env *env,
                                  wheeled_car_real *t_hit, int *which);
 int wheeled_car_segment_cost(int mode, const wheeled_car_real *x0, wheeled_car_real t, const wheeled_car_env *env, wheeled_car_real *J);
+int wheeled_car_terminal_cost(const wheeled_car_real *x, const wheeled_car_env *env, wheeled_car_real *phi);
 int wheeled_car_transition(int from, int to, const wheeled_car_real *x, const wheeled_car_env *env, wheeled_car_real *x_out);
 int wheeled_car_search(int mode, int forced, const wheeled_car_real *x0, const wheeled_car_env *env,
                       const wheeled_car_search_opts *opts, wheeled_car_workspace *ws, wheeled_car_trace *best);

@@ -363,9 +363,14 @@ def emit_model(solution, real="double", max_segments=MAX_SEGMENTS):
                                   [f"hg_out[{i}]" for i in range(5)], read_p),
         }
 
+    terminal = None
+    if model.terminal is not None:
+        terminal = {"formula": formula(model.terminal),
+                    "body": function_body([model.terminal], ["hg_phi"], {**read_x, **read_p})}
+    costs = [sp.sympify(ms.running_cost) for ms in solution.modes] + [sp.sympify(model.terminal or 0)]
     context = {
         "name": model.name, "NAME": model.name.upper(), "version": __version__,
-        "cost_lower": cost_lower,
+        "cost_lower": cost_lower, "terminal": terminal,
         "source": _safe_filename(model.path), "n_states": n, "n_params": len(params),
         "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": max_segments, "real": real,
         "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],
@@ -376,8 +381,7 @@ def emit_model(solution, real="double", max_segments=MAX_SEGMENTS):
         "safe_mode": -1 if model.safe_mode is None else model.mode_index(model.safe_mode), "c": c_literals(),
         "quadrature": [(repr(float(x)), repr(float(w))) for x, w in zip(nodes, weights)],
         "wrap": wrap_comment,
-        "uses_field": any(f.func.__name__ == "cost_to_go" for ms in solution.modes
-                          for f in sp.sympify(ms.running_cost).atoms(sp.Function)),
+        "uses_field": any(f.func.__name__ == "cost_to_go" for g in costs for f in g.atoms(sp.Function)),
     }
     mode_template = env.get_template("mode.c.jinja")
     context["mode_code"] = {m["name"]: mode_template.render(**context, m=m) for m in modes}

@@ -162,7 +162,7 @@ class Kernels:
         self.mode_names = tuple(m.name for m in model.modes)
         self._fn = {op: getattr(self.lib, f"{model.name}_{op}") for op in (
             "flow_batch", "margins_batch", "time_to_violation_batch", "segment_cost_batch",
-            "n_margins", "transition", "search_begin", "search_resume")}
+            "n_margins", "transition", "terminal_cost", "search_begin", "search_resume")}
         self._errors = {getattr(self.lib, f"{model.name.upper()}_{k}"): k for k in (
             "ERR_MODE", "ERR_NULL", "ERR_NONFINITE", "ERR_ARG")}
         self._search_codes = {getattr(self.lib, f"{model.name.upper()}_{k}"): k for k in ("OK", "PENDING", "TRUNCATED")}
@@ -268,6 +268,15 @@ class Kernels:
         self._check(self._fn["segment_cost_batch"](self.mode_index(mode), len(x0), self._ptr(x0), self._ptr(t),
                                                    env.c, self._ptr(out)), "segment_cost")
         return float(out[0]) if single else out
+
+    def terminal_cost(self, x: ArrayLike, walls: ArrayLike | "Environment" | None = None) -> float:
+        """Give the terminal cost ``phi(x)`` a trace ending at ``x`` adds to its running cost (0
+        for a model without one)."""
+        env = self._env(walls)
+        x, _ = self._states(x)
+        out = np.empty(1, dtype=self.real)
+        self._check(self._fn["terminal_cost"](self._ptr(x[0]), env.c, self._ptr(out)), "terminal_cost")
+        return float(out[0])
 
     def transition(self, source: str | int, target: str | int, x: ArrayLike,
                    walls: ArrayLike | "Environment" | None = None) -> np.ndarray | None:

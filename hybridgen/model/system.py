@@ -166,6 +166,7 @@ class Model:
     safe_mode: str | None
     max_step: float
     input_units: dict = field(compare=False, default_factory=dict)  # input name -> unit ("" if none)
+    terminal: object = None  # the terminal cost phi(x) added at the horizon's end (None: the paper's J)
 
     @property
     def state_symbols(self):
@@ -258,7 +259,7 @@ class _Reader(Reader):
 
 
 TOP_KEYS = ("name", "description", "states", "inputs", "parameters", "plant", "body", "clock",
-            "invariants", "modes", "transitions", "cost", "safe_mode", "numeric")
+            "invariants", "modes", "transitions", "cost", "terminal", "safe_mode", "numeric")
 
 
 def load_model(path: str | PathLike[str]) -> Model:
@@ -381,6 +382,13 @@ def load_model(path: str | PathLike[str]) -> Model:
                 listed.add((m.name, inv.forced))
 
     cost = r.expr(top["cost"], ("cost",), everything, functions=COST_FUNCTIONS)
+    terminal = None
+    if top.get("terminal") is not None:  # a cost of where the trace ends: states and parameters only
+        terminal = r.expr(top["terminal"], ("terminal",), everything, functions=COST_FUNCTIONS)
+        read = sorted(str(s) for s in terminal.free_symbols if str(s) in input_syms)
+        if read:
+            r.fail(("terminal",), f"the terminal cost is a function of the state where a trace ends: it may read "
+                                  f"states and parameters, not the input {read[0]!r}")
     safe_mode = top.get("safe_mode")
     if safe_mode is not None and safe_mode not in mode_names:
         r.fail(("safe_mode",), f"unknown mode {safe_mode!r} (modes: {', '.join(mode_names)})")
@@ -389,7 +397,7 @@ def load_model(path: str | PathLike[str]) -> Model:
                  inputs=tuple(input_syms.values()), parameters=param_objs, plant=tuple(plant),
                  modes=tuple(modes), transitions=tuple(transitions), cost=cost, body=body,
                  t_min=t_min, t_max=t_max, safe_mode=safe_mode, max_step=max_step,
-                 input_units={n: u for n, (u, _) in inputs.items()})
+                 input_units={n: u for n, (u, _) in inputs.items()}, terminal=terminal)
 
 
 def _named_entries(r, raw, keys, what, with_default=False):

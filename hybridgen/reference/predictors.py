@@ -287,6 +287,7 @@ class _Predictor:
             guard = None if tr.guard is None else self._lambdify(args, tr.guard)
             resets = [(index[k], self._lambdify(args, v)) for k, v in tr.reset.items()]
             self._transitions[tr.source, tr.target] = (guard, resets)
+        self._terminal = None if model.terminal is None else self._lambdify(args, model.terminal)
 
     def _lambdify(self, args, exprs):
         return _lambdify(args, exprs, self._functions)
@@ -325,6 +326,12 @@ class _Predictor:
             else:
                 out.append(float(fn(*x, *self.params)))
         return out
+
+    def terminal_cost(self, x, walls=None):
+        """Give the terminal cost ``phi(x)`` (0 for a model without one)."""
+        if self._terminal is None:
+            return 0.0
+        return float(self._terminal(*np.asarray(x, dtype=float), *self.params))
 
     def transition(self, source, target, x, walls=None):
         """Give the state after the action of ``source -> target``, or None when it is not enabled."""

@@ -1,7 +1,7 @@
 """The plain-Python reference search over restricted H-predictive traces (Definition 4.2).
 
 It explores every trace, with no bound, through any *predictor* that offers ``flow``,
-``time_to_violation``, ``segment_cost`` and ``transition`` with the signatures of
+``time_to_violation``, ``segment_cost``, ``terminal_cost`` and ``transition`` with the signatures of
 :class:`~hybridgen.kernels.compiled.Kernels`. It exists to verify the compiled search, which must choose
 the same trace; it is slow on purpose: it is the definition written out.
 """
@@ -40,6 +40,7 @@ def reference_search(model, predictor, mode, x0, walls, *, horizon, t_min, t_max
             total = cost + predictor.segment_cost(q, xr, dwell, walls)
             step = path + [(q, dwell, next_forced)]
             if elapsed + dwell >= horizon - DWELL_EPS:
+                total += predictor.terminal_cost(predictor.flow(q, xr, dwell, walls), walls)
                 stats["explored"] += 1
                 if best["cost"] is None or total < best["cost"]:
                     best.update(cost=total, modes=[s[0] for s in step], dwells=[s[1] for s in step],

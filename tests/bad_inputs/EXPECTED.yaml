@@ -81,6 +81,7 @@ models:
   subscript.yaml: {line: 3, key: "plant.x", says: "subscripting is not allowed in an"}
   syntax_error.yaml: {line: 3, key: "plant.x", says: "not a valid expression: 'x +'"}
   syntax_warning.yaml: {line: 3, key: "plant.x", says: "not a valid expression: '1if x else 2'"}
+  terminal_reads_input.yaml: {line: 7, key: "terminal", says: "it may read states and parameters, not the input 'v'"}
   tmin_gt_tmax.yaml: {line: 4, key: "clock.t_min", says: "t_min (0.5 s) must not exceed t_max (0.1"}
   too_long_expression.yaml: {line: 3, key: "plant.x", says: "expression is longer than 4000 characters"}
   too_many_modes.yaml: {line: 5, key: "modes", says: "the model declares 289 modes; at most 256"}

@@ -62,6 +62,7 @@ typedef struct {
 #define HG_WITH_QUADRATURE 1
 #define HG_WITH_FIELD 1
 #define HG_WITH_COST_BOUND 1
+#define HG_WITH_TERMINAL 1
 #define POSE_X 0
 #define POSE_Y 1
 #define POSE_THETA 2
@@ -233,6 +234,13 @@ static double segment_cost_any(int mode, const double *x0, double t, const hg_en
         }
     }
     return J;
+}
+
+/* phi = |(x, y) - (0, 1)|^2 / 2 at the end of a trace that reaches the horizon. */
+static double terminal_cost(const double *x, const hg_env *env)
+{
+    (void)env;
+    return 0.5 * (x[0] * x[0] + (x[1] - 1.0) * (x[1] - 1.0));
 }
 
 /* Every transition is enabled; leaving stop turns the heading by a quarter turn (an action). */
@@ -574,6 +582,8 @@ static void enumerate(const hg_env *env, const hg_search_opts *o, int prev, int 
         total = cost + segment_cost_any(q, xr, dwell, env);
         modes[depth] = q;
         if (elapsed + dwell >= o->horizon - DWELL_EPS) {
+            flow_any(q, xr, dwell, env, xn);
+            total += terminal_cost(xn, env);
             best->complete += 1;
             if (best->n == 0 || total < best->cost) {
                 int k;
@@ -853,6 +863,9 @@ static void test_api_forms(void)
     }
     CHECK(hg_transition(2, 0, x0, &env, xo) == 1 && xo[2] == 0.7853981633974483, "transition with an action");
     CHECK(hg_transition(0, 0, x0 + 3, &env, xo) == 1 && xo[2] == 1.0, "the self transition");
+    CHECK(hg_terminal(x0 + 3, &env, &j1) == HG_OK && j1 == 0.5 * (0.25 + 0.25), "terminal cost %.17g", j1);
+    CHECK(hg_terminal(x0, &env, NULL) == HG_ERR_NULL && hg_terminal(x0, NULL, &j1) == HG_ERR_NULL,
+          "terminal cost: NULL result, no env");
     CHECK(hg_flow_batch(0, -1, x0, t, &env, x) == HG_ERR_ARG && hg_flow_batch(0, 1, NULL, t, &env, x) == HG_ERR_NULL,
           "flow_batch: bad count, NULL rows");
 }

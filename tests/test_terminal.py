@@ -1,0 +1,122 @@
+"""The terminal cost ``phi(x(H))`` a model may add to the running cost of a trace that reaches the
+horizon (the ``terminal:`` key): the compiled value against the model's expression worked out by
+hand, the compiled search against the reference search with it, and the manoeuvre it makes worth
+more than waiting (issue 14): a car stuck facing a wall backs away to end nearer the goal."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hybridgen.reference.predictors import LambdifyPredictor
+from hybridgen.reference.search import reference_search
+from hybridgen.solve.cascade import solve_model
+from hybridgen.world.explore import Explorer
+from hybridgen.world.families import generate
+from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
+
+MAZE = ROOT / "examples" / "mazes" / "paper.yaml"
+EXPLORING = {"w_goal": 0.0, "w_path": 1.0}
+
+
+def _linear_field():
+    """c(x, y) = 1 + 0.5 x + 0.25 y on 0.1 m cells: bilinear interpolation gives it exactly."""
+    xs, ys = np.arange(0.0, 8.05, 0.1), np.arange(0.0, 4.05, 0.1)
+    return (1.0 + 0.5 * xs[:, None] + 0.25 * ys[None, :], (0.0, 0.0), 0.1)
+
+
+def test_terminal_cost_is_the_models_expression(kernels):
+    k = kernels("tracked_car")
+    env = k.environment(np.zeros((0, 4)), {**EXPLORING, "w_tail": 2.0}, field=_linear_field())
+    for x, y, th in [(1.0, 1.0, 0.0), (3.3, 2.1, 2.0), (6.05, 0.35, -1.2)]:
+        cx, cy = x + 0.15 * math.cos(th), y + 0.15 * math.sin(th)  # the body's centre, as the model reads it
+        c = 1.0 + 0.5 * cx + 0.25 * cy
+        assert k.terminal_cost([x, y, th], env) == pytest.approx(2.0 * c ** 3 / 3, rel=1e-12)
+    # w_tail = 0, the models' default, leaves the paper's J: no terminal cost
+    assert k.terminal_cost([3.3, 2.1, 2.0], k.environment(np.zeros((0, 4)), EXPLORING, field=_linear_field())) == 0.0
+
+
+def test_a_model_without_terminal_cost_has_none(kernels):
+    k = kernels("two_tanks")
+    assert k.model.terminal is None
+    assert k.terminal_cost(np.ones(k.n_states)) == 0.0
+
+
+@pytest.mark.parametrize("name", ["tracked_car", "wheeled_car"])
+def test_compiled_search_with_terminal_cost_chooses_the_reference_trace(kernels, name):
+    k = kernels(name)
+    walls = load_maze(MAZE).walls
+    field = Explorer(walls, (0, 0, 8, 4), (7.0, 2.0), k.model.body, sense_range=None).field()
+    params = {**EXPLORING, "w_tail": 3.0}
+    env = k.environment(walls, params, safety=0.05, field=field)
+    # the reference evaluates the model's own expressions (SymPy, NumPy), the compiled search its C
+    slow_env = LambdifyPredictor(k.model, solve_model(k.model), walls, params, safety=0.05, field=field)
+    rng = np.random.default_rng(3)
+    modes = [m.name for m in k.model.modes]
+    checked = compared = 0
+    while checked < 6:
+        x = np.array([rng.uniform(0.5, 7.5), rng.uniform(0.5, 3.5), rng.uniform(-np.pi, np.pi)]
+                     + ([rng.uniform(-3, 3)] if name == "wheeled_car" else []))
+        if k.margins(modes[0], x, env)[0] <= 0.05:
+            continue
+        mode = modes[checked % len(modes)]
+        fast = k.search(mode, x, env, horizon=1.0, t_min=0.1, t_max=0.4)
+        slow = reference_search(k.model, slow_env, mode, x, None, horizon=1.0, t_min=0.1, t_max=0.4)
+        assert (fast is None) == (slow is None)
+        checked += 1
+        if fast is None:
+            continue
+        assert fast.cost == pytest.approx(slow.cost, rel=1e-6)
+        if abs(fast.cost - slow.cost) > 1e-9 * slow.cost:
+            continue  # a tie to rounding may pick either trace
+        assert fast.modes == slow.modes
+        compared += 1
+        end = np.asarray(x, dtype=float)
+        for q, d in zip(fast.modes, fast.dwells):
+            end = k.flow(q, end, d, env)
+        # the trace's cost is its running cost plus phi where it ends
+        running = sum(k.segment_cost(q, xs, d, env) for q, xs, d in _segments(k, env, x, fast))
+        assert fast.cost == pytest.approx(running + k.terminal_cost(end, env), rel=1e-9)
+        assert k.terminal_cost(end, env) > 0
+    assert compared >= 4
+
+
+def _segments(k, env, x, trace):
+    out, state, prev = [], np.asarray(x, dtype=float), None
+    for q, d in zip(trace.modes, trace.dwells):
+        if prev is not None and q != prev:
+            state = k.transition(prev, q, state, env)
+        out.append((q, state, d))
+        state, prev = k.flow(q, state, d, env), q
+    return out
+
+
+def test_with_the_terminal_cost_a_stuck_car_backs_away_to_end_nearer(kernels):
+    # wall_end_1: lanes 0.9 m wide; the tracked car (turning radius 0.5 m) went round the wall's
+    # end and stopped facing the outer wall, 0.05 m from it, with the goal behind its left side.
+    k = kernels("tracked_car")
+    case = generate("wall_end", 1)
+    body = k.model.body
+    ex = Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15)
+    field = ex.field()
+    x = np.array([2.048, 1.227, 2.156])
+
+    def centre(s):
+        return s[0] + 0.15 * math.cos(s[2]), s[1] + 0.15 * math.sin(s[2])
+
+    def plan(w_tail):
+        env = k.environment(case.walls, {**EXPLORING, "w_tail": w_tail}, safety=0.05, field=field)
+        trace = k.search("stop", x, env, horizon=2.0, t_min=0.2, t_max=0.4)
+        end = x
+        for q, d in zip(trace.modes, trace.dwells):
+            end = k.flow(q, end, d, env)
+        return trace, ex.distance(*centre(end))
+
+    waits, _ = plan(0.0)
+    assert set(waits.modes) == {"stop"}  # the running cost alone: any way out costs more first
+    moves, nearer = plan(1.0)
+    assert moves.modes[0].startswith("reverse_") and "stop" in moves.modes[1:]  # back, stop, on
+    assert any(q.startswith("forward_") for q in moves.modes)
+    assert nearer < ex.distance(*centre(x)) - 0.2
