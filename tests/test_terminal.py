@@ -73,24 +73,18 @@ def test_compiled_search_with_terminal_cost_chooses_the_reference_trace(kernels,
             continue  # a tie to rounding may pick either trace
         assert fast.modes == slow.modes
         compared += 1
-        end = np.asarray(x, dtype=float)
-        for q, d in zip(fast.modes, fast.dwells):
-            end = k.flow(q, end, d, env)
+        end = k.predict(mode, x, zip(fast.modes, fast.dwells), env)
         # the trace's cost is its running cost plus phi where it ends
-        running = sum(k.segment_cost(q, xs, d, env) for q, xs, d in _segments(k, env, x, fast))
+        running = sum(k.segment_cost(q, xs, d, env) for q, xs, d in _segments(k, env, mode, x, fast))
         assert fast.cost == pytest.approx(running + k.terminal_cost(end, env), rel=1e-9)
         assert k.terminal_cost(end, env) > 0
     assert compared >= 4
 
 
-def _segments(k, env, x, trace):
-    out, state, prev = [], np.asarray(x, dtype=float), None
-    for q, d in zip(trace.modes, trace.dwells):
-        if prev is not None and q != prev:
-            state = k.transition(prev, q, state, env)
-        out.append((q, state, d))
-        state, prev = k.flow(q, state, d, env), q
-    return out
+def _segments(k, env, mode, x, trace):
+    """(mode, state at its start, dwell) of each segment of ``trace`` from ``x`` in ``mode``."""
+    segments = list(zip(trace.modes, trace.dwells))
+    return [(q, k.predict(mode, x, segments[:i] + [(q, 0.0)], env), d) for i, (q, d) in enumerate(segments)]
 
 
 def test_with_the_terminal_cost_a_stuck_car_backs_away_to_end_nearer(kernels):
@@ -109,10 +103,7 @@ def test_with_the_terminal_cost_a_stuck_car_backs_away_to_end_nearer(kernels):
     def plan(w_tail):
         env = k.environment(case.walls, {**EXPLORING, "w_tail": w_tail}, safety=0.05, field=field)
         trace = k.search("stop", x, env, horizon=2.0, t_min=0.2, t_max=0.4)
-        end = x
-        for q, d in zip(trace.modes, trace.dwells):
-            end = k.flow(q, end, d, env)
-        return trace, ex.distance(*centre(end))
+        return trace, ex.distance(*centre(k.predict("stop", x, zip(trace.modes, trace.dwells), env)))
 
     waits, _ = plan(0.0)
     assert set(waits.modes) == {"stop"}  # the running cost alone: any way out costs more first

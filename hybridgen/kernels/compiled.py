@@ -278,6 +278,21 @@ class Kernels:
         self._check(self._fn["terminal_cost"](self._ptr(x[0]), env.c, self._ptr(out)), "terminal_cost")
         return float(out[0])
 
+    def predict(self, mode: str | int, x: ArrayLike, segments, walls: ArrayLike | "Environment" | None = None
+                ) -> np.ndarray:
+        """Give the state after ``segments`` ((mode, duration s) in turn, e.g. a trace's modes and
+        dwells) from ``x`` in ``mode``; a switch applies its transition's action."""
+        env = self._env(walls)
+        x = np.asarray(x, dtype=float)
+        for q, duration in segments:
+            if q != mode:
+                moved = self.transition(mode, q, x, env)
+                x = x if moved is None else moved
+            if duration > 0:
+                x = self.flow(q, x, duration, env)
+            mode = q
+        return x
+
     def transition(self, source: str | int, target: str | int, x: ArrayLike,
                    walls: ArrayLike | "Environment" | None = None) -> np.ndarray | None:
         """Give the state after the action of ``source -> target``, or None when it is not enabled."""

@@ -83,19 +83,6 @@ def _trace_path(kernels, environment, mode, x, trace, t_run):
     return np.array(points)[:, [index[model.body.pose[0]], index[model.body.pose[1]]]]
 
 
-def _predict(kernels, environment, mode, x, segments):
-    """Give the model's state after ``segments`` ((mode, duration s) in turn) from ``x`` in ``mode``;
-    a switch applies its transition's action."""
-    for q, duration in segments:
-        if q != mode:
-            moved = kernels.transition(mode, q, x, environment)
-            x = x if moved is None else moved
-        if duration > 0:
-            x = kernels.flow(q, x[None, :], np.array([duration]), environment)[0]
-        mode = q
-    return x
-
-
 class _Run:
     """The state of one closed-loop run: the plant's state and mode, the clock and the record."""
 
@@ -277,7 +264,7 @@ class _Run:
 
         def prediction(now):  # the model's state at ``now`` from the decision's
             segments = [(mode_decided, start - t_decided), (to_mode, now - start)]
-            return _predict(self.kernels, self.controller.environment, mode_decided, x_decided, segments)
+            return self.kernels.predict(mode_decided, x_decided, segments, self.controller.environment)
 
         if self.explorer is None and not redecide:
             x = self.advance(to_mode, x_switch, run_for, start) if run_for > 0 else x_switch
