@@ -15,7 +15,7 @@ help:
 	@echo "make figures  refresh the README figures under docs/ (demo runs, exploration, sweeps; ~10 min)"
 	@echo "make bench    measure speed and exploration, write BENCHMARKS.md (~30 min)"
 	@echo "make bench-deadlines  decisions within a deadline: bench/deadlines.md (~15 min)"
-	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~15 min)"
+	@echo "make bench-tight the exploring controller in tight passages (issue 14): bench/tight.md (~30 min)"
 	@echo "make bench-mcu both cars on Cortex-M4F and M7 under QEMU: instructions, size, stack -> bench/mcu.md"
 	@echo "make bench-physics PyBullet's racecar and Husky through the mazes (issue 13): bench/physics.md (~50 min)"
 	@echo "make mcu-tools install the Arm cross toolchain, newlib, qemu-system-arm and cmake where missing"
@@ -100,7 +100,7 @@ bench-deadlines: venv
 # full-map reference (bench/fullmap.py, the bench extra); writes bench/tight.md.
 bench-tight: venv
 	$(PY) -m pip install --quiet -e '.[bench]'
-	$(PY) bench/tight.py --costs xy,heading --figures
+	$(PY) bench/tight.py --costs xy,heading,tail,tail_5ms --figures
 	$(PY) bench/benchmarks.py --render
 
 # examples/sweeps/physics.yaml (both PyBullet robots, pybullet is in the test extra; resumable in

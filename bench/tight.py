@@ -9,8 +9,9 @@ along the recorded trajectory against the true walls, by Shapely, not the kernel
 over the reference, decision latency p99 and max. Speed is reported, never asserted.
 
 By default 10 seeds of each generated family and 8 micromouse windows, 60 s of simulated time per
-run, 5 s of planning per reference (about 7 minutes for one cost-to-go variant); ``--seeds``,
-``--micromouse`` and ``--time-limit`` change that.
+run, 5 s of planning per reference (about 7 minutes for the references, 3 to 8 for each variant);
+``--seeds``, ``--micromouse`` and ``--time-limit`` change that. Timings are taken one run at a time:
+a second process on the machine doubles the deadline variant's overruns.
 """
 
 import argparse
@@ -43,7 +44,12 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS = {car: ROOT / "examples" / "models" / f"{car}.yaml" for car in sorted(RADIUS)}
 MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
 GENERATED = ("corridor", "wall_end", "alcove")
-COSTS = ("xy", "heading")  # the cost-to-go read in the running cost: today's (x, y) one, or heading-aware
+# the variants: the cost-to-go read in the running cost, today's (x, y) one or heading-aware; the
+# (x, y) one with the models' terminal cost (the running cost still to come after the horizon, as if
+# the car went on at 1 m/s: w_tail = 1); and that with the real-time issue's 5 ms deadline
+COSTS = ("xy", "heading", "tail", "tail_5ms")
+TAIL_WEIGHT = 1.0
+DEADLINES = {"tail_5ms": 0.005}  # s, per variant (none: no deadline)
 # the heading-aware variant of a car: its model file with the running cost reading the 3-D field at
 # the pose (the lattice covers the whole body, so no point ahead of the rear axle is needed)
 HEADING_COST = "w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y, theta)**2"
@@ -72,9 +78,10 @@ def heading_model(car, folder):
     return path
 
 
-def scenario_file(case, car, folder, time_limit, cost="xy"):
+def scenario_file(case, car, folder, time_limit, cost="xy", tail_weight=TAIL_WEIGHT):
     """Write the case's maze and an exploring scenario for ``car`` with the ``cost`` variant (one of
-    :data:`COSTS`) into ``folder``; give the scenario's path."""
+    :data:`COSTS`; the tail variants with ``w_tail = tail_weight``) into ``folder``; give the
+    scenario's path."""
     model = _model(car)
     maze = folder / f"{case.name}.yaml"
     maze.write_text(yaml.safe_dump({"description": case.description, "bounds": [float(v) for v in case.bounds],
@@ -83,10 +90,14 @@ def scenario_file(case, car, folder, time_limit, cost="xy"):
     start = {"x": x, "y": y, "theta": theta, "mode": model.safe_mode}
     start.update({s.name: 0.0 for s in model.states if s.name not in start})
     data = {"description": f"{case.name} ({case.description}), {car}, {cost} cost-to-go",
-            "model": str(MODELS[car] if cost == "xy" else heading_model(car, folder)),
+            "model": str(heading_model(car, folder) if cost == "heading" else MODELS[car]),
             "maze": maze.name, "start": start,
             "goal": {"x": float(case.goal[0]), "y": float(case.goal[1]), "tolerance": case.tolerance},
             "limits": {"time": time_limit}, **EXPLORING}
+    if cost in DEADLINES:
+        data["controller"] = {**EXPLORING["controller"], "deadline": DEADLINES[cost]}
+    if cost.startswith("tail"):
+        data["parameters"] = {**EXPLORING["parameters"], "w_tail": tail_weight}
     if cost == "heading":
         data["explore"] = {**EXPLORING["explore"], "heading": {"radius": RADIUS[car]}}
     path = folder / f"{case.name}_{car}_{cost}.yaml"
@@ -100,9 +111,9 @@ def _model(car):
     return load_model(MODELS[car])
 
 
-def run_case(case, car, cost, folder, time_limit):
+def run_case(case, car, cost, folder, time_limit, tail_weight=TAIL_WEIGHT):
     """One exploring run of ``case`` by ``car`` with the ``cost`` variant: a row of results."""
-    sc = load_scenario(scenario_file(case, car, folder, time_limit, cost))
+    sc = load_scenario(scenario_file(case, car, folder, time_limit, cost, tail_weight))
     record = run_scenario(sc, compile_model(sc.model.path))
     s = record.summary()
     names = [st.name for st in sc.model.states]
@@ -114,14 +125,25 @@ def run_case(case, car, cost, folder, time_limit):
             "time_to_goal": s["time_to_goal"], "collision": not path_clear(fp, poses),
             "clearance": fp.clearance(poses), "decisions": s["decisions"], "p99_ms": lat["p99"],
             "max_ms": lat["max"], "median_ms": lat["median"], "simulated_s": s["simulated_time"],
-            "reverse_s": _reverse_time(record, sc.model)}
+            "reverse_s": _reverse_time(record, sc.model), "cusps": _cusps(record, sc.model)}
+
+
+def _speeds(record, model):
+    """The input v (m/s) at every sample of the run."""
+    k = [s.name for s in model.inputs].index("v")
+    return [smp.controls[k] for smp in record.samples]
 
 
 def _reverse_time(record, model):
     """Simulated time (s) the car spent driving backwards (input v < 0)."""
-    k = [s.name for s in model.inputs].index("v")
     t = [smp.t for smp in record.samples]
-    return float(sum(t1 - t0 for t0, t1, smp in zip(t, t[1:], record.samples[1:]) if smp.controls[k] < 0))
+    return float(sum(t1 - t0 for t0, t1, v in zip(t, t[1:], _speeds(record, model)[1:]) if v < 0))
+
+
+def _cusps(record, model):
+    """Changes of the direction of travel (forward to reverse or back, stops between them skipped)."""
+    moving = [math.copysign(1.0, v) for v in _speeds(record, model) if v != 0]
+    return sum(a != b for a, b in zip(moving, moving[1:]))
 
 
 def reference(case, car, budget_s):
@@ -161,20 +183,28 @@ def field_cost(repeats=3):
     return {"maze": case.description, "headings": field.k, "resolution": field.h, "rows": rows}
 
 
+# the README's figures: (family, seed, variants, the one animated) run by the tracked car, drawn as
+# docs/tight_<family>_<variant>.png (and .gif)
+FIGURES = (("alcove", 4, ("xy", "heading"), None), ("wall_end", 1, ("xy", "tail"), "tail"))
+
+
 def figures(folder, time_limit=20.0):
-    """The README's figures: the tracked car in the bay of alcove_4 with each cost-to-go,
-    written as docs/tight_alcove_<cost>.png; give {cost: reached}."""
+    """Draw the README's figures (:data:`FIGURES`); give {"<family>_<variant>": reached}."""
+    from hybridgen.report.animate import animate_run
     from hybridgen.report.plot import plot_run
 
-    case, out = generate("alcove", 4), {}
-    for cost in COSTS:
-        sc = load_scenario(scenario_file(case, "tracked_car", folder, time_limit, cost))
-        record = run_scenario(sc, compile_model(sc.model.path))
-        run_dir = folder / f"figure_{cost}"
-        run_dir.mkdir()
-        maze_png = next(p for p in plot_run(record, run_dir) if Path(p).name == "maze.png")
-        Path(maze_png).replace(ROOT / "docs" / f"tight_alcove_{cost}.png")
-        out[cost] = record.reached
+    out = {}
+    for family, seed, variants, animated in FIGURES:
+        case = generate(family, seed)
+        for cost in variants:
+            sc = load_scenario(scenario_file(case, "tracked_car", folder, time_limit, cost))
+            run_dir = folder / f"figure_{family}_{cost}"
+            record = run_scenario(sc, compile_model(sc.model.path), run_dir)
+            maze_png = next(p for p in plot_run(record, run_dir) if Path(p).name == "maze.png")
+            Path(maze_png).replace(ROOT / "docs" / f"tight_{family}_{cost}.png")
+            if cost == animated:
+                Path(animate_run(run_dir)).replace(ROOT / "docs" / f"tight_{family}_{cost}.gif")
+            out[f"{family}_{cost}"] = record.reached
     return out
 
 
@@ -206,36 +236,59 @@ def report(res):
     lines = ["## Tight passages", "",
              f"`{res['command']}` on {_machine_text(m)} ({res['date']}).", "",
              "The exploring controller (no map, walls seen within 2.5 m in line of sight, H = 1 s, safety "
-             "0.05 m, no deadline) on the families of `hybridgen/world/families.py` (issue 14), both cars, "
-             "with the cost-to-go of the walls seen in the running cost: *xy* is today's (x, y) distance "
-             "for a disc, read at the body's centre; *heading* the heading-aware one of "
-             "`hybridgen/world/heading.py` over a 5 m window round the car, read at the pose; "
+             "0.05 m) on the families of `hybridgen/world/families.py` (issue 14), both cars, "
+             "with the cost-to-go of the walls seen in the running cost. The variants: *xy* is today's "
+             "(x, y) distance for a disc, read at the body's centre; *heading* the heading-aware one of "
+             "`hybridgen/world/heading.py` over a 5 m window round the car, read at the pose; *tail* the "
+             f"(x, y) one with the models' terminal cost at w_tail = {res.get('tail_weight', TAIL_WEIGHT):g} "
+             "(the running cost still to come after the horizon if the car went on along the cost-to-go "
+             "at 1 m/s); *tail_5ms* that within the real-time issue's 5 ms deadline (state in to command "
+             "out); the others have no deadline. "
              f"{res['time_limit']:g} s of simulated time per run. *Collisions* are counted by Shapely: the body "
              "at every trajectory sample against the true walls. The reference is the full map planned by "
              f"OMPL's RRT* over a Reeds-Shepp space ({res['budget_s']:g} s per case, `bench/fullmap.py`): "
              "its path length at 1 m/s, no time for the stops. *Time / reference* is over the runs that "
              "reached the goal; latency is state in to command out, the largest p99 and max of the "
              "family's runs.", "",
-             "| family | car | cost-to-go | runs | success | collisions | median time / reference | p99 (ms) | "
+             "| family | car | variant | runs | success | collisions | median time / reference | p99 (ms) | "
              "max (ms) |", "|---|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in res["summary"]:
         ratio = "-" if math.isnan(r["ratio_median"]) else f"{r['ratio_median']:.2f}"
         lines.append(f"| {r['family']} | {r['car']} | {r['cost']} | {r['runs']} | {_pct(r['success'])} | "
                      f"{r['collisions']} | "
                      f"{ratio} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} |")
+    lines += ["", "The issue's targets per variant (success per family and car, the worst of them; collisions "
+              "and latency over all runs; the time ratio on the corridor family, the worse car):", "",
+              "| variant | runs | reached | worst family and car | collisions | p99 (ms) | max (ms) | "
+              "corridor: median time / reference | runs with a cusp |", "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
+    for cost in res["costs"]:
+        runs = [r for r in res["runs"] if r["cost"] == cost]
+        groups = [g for g in res["summary"] if g["cost"] == cost]
+        if not runs:
+            continue
+        worst = min(groups, key=lambda g: g["success"])
+        corridor = [g["ratio_median"] for g in groups
+                    if g["family"] == "corridor" and not math.isnan(g["ratio_median"])]
+        ratio = f"{max(corridor):.2f}" if corridor else "-"
+        lines.append(f"| {cost} | {len(runs)} | {_pct(sum(r['reached'] for r in runs) / len(runs))} | "
+                     f"{worst['family']}, {worst['car']}: {_pct(worst['success'])} | "
+                     f"{sum(r['collision'] for r in runs)} | {max(r['p99_ms'] for r in runs):.1f} | "
+                     f"{max(r['max_ms'] for r in runs):.1f} | {ratio} | {sum(r['cusps'] > 0 for r in runs)} |")
+    lines += ["", "Targets: >= 95 % of every family by both cars, 0 collisions, p99 <= 20 ms, max within the "
+              "deadline, corridor median time <= 2x the reference."]
     ref = {(r["case"], r["car"]): r for r in res["references"]}
-    lines += ["", "Every run (*reverse*: simulated seconds driven backwards; *reference*: OMPL's time and its "
-              "forward/reverse changes):", "",
-              "| case | what | car | cost-to-go | reached | time to goal (s) | reference (s) | cusps | collision | "
-              "clearance (m) | reverse (s) | decisions | median (ms) | p99 (ms) | max (ms) |",
+    lines += ["", "Every run (*reverse*: simulated seconds driven backwards; *cusps*: the run's changes "
+              "between forward and reverse, and OMPL's on its reference path):", "",
+              "| case | what | car | variant | reached | time to goal (s) | reference (s) | cusps (run / reference) | "
+              "collision | clearance (m) | reverse (s) | decisions | median (ms) | p99 (ms) | max (ms) |",
               "|---|---|---|---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
     for r in res["runs"]:
         f = ref[(r["case"], r["car"])]
         ttg = "-" if r["time_to_goal"] is None else f"{r['time_to_goal']:.1f}"
         rt = f"{f['time_s']:.1f}" if f["found"] else "none"
         lines.append(f"| {r['case']} | {res['descriptions'][r['case']]} | {r['car']} | {r['cost']} | {r['reached']} | "
-                     f"{ttg} | "
-                     f"{rt} | {f['cusps']} | {r['collision']} | {r['clearance']:.3f} | {r['reverse_s']:.1f} | "
+                     f"{ttg} | {rt} | {r['cusps']} / {f['cusps']} | {r['collision']} | {r['clearance']:.3f} | "
+                     f"{r['reverse_s']:.1f} | "
                      f"{r['decisions']} | {r['median_ms']:.1f} | {r['p99_ms']:.1f} | {r['max_ms']:.1f} |")
     f = res.get("field_cost")
     if f is not None:
@@ -256,7 +309,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(prog="python bench/tight.py", description=__doc__.splitlines()[0])
     p.add_argument("--families", default=",".join(GENERATED),
                    help=f"generated families, comma separated (default {','.join(GENERATED)})")
-    p.add_argument("--costs", default="xy", help=f"cost-to-go variants, comma separated ({', '.join(COSTS)}; "
+    p.add_argument("--costs", default="xy", help=f"variants, comma separated ({', '.join(COSTS)}; "
                                                   "default xy, today's)")
     p.add_argument("--seeds", type=int, default=10, help="seeds of each generated family (default 10)")
     p.add_argument("--micromouse", type=int, default=8, help="micromouse windows (default 8)")
@@ -264,7 +317,8 @@ def main(argv=None):
     p.add_argument("--budget", type=float, default=5.0, help="OMPL planning seconds per case and car (default 5)")
     p.add_argument("--out", default=str(ROOT / "bench"), help="folder for tight.md and tight.json")
     p.add_argument("--figures", action="store_true",
-                   help="also draw the README's figures (docs/tight_alcove_xy.png, docs/tight_alcove_heading.png)")
+                   help="also draw the README's figures (docs/tight_alcove_xy.png, ..._heading.png, "
+                        "docs/tight_wall_end_xy.png, ..._tail.png and .gif)")
     args = p.parse_args(argv)
     families = [f for f in args.families.split(",") if f]
     unknown = [f for f in families if f not in GENERATED]
@@ -279,7 +333,7 @@ def main(argv=None):
     todo = cases(families, args.seeds, args.micromouse)
     res = {"command": "python bench/tight.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:])),
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": _machine(),
-           "time_limit": args.time_limit, "budget_s": args.budget, "costs": costs,
+           "time_limit": args.time_limit, "budget_s": args.budget, "costs": costs, "tail_weight": TAIL_WEIGHT,
            "descriptions": {c.name: c.description for c in todo}, "runs": [], "references": []}
     try:
         with tempfile.TemporaryDirectory() as tmp:
