@@ -233,9 +233,11 @@ class Controller:
         self.walls, self.parameters, self.field = None, {}, None
         self.relaxed = 0        # decisions planned with a reduced margin
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
-        self._stall = None      # (mode, state, forced) and the stall Search going on from there
-        # the stall search's options: twice the horizon, with coarser dwells so the trace set stays small
-        self._wide = dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES)
+        self._stall = None      # (mode, state, forced), the level and the stall Search going on from there
+        # the stall search's levels: twice the horizon, with coarser dwells so the trace set stays
+        # small; then, where the model's terminal cost says that found no way on, three times it
+        self._wide = (dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES),
+                      dict(horizon=3 * horizon, t_min=min(3 * t_min, t_max), t_max=t_max, max_nodes=STALL_NODES))
         self.supervisor = None
 
     @property
@@ -312,22 +314,36 @@ class Controller:
 
         The search at 2H (2 t_min dwells) runs within what is left of the deadline; when that is not
         enough, it is resumed at the next decisions from the same state (a stalled car waits in
-        place), and given up when the state moves on.
+        place), and given up when the state moves on. For a model with a terminal cost, a trace
+        that does not end lower in it than the state it starts from has found no way on: the search
+        goes on at 3H (3 t_min dwells), where a manoeuvre with two stops between its reverses fits.
         """
         x_switch = self.supervisor.predicted(mode, x)
         key = (mode, tuple(np.asarray(x_switch, dtype=float)), forced)
         if self._stall is None or self._stall[0] != key:
-            search = self.kernels.begin_search(mode, x_switch, self.environment, forced=forced, **self._wide)
-            self._stall = (key, search)
-        search = self._stall[1]
+            self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))
+        _, level, search = self._stall
         search.resume(deadline=self._left(started))
         if not search.done:
             return None
-        self._stall = None
         trace = search.trace
+        if trace is not None and level + 1 < len(self._wide) and not self._goes_on(mode, x_switch, trace):
+            self._stall = (key, level + 1, self._begin_stall(mode, x_switch, forced, level + 1))
+            return self._stall_trace(now, mode, x, forced, started)
+        self._stall = None
         if trace is None:
             return None
-        return self._without_idling(mode, x_switch, trace, forced, started)
+        return self._without_idling(mode, x_switch, trace, forced, started, self._wide[level])
+
+    def _begin_stall(self, mode, x, forced, level):
+        return self.kernels.begin_search(mode, x, self.environment, forced=forced, **self._wide[level])
+
+    def _goes_on(self, mode, x, trace):
+        """False when the model's terminal cost is positive at ``x`` and no lower where ``trace`` ends."""
+        env = self.environment
+        here = self.kernels.terminal_cost(x, env)
+        return not here > 0 or self.kernels.terminal_cost(
+            self.kernels.predict(mode, x, zip(trace.modes, trace.dwells), env), env) < here
 
     def _wait(self, decision, mode, x):
         """``decision``, or waiting t_min in ``mode`` when the mode keeps the plant in place (and its
@@ -342,7 +358,7 @@ class Controller:
         return replace(decision, to_mode=mode, dwell=t, cost=float("nan"), trace=wait, status="decided",
                        truncated=True, forced_next=None)
 
-    def _without_idling(self, mode, x, trace, forced, started):
+    def _without_idling(self, mode, x, trace, forced, started, wide):
         """``trace`` of a stall search, its idle start dropped.
 
         When the least-cost trace begins by waiting in a mode that does not move (a stopped car
@@ -354,7 +370,7 @@ class Controller:
         if not self._in_place(mode, x, trace.dwells[0]):
             return trace
         move = self.kernels.search(mode, x, self.environment, forced=trace.modes[1], deadline=self._left(started),
-                                   **self._wide)
+                                   **wide)
         return trace if move is None else move
 
     def _in_place(self, mode, x, t):
