@@ -938,16 +938,20 @@ static int hg_check_time(hg_real t)
     return HG_OK;
 }
 
+/* The environment and a state x of a call. */
+static int hg_check_point(const hg_real *x, const hg_env *env)
+{
+    const int status = hg_check_env(env);
+    return (status == HG_OK) ? hg_check_state(x) : status;
+}
+
 static int hg_check_call(int mode, const hg_real *x, hg_real t, const hg_env *env)
 {
     int status;
     if (mode < 0 || mode >= N_MODES) {
         return HG_ERR_MODE;
     }
-    status = hg_check_env(env);
-    if (status == HG_OK) {
-        status = hg_check_state(x);
-    }
+    status = hg_check_point(x, env);
     if (status == HG_OK) {
         status = hg_check_time(t);
     }
@@ -1025,10 +1029,7 @@ static int hg_segment_cost(int mode, const hg_real *x0, hg_real t, const hg_env 
 /* phi = the terminal cost at state x (0 for a model without one). */
 static int hg_terminal(const hg_real *x, const hg_env *env, hg_real *phi)
 {
-    int status = hg_check_env(env);
-    if (status == HG_OK) {
-        status = hg_check_state(x);
-    }
+    const int status = hg_check_point(x, env);
     if (status != HG_OK) {
         return status;
     }

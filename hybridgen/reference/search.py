@@ -40,7 +40,8 @@ def reference_search(model, predictor, mode, x0, walls, *, horizon, t_min, t_max
             total = cost + predictor.segment_cost(q, xr, dwell, walls)
             step = path + [(q, dwell, next_forced)]
             if elapsed + dwell >= horizon - DWELL_EPS:
-                total += predictor.terminal_cost(predictor.flow(q, xr, dwell, walls), walls)
+                if model.terminal is not None:
+                    total += predictor.terminal_cost(predictor.flow(q, xr, dwell, walls), walls)
                 stats["explored"] += 1
                 if best["cost"] is None or total < best["cost"]:
                     best.update(cost=total, modes=[s[0] for s in step], dwells=[s[1] for s in step],
