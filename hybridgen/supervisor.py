@@ -323,13 +323,16 @@ class Controller:
         if self._stall is None or self._stall[0] != key:
             self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))
         _, level, search = self._stall
-        search.resume(deadline=self._left(started))
-        if not search.done:
-            return None
-        trace = search.trace
-        if trace is not None and level + 1 < len(self._wide) and not self._goes_on(mode, x_switch, trace):
-            self._stall = (key, level + 1, self._begin_stall(mode, x_switch, forced, level + 1))
-            return self._stall_trace(now, mode, x, forced, started)
+        while True:
+            search.resume(deadline=self._left(started))
+            if not search.done:
+                return None
+            trace = search.trace
+            if trace is None or level + 1 == len(self._wide) or self._goes_on(mode, x_switch, trace):
+                break
+            level += 1
+            search = self._begin_stall(mode, x_switch, forced, level)
+            self._stall = (key, level, search)
         self._stall = None
         if trace is None:
             return None

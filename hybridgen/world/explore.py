@@ -95,13 +95,13 @@ class Explorer:
             return False
         x, y, th = pose
         mid = self.body.length / 2 - self.body.rear_offset
-        eyes = [tuple(e) for e in pose_corners(list(self.body.corners) + [(mid, 0.0)], x, y, th)]
+        eyes = pose_corners(list(self.body.corners) + [(mid, 0.0)], x, y, th)
         near = np.nonzero(_point_segment_distance(np.array([x]), np.array([y]), self.walls)[0]
                           <= self.range + self.body.radius)[0]
-        fresh = [i for i in near if not self.seen[i]]
-        if not fresh:
+        fresh = near[~self.seen[near]]
+        if not len(fresh):
             return False
-        found = np.concatenate([self._visible(np.array(chunk), near, eyes)
+        found = np.concatenate([self._visible(chunk, near, eyes)
                                 for chunk in np.array_split(fresh, math.ceil(len(fresh) / _SIGHT_CHUNK))])
         if not len(found):
             return False
@@ -111,13 +111,14 @@ class Explorer:
         return True
 
     def _visible(self, fresh, near, eyes):
-        """Give the walls of ``fresh`` (indices) that some eye sees a sample point of: a sight line
-        within range that meets none of the other walls of ``near`` (touching blocks)."""
+        """Give the walls of ``fresh`` (indices) that some eye (rows of ``eyes``, m) sees a sample
+        point of: a sight line within range that meets none of the other walls of ``near``
+        (touching blocks)."""
         w = self.walls[fresh]
         ts = np.linspace(0.0, 1.0, self.samples)
         px = (w[:, 0, None] + ts * (w[:, 2] - w[:, 0])[:, None])[:, None, :, None]  # wall, eye, sample, occluder
         py = (w[:, 1, None] + ts * (w[:, 3] - w[:, 1])[:, None])[:, None, :, None]
-        ex, ey = (np.array(eyes)[:, k][None, :, None, None] for k in (0, 1))
+        ex, ey = (eyes[:, k][None, :, None, None] for k in (0, 1))
         occluders = self.walls[near].T[:, None, None, None, :]
         other = (near[None, :] != fresh[:, None])[:, None, None, :]
         blocked = (segments_meet(ex, ey, px, py, *occluders) & other).any(axis=3)
