@@ -12,6 +12,7 @@ the start of such a look, and a reduced margin when a disturbance pushed the pla
 """
 
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -21,7 +22,7 @@ from hybridgen.kernels.compiled import MAX_NODES, KernelError, Trace, set_budget
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
-           "STALL_NODES", "STATUSES"]
+           "STALL_NODES", "STATUSES", "RESERVE_WINDOW"]
 
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
 # up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
@@ -29,6 +30,10 @@ SEARCH_CLEARANCE_CAP = 0.5  # m
 STALL_S, STALL_PROGRESS = 3.0, 0.2  # s, m: less progress than this along the cost-to-go is a stall
 STALL_NODES = 50_000  # budget of the widened search (its best trace so far is used)
 STATUSES = ("decided", "fallback", "safe", "blocked")  # what a decision did (<NAME>_CMD_* in the C)
+# With a deadline, the searches stop short of it by a tenth of it, or by more if a decision of the
+# last RESERVE_WINDOW that ran past its searches' budget ran past it by more: what the C step does
+# after its last clock check and the Python after that (0.08 to 0.27 ms of a 5 ms deadline here).
+RESERVE_WINDOW = 100
 
 
 @dataclass(frozen=True)
@@ -234,10 +239,14 @@ class Controller:
         self.relaxed = 0        # decisions planned with a reduced margin
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
         self._stall = None      # (mode, state, forced), the level and the stall Search going on from there
+        self._overruns = deque(maxlen=RESERVE_WINDOW)  # s each decision ran past its searches' budget
         # the stall search's levels: twice the horizon, with coarser dwells so the trace set stays
-        # small; then, where the model's terminal cost says that found no way on, three times it
+        # small; then, where the model's terminal cost says that found no way on, three times it;
+        # then twice it with dwells of half t_max, the short moves of a car wedged in a tight spot
+        # (a restricted trace's dwell is as long as the invariant holds, up to t_max)
         self._wide = (dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES),
-                      dict(horizon=3 * horizon, t_min=min(3 * t_min, t_max), t_max=t_max, max_nodes=STALL_NODES))
+                      dict(horizon=3 * horizon, t_min=min(3 * t_min, t_max), t_max=t_max, max_nodes=STALL_NODES),
+                      dict(horizon=2 * horizon, t_min=t_min, t_max=max(t_min, t_max / 2), max_nodes=STALL_NODES))
         self.supervisor = None
 
     @property
@@ -303,11 +312,24 @@ class Controller:
                     sup.environment = planned
                 self.relaxed += decision.status == "decided"
         sup.commit(decision)
+        if self.deadline is not None:
+            over = -self._left(started)
+            if over > 0:  # a search ran to its budget: what followed it
+                self._overruns.append(over)
         return decision
 
+    @property
+    def reserve(self):
+        """Seconds the searches leave of the deadline for the rest of the decision (0 without one)."""
+        if self.deadline is None:
+            return 0.0
+        return max([self.deadline / 10, *self._overruns])
+
     def _left(self, started):
-        """Seconds of the deadline left (None: no deadline)."""
-        return None if self.deadline is None else self.deadline - (time.perf_counter() - started)
+        """Seconds the searches may still take (None: no deadline)."""
+        if self.deadline is None:
+            return None
+        return self.deadline - self.reserve - (time.perf_counter() - started)
 
     def _stall_trace(self, now, mode, x, forced, started):
         """The stall search's trace from ``mode`` at ``x``, or None when it has none (yet).
@@ -316,7 +338,8 @@ class Controller:
         enough, it is resumed at the next decisions from the same state (a stalled car waits in
         place), and given up when the state moves on. For a model with a terminal cost, a trace
         that does not end lower in it than the state it starts from has found no way on: the search
-        goes on at 3H (3 t_min dwells), where a manoeuvre with two stops between its reverses fits.
+        goes on at 3H (3 t_min dwells), where a manoeuvre with two stops between its reverses fits,
+        and then at 2H with dwells of at most t_max / 2, the short moves out of a tight spot.
         """
         x_switch = self.supervisor.predicted(mode, x)
         key = (mode, tuple(np.asarray(x_switch, dtype=float)), forced)

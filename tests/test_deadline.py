@@ -3,6 +3,7 @@ hinted searches against one-shot ones, and the fallback on the rest of the last 
 checked against the walls with Shapely (independent of the C geometry)."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ import shapely
 from hybridgen.reference.search import reference_search
 from hybridgen.simulate.run import run_scenario
 from hybridgen.simulate.scenario import load_scenario
-from hybridgen.supervisor import Supervisor
+from hybridgen.supervisor import Controller, Supervisor
 from hybridgen.world.maze import load_maze
 
 from conftest import ROOT
@@ -138,3 +139,35 @@ def test_with_a_deadline_an_exploring_run_updates_its_cost_to_go_after_the_comma
     s = record.summary()
     assert s["collision"] is False and len(record.field_updates_ms) > 0
     assert s["field_update_ms"]["max"] > 0 and len(s["walls_seen"]) > 0
+
+
+def test_with_a_deadline_the_searches_leave_a_reserve_for_what_follows_them(kernels, monkeypatch):
+    """The searches of a decision stop a tenth of the deadline short of it, or, once a decision ran
+    past its searches' budget by more, by that much (the C step after its last clock check and the
+    Python after it); without a deadline they have no budget."""
+    k = kernels("tracked_car")
+    walls = load_maze(MAZE).walls
+    x = np.array([0.5, 2.0, 0.0])
+    budgets = []
+
+    def controller(deadline):
+        ctl = Controller(k, **OPTS, safety=0.05, deadline=deadline)
+        ctl.update(walls=walls)
+        decide = ctl.supervisor.decide
+        monkeypatch.setattr(ctl.supervisor, "decide", lambda *a, budget=None: budgets.append(budget) or
+                            decide(*a, budget=budget))
+        return ctl
+
+    free = controller(None)
+    free.decide(0.0, "stop", x)
+    assert free.reserve == 0.0 and budgets == [None]
+    ctl = controller(0.005)
+    assert ctl.reserve == pytest.approx(0.0005)
+    ctl.decide(0.0, "stop", x, started=time.perf_counter())
+    assert 0.0 < budgets[-1] <= 0.0045
+    # a state that came in 5.5 ms ago: the search gets the least budget, and the decision ends at
+    # least 1 ms past it
+    ctl.decide(0.0, "stop", x, started=time.perf_counter() - 0.0055)
+    assert budgets[-1] < 0.0 and ctl.reserve >= 0.001
+    ctl.decide(0.0, "stop", x, started=time.perf_counter())
+    assert budgets[-1] <= 0.005 - ctl.reserve

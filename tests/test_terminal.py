@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 from hybridgen.reference.predictors import LambdifyPredictor
 from hybridgen.reference.search import reference_search
@@ -17,6 +18,7 @@ from hybridgen.world.families import generate
 from hybridgen.world.maze import load_maze
 
 from conftest import ROOT
+from hg_reference import body_polygons, wall_geometry
 
 MAZE = ROOT / "examples" / "mazes" / "paper.yaml"
 EXPLORING = {"w_goal": 0.0, "w_path": 1.0}
@@ -133,3 +135,30 @@ def test_a_stall_search_that_finds_no_way_on_looks_three_horizons_ahead(kernels,
         assert sum(trace.dwells) == pytest.approx(3.0) and "stop" in trace.modes
         end = k.predict("stop", x, zip(trace.modes, trace.dwells), ctl.environment)
         assert k.terminal_cost(end, ctl.environment) < 0.2 * k.terminal_cost(x, ctl.environment)
+
+
+def test_a_car_wedged_across_its_lane_gets_out_in_short_moves(kernels):
+    # wall_end_7 again, after that back-stop-turn: the tracked car stands across the 0.93 m lane,
+    # a front corner 0.06 m from the outer wall, 0.37 m from the goal (tolerance 0.3 m). With
+    # dwells as long as the invariant lets them be, up to t_max = 0.4 s, every move is blocked
+    # but one arc back and the same arc forward again, so at 2H and 3H the stall search waits.
+    # Its last level, dwells of at most t_max / 2, backs off 0.2 m, stops and drives to the goal.
+    k = kernels("tracked_car")
+    case = generate("wall_end", 7)
+    ex = Explorer(case.walls, case.bounds, case.goal, k.model.body, sense_range=None, clearance=0.15)
+    ctl = Controller(k, horizon=1.0, t_min=0.1, t_max=0.4, safety=0.05)
+    ctl.update(walls=case.walls, parameters={**EXPLORING, "w_tail": 1.0}, field=ex.field())
+    x = np.array([2.0720357602327093, 1.3057953759181047, 2.359631098248064])  # on the margin, as the run left it
+    env = ctl.environment
+    for level in ({"horizon": 2.0, "t_min": 0.2}, {"horizon": 3.0, "t_min": 0.3}):
+        assert set(k.search("stop", x, env, t_max=0.4, **level).modes) == {"stop"}
+    decisions = [ctl.decide(t, "stop", x, progress=1.0) for t in np.arange(0.0, STALL_S + 0.5, 0.4)]
+    trace = decisions[-1].trace
+    assert trace.modes[0].startswith("reverse_") and max(trace.dwells) <= 0.2 + 1e-12
+    assert any(q.startswith("forward_") for q in trace.modes)
+    end = k.predict("stop", x, zip(trace.modes, trace.dwells), env)
+    assert math.dist(end[:2], case.goal) < 0.3 < math.dist(x[:2], case.goal)
+    # the body along the trace against the true walls, by Shapely, every 10 ms
+    poses = [k.flow(q, s, t, env) for q, s, d in _segments(k, env, "stop", x, trace)
+             for t in np.linspace(0.0, d, max(2, int(d / 0.01) + 1))]
+    assert shapely.distance(body_polygons(k.model.body, poses), wall_geometry(case.walls)).min() > 0.0
