@@ -6,9 +6,11 @@ NumPy twin of the kernels' swept-hull test; it is the Python copy of the emitted
 which broadcast against each other.
 """
 
+import math
+
 import numpy as np
 
-__all__ = ["orient", "segments_meet", "point_segment_distance", "pose_corners"]
+__all__ = ["orient", "segments_meet", "point_segment_distance", "wall_distance_grid", "pose_corners"]
 
 
 def orient(ax, ay, bx, by, cx, cy):
@@ -55,6 +57,23 @@ def point_segment_distance(cx, cy, px, py, qx, qy):
     with np.errstate(divide="ignore", invalid="ignore"):
         a = np.where(len2 > 0.0, np.clip(((cx - px) * ex + (cy - py) * ey) / len2, 0.0, 1.0), 0.0)
     return np.hypot(cx - px - a * ex, cy - py - a * ey)
+
+
+def wall_distance_grid(x0, y0, h, shape, walls, reach):
+    """Give the distance (m) from the grid points (x0 + i h, y0 + j h), ``shape`` = (nx, ny), to the
+    nearest of ``walls`` (n x 4, m) where it is at most ``reach`` (m), inf elsewhere; each wall is
+    measured over the points of its bounding box grown by ``reach`` only."""
+    out = np.full(shape, np.inf)
+    for w in np.asarray(walls, dtype=float).reshape(-1, 4):
+        i0 = max(0, math.floor((min(w[0], w[2]) - reach - x0) / h))
+        i1 = min(shape[0], math.ceil((max(w[0], w[2]) + reach - x0) / h) + 1)
+        j0 = max(0, math.floor((min(w[1], w[3]) - reach - y0) / h))
+        j1 = min(shape[1], math.ceil((max(w[1], w[3]) + reach - y0) / h) + 1)
+        if i0 < i1 and j0 < j1:
+            d = point_segment_distance((x0 + h * np.arange(i0, i1))[:, None], (y0 + h * np.arange(j0, j1))[None, :], *w)
+            box = out[i0:i1, j0:j1]
+            np.minimum(box, np.where(d <= reach, d, np.inf), out=box)
+    return out
 
 
 def pose_corners(corners, x, y, theta):

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet
+from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet, wall_distance_grid
 from hybridgen.world.heading import HeadingField
 
 __all__ = ["Explorer"]
@@ -126,16 +126,10 @@ class Explorer:
         return fresh[(in_range & ~blocked).any(axis=(1, 2))]
 
     def _block(self, walls):
-        for w in walls:
-            lo_x, hi_x = min(w[0], w[2]) - self.inflate, max(w[0], w[2]) + self.inflate
-            lo_y, hi_y = min(w[1], w[3]) - self.inflate, max(w[1], w[3]) + self.inflate
-            ix0, ix1 = max(0, int((lo_x - self.x0) / self.h)), min(self.nx - 1, int((hi_x - self.x0) / self.h) + 1)
-            iy0, iy1 = max(0, int((lo_y - self.y0) / self.h)), min(self.ny - 1, int((hi_y - self.y0) / self.h) + 1)
-            ii, jj = np.meshgrid(np.arange(ix0, ix1 + 1), np.arange(iy0, iy1 + 1), indexing="ij")
-            cells = (ii * self.ny + jj).ravel()
-            d = _point_segment_distance(self.cx[cells], self.cy[cells], w[None, :])[:, 0]
-            self.blocked[cells[d < self.inflate]] = True
-            self.hard[cells[d < 0.75 * self.h]] = True
+        reach = max(self.inflate, 0.75 * self.h)
+        d = wall_distance_grid(self.x0, self.y0, self.h, (self.nx, self.ny), walls, reach).ravel()
+        self.blocked |= d < self.inflate
+        self.hard |= d < 0.75 * self.h
 
     # ---- planning ----------------------------------------------------------------------------
     def _cell(self, x, y):

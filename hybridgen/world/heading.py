@@ -23,7 +23,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from hybridgen.geometry import point_segment_distance
+from hybridgen.geometry import wall_distance_grid
 
 __all__ = ["HeadingField"]
 
@@ -98,18 +98,9 @@ class HeadingField:
         """Cells within half a cell of a wall of ``walls`` (n x 4, m): bool over the cells
         ``box`` = (i0, j0, i1, j1) (default all)."""
         i0, j0, i1, j1 = (0, 0, self.nx, self.ny) if box is None else box
-        xmin, ymin = self.bounds[0] + i0 * self.h, self.bounds[1] + j0 * self.h
-        cx, cy = np.meshgrid(xmin + self.h * np.arange(i1 - i0), ymin + self.h * np.arange(j1 - j0), indexing="ij")
-        hard = np.zeros(cx.shape, dtype=bool)
-        for w in np.asarray(walls, dtype=float).reshape(-1, 4):
-            a0 = max(0, int((min(w[0], w[2]) - xmin) / self.h) - 1)
-            a1 = min(cx.shape[0], int((max(w[0], w[2]) - xmin) / self.h) + 2)
-            b0 = max(0, int((min(w[1], w[3]) - ymin) / self.h) - 1)
-            b1 = min(cx.shape[1], int((max(w[1], w[3]) - ymin) / self.h) + 2)
-            if a0 < a1 and b0 < b1:
-                d = point_segment_distance(cx[a0:a1, b0:b1], cy[a0:a1, b0:b1], *w)
-                hard[a0:a1, b0:b1] |= d <= 0.5 * self.h * math.sqrt(2)
-        return hard
+        reach = 0.5 * self.h * math.sqrt(2)
+        return wall_distance_grid(self.bounds[0] + i0 * self.h, self.bounds[1] + j0 * self.h, self.h,
+                                  (i1 - i0, j1 - j0), walls, reach) <= reach
 
     def free(self, hard):
         """Poses (headings x nx x ny bool) where the grown body covers no cell of ``hard``."""
