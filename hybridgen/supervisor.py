@@ -372,24 +372,25 @@ class Controller:
             self.kernels.predict(mode, x, zip(trace.modes, trace.dwells), env), env) < here
 
     def _wait(self, decision, mode, x):
-        """``decision``, or waiting t_min in ``mode`` when the mode keeps the plant in place (and its
-        invariant holds for that long), so that the stall search goes on from the same state."""
+        """``decision``, or waiting t_min in ``mode`` when the mode keeps the plant in place and its
+        invariants hold there (then they hold for as long as it waits: they read the state, which
+        stays), so that the stall search goes on from the same state."""
         t = self.t_run + self.t_min
-        if not self._in_place(mode, x, t):
-            return decision
-        t_hit, which = self.kernels.time_to_violation(mode, x, t, self.environment)
-        if which >= 0:
+        if not self._in_place(mode, x, t) or (self.kernels.margins(mode, x, self.environment) < 0).any():
             return decision
         wait = Trace((mode,), (self.t_min,), float("nan"), None, 0, 0, 0, 0, truncated=True)
         return replace(decision, to_mode=mode, dwell=t, cost=float("nan"), trace=wait, status="decided",
                        truncated=True, forced_next=None)
 
     def _without_idling(self, mode, x, trace, forced, started, wide):
-        """``trace`` of a stall search, its idle start dropped.
+        """``trace``, found by the stall search level ``wide`` (its search options) from ``mode`` at
+        ``x``, or the same level's trace from there that starts with a move.
 
-        When the least-cost trace begins by waiting in a mode that does not move (a stopped car
-        turning its wheels waits as cheaply now as later), the receding horizon would put the move
-        off at every decision; search again with the trace's next mode as the first move.
+        When ``trace`` begins by waiting in ``mode`` and ``mode`` does not move the plant (a stopped
+        car turning its wheels waits as cheaply now as later), the receding horizon would put the
+        move off at every decision; so the level is searched again with the trace's next mode
+        forced as the first, within what is left of the deadline counted from ``started``; when
+        that finds nothing, ``trace`` stands. A forced transition is never put off.
         """
         if len(trace.modes) < 2 or trace.modes[0] != mode or forced is not None:
             return trace
@@ -401,7 +402,7 @@ class Controller:
 
     def _in_place(self, mode, x, t):
         """True when ``t`` seconds in ``mode`` leave the plant at ``x`` (a mode that does not move)."""
-        return np.allclose(self.kernels.flow(mode, x, t, self.environment), x, rtol=0.0, atol=1e-12)
+        return float(np.max(np.abs(self.kernels.flow(mode, x, t, self.environment) - x))) <= 1e-12
 
     def _stalled(self, now, value):
         log = self._progress
