@@ -35,8 +35,8 @@ COLUMNS = ["run_id", "scenario", "variant", "parameters", "reached", "time_to_go
            "prediction_median_m", "prediction_p99_m", "engine_step_median_ms"]
 FAILURE_COLUMNS = ["run_id", "scenario", "variant", "parameters", "failure", "error"]
 # What a sweep may override: these scenario key paths, and NAME under these groups.
-OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "limits.time",
-             "safety", "plant.inflate", "plant.redecide", "plant.track", "plant")
+OVERRIDES = ("controller.horizon", "controller.t_min", "controller.t_max", "controller.t_run", "controller.deadline",
+             "limits.time", "safety", "plant.inflate", "plant.redecide", "plant.track", "plant")
 OVERRIDE_GROUPS = ("noise", "parameters", "goal")
 # The overrides whose values are not numbers: the motors' feedback on or off, and no engine plant
 # (the model as its own plant, a variant's baseline).

@@ -97,3 +97,11 @@ def test_the_physics_sweep_runs_each_scenario_in_its_five_variants():
     assert len(sweep.runs) == 5 * len(sweep.scenarios)
     scenario = load_scenario(sweep.scenarios[0], variants["model"])
     assert scenario.plant is None and load_scenario(sweep.scenarios[0]).plant.track
+
+
+def test_a_sweep_variant_may_set_the_deadline():
+    sweep = load_sweep(ROOT / "examples" / "sweeps" / "explore_tail.yaml")
+    variants = {name: overrides for _, name, overrides in sweep.runs}
+    assert variants["explore_tail_5ms"]["controller.deadline"] == 0.005
+    assert load_scenario(sweep.scenarios[0], variants["explore_tail_5ms"]).deadline == 0.005
+    assert load_scenario(sweep.scenarios[0], variants["explore_tail"]).deadline is None
