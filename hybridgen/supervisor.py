@@ -22,7 +22,7 @@ from hybridgen.kernels.compiled import MAX_NODES, KernelError, Trace, set_budget
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
-           "STALL_NODES", "STATUSES", "RESERVE_WINDOW"]
+           "STALL_NODES", "STATUSES", "RESERVE_WINDOW", "RESUMING_SHARE"]
 
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
 # up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
@@ -34,6 +34,9 @@ STATUSES = ("decided", "fallback", "safe", "blocked")  # what a decision did (<N
 # last RESERVE_WINDOW that ran past its searches' budget ran past it by more: what the C step does
 # after its last clock check and the Python after that (0.08 to 0.27 ms of a 5 ms deadline here).
 RESERVE_WINDOW = 100
+# With a deadline, while a stall search goes on from the state the car waits in, the plain search
+# gets this share of the time left and the stall search the rest.
+RESUMING_SHARE = 0.1
 
 
 @dataclass(frozen=True)
@@ -288,11 +291,17 @@ class Controller:
         """
         started = time.perf_counter() if started is None else started
         sup = self.supervisor
-        decision = sup.decide(now, mode, x, budget=self._left(started))
-        if progress is not None and decision.status == "decided" and self._stalled(now, progress):
+        forced = sup.forced(now, mode)
+        # A stall search going on from this very state (the car waits for it): the plain search
+        # from here has had its say, and with a deadline it would leave the stall search no time.
+        resuming = (self.deadline is not None and self._stall is not None
+                    and self._stall[0] == self._stall_key(mode, x, forced)[0])
+        left = self._left(started)
+        decision = sup.decide(now, mode, x, budget=RESUMING_SHARE * left if resuming else left)
+        if (progress is not None and (decision.status == "decided" or resuming and decision.status != "blocked")
+                and self._stalled(now, progress)):
             # No progress along the cost-to-go: look twice as far ahead (with coarser dwells, so
             # the trace set stays small) to find the way out.
-            forced = sup.forced(now, mode)
             wide = self._stall_trace(now, mode, x, forced, started)
             if wide is not None:
                 decision = sup.adopt(decision, wide)
@@ -341,8 +350,7 @@ class Controller:
         goes on at 3H (3 t_min dwells), where a manoeuvre with two stops between its reverses fits,
         and then at 2H with dwells of at most t_max / 2, the short moves out of a tight spot.
         """
-        x_switch = self.supervisor.predicted(mode, x)
-        key = (mode, tuple(np.asarray(x_switch, dtype=float)), forced)
+        key, x_switch = self._stall_key(mode, x, forced)
         if self._stall is None or self._stall[0] != key:
             self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))
         _, level, search = self._stall
@@ -360,6 +368,12 @@ class Controller:
         if trace is None:
             return None
         return self._without_idling(mode, x_switch, trace, forced, started, self._wide[level])
+
+    def _stall_key(self, mode, x, forced):
+        """The key of a stall search from ``mode`` at ``x`` (its switch state and forced mode), and
+        that switch state."""
+        x_switch = self.supervisor.predicted(mode, x)
+        return (mode, tuple(np.asarray(x_switch, dtype=float)), forced), x_switch
 
     def _begin_stall(self, mode, x, forced, level):
         return self.kernels.begin_search(mode, x, self.environment, forced=forced, **self._wide[level])

@@ -12,7 +12,7 @@ import shapely
 from hybridgen.reference.search import reference_search
 from hybridgen.simulate.run import run_scenario
 from hybridgen.simulate.scenario import load_scenario
-from hybridgen.supervisor import Controller, Supervisor
+from hybridgen.supervisor import RESUMING_SHARE, STALL_S, Controller, Supervisor
 from hybridgen.world.maze import load_maze
 
 from conftest import ROOT
@@ -171,3 +171,33 @@ def test_with_a_deadline_the_searches_leave_a_reserve_for_what_follows_them(kern
     assert budgets[-1] < 0.0 and ctl.reserve >= 0.001
     ctl.decide(0.0, "stop", x, started=time.perf_counter())
     assert budgets[-1] <= 0.005 - ctl.reserve
+
+
+def test_with_a_deadline_a_stall_search_going_on_gets_most_of_the_time(kernels, monkeypatch):
+    """While the car waits in place for a stall search from its state, the plain search gets
+    RESUMING_SHARE of the time left and the stall search the rest (a plain search that used up
+    the deadline at every decision left the stall search none, and the car waited for good)."""
+    k = kernels("tracked_car")
+    ctl = Controller(k, **OPTS, safety=0.05, deadline=0.005)
+    ctl.update(walls=load_maze(MAZE).walls)
+    x = np.array([0.5, 2.0, 0.0])
+    plain, stall = [], []
+
+    class NeverDone:  # a stall search that needs more time than any decision has
+        done, trace = False, None
+
+        def resume(self, deadline=None):
+            stall.append(deadline)
+
+    monkeypatch.setattr(ctl, "_begin_stall", lambda *a: NeverDone())
+    decide = ctl.supervisor.decide
+    monkeypatch.setattr(ctl.supervisor, "decide", lambda *a, budget=None: plain.append(budget) or
+                        decide(*a, budget=budget))
+    decisions = [ctl.decide(t, "stop", x, progress=1.0, started=time.perf_counter())
+                 for t in np.arange(0.0, STALL_S + 1.2, 0.4)]
+    first = next(i for i, d in enumerate(decisions) if d.dwell == pytest.approx(OPTS["t_min"]))
+    assert first > 0 and all(d.to_mode == "stop" and d.dwell == pytest.approx(OPTS["t_min"]) for d in decisions[first:])
+    assert len(stall) == len(decisions) - first
+    assert all(p > 0.004 for p in plain[:first + 1])  # until a stall search is going on: all the time
+    for p, q in zip(plain[first + 1:], stall[1:]):    # then a tenth for the plain search, the rest for it
+        assert p <= RESUMING_SHARE * (0.005 - ctl.reserve) < q
