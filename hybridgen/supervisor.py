@@ -32,7 +32,7 @@ STALL_NODES = 50_000  # budget of the widened search (its best trace so far is u
 STATUSES = ("decided", "fallback", "safe", "blocked")  # what a decision did (<NAME>_CMD_* in the C)
 # With a deadline, the searches stop short of it by a tenth of it, or by more if a decision of the
 # last RESERVE_WINDOW that ran past its searches' budget ran past it by more: what the C step does
-# after its last clock check and the Python after that (0.08 to 0.27 ms of a 5 ms deadline here).
+# after its last clock check and the Python after that (up to about 0.3 ms of a 5 ms deadline here).
 RESERVE_WINDOW = 100
 # With a deadline, while a stall search goes on from the state the car waits in, the plain search
 # gets this share of the time left and the stall search the rest.
