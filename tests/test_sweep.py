@@ -103,5 +103,6 @@ def test_a_sweep_variant_may_set_the_deadline():
     sweep = load_sweep(ROOT / "examples" / "sweeps" / "explore_tail.yaml")
     variants = {name: overrides for _, name, overrides in sweep.runs}
     assert variants["explore_tail_5ms"]["controller.deadline"] == 0.005
-    assert load_scenario(sweep.scenarios[0], variants["explore_tail_5ms"]).deadline == 0.005
-    assert load_scenario(sweep.scenarios[0], variants["explore_tail"]).deadline is None
+    trap = next(s for s in sweep.scenarios if "micromouse" not in str(s))  # its maze is in the repository
+    assert load_scenario(trap, variants["explore_tail_5ms"]).deadline == 0.005
+    assert load_scenario(trap, variants["explore_tail"]).deadline is None
