@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["orient", "segments_meet", "point_segment_distance", "wall_distance_grid", "pose_corners"]
+__all__ = ["orient", "segments_meet", "point_segment_distance", "wall_distance_boxes", "pose_corners"]
 
 
 def orient(ax, ay, bx, by, cx, cy):
@@ -59,21 +59,19 @@ def point_segment_distance(cx, cy, px, py, qx, qy):
     return np.hypot(cx - px - a * ex, cy - py - a * ey)
 
 
-def wall_distance_grid(x0, y0, h, shape, walls, reach):
-    """Give the distance (m) from the grid points (x0 + i h, y0 + j h), ``shape`` = (nx, ny), to the
-    nearest of ``walls`` (n x 4, m) where it is at most ``reach`` (m), inf elsewhere; each wall is
-    measured over the points of its bounding box grown by ``reach`` only."""
-    out = np.full(shape, np.inf)
+def wall_distance_boxes(x0, y0, h, shape, walls, reach):
+    """Yield ``(box, d)`` for each of ``walls`` (n x 4, m) near the grid of points (x0 + i h, y0 + j h),
+    ``shape`` = (nx, ny): ``box``, the (i, j) slices of the points within its bounding box grown by
+    ``reach`` (m), and ``d``, their distances (m) to the wall. Every point within ``reach`` of a
+    wall is in its box."""
     for w in np.asarray(walls, dtype=float).reshape(-1, 4):
         i0 = max(0, math.floor((min(w[0], w[2]) - reach - x0) / h))
         i1 = min(shape[0], math.ceil((max(w[0], w[2]) + reach - x0) / h) + 1)
         j0 = max(0, math.floor((min(w[1], w[3]) - reach - y0) / h))
         j1 = min(shape[1], math.ceil((max(w[1], w[3]) + reach - y0) / h) + 1)
         if i0 < i1 and j0 < j1:
-            d = point_segment_distance((x0 + h * np.arange(i0, i1))[:, None], (y0 + h * np.arange(j0, j1))[None, :], *w)
-            box = out[i0:i1, j0:j1]
-            np.minimum(box, np.where(d <= reach, d, np.inf), out=box)
-    return out
+            yield (slice(i0, i1), slice(j0, j1)), point_segment_distance(
+                (x0 + h * np.arange(i0, i1))[:, None], (y0 + h * np.arange(j0, j1))[None, :], *w)
 
 
 def pose_corners(corners, x, y, theta):

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet, wall_distance_grid
+from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet, wall_distance_boxes
 from hybridgen.world.heading import HeadingField
 
 __all__ = ["Explorer"]
@@ -126,10 +126,11 @@ class Explorer:
         return fresh[(in_range & ~blocked).any(axis=(1, 2))]
 
     def _block(self, walls):
-        reach = max(self.inflate, 0.75 * self.h)
-        d = wall_distance_grid(self.x0, self.y0, self.h, (self.nx, self.ny), walls, reach).ravel()
-        self.blocked |= d < self.inflate
-        self.hard |= d < 0.75 * self.h
+        blocked, hard = self.blocked.reshape(self.nx, self.ny), self.hard.reshape(self.nx, self.ny)  # views
+        for box, d in wall_distance_boxes(self.x0, self.y0, self.h, (self.nx, self.ny), walls,
+                                          max(self.inflate, 0.75 * self.h)):
+            blocked[box] |= d < self.inflate
+            hard[box] |= d < 0.75 * self.h
 
     # ---- planning ----------------------------------------------------------------------------
     def _cell(self, x, y):

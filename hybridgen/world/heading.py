@@ -23,7 +23,7 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from hybridgen.geometry import wall_distance_grid
+from hybridgen.geometry import wall_distance_boxes
 
 __all__ = ["HeadingField"]
 
@@ -99,8 +99,11 @@ class HeadingField:
         ``box`` = (i0, j0, i1, j1) (default all)."""
         i0, j0, i1, j1 = (0, 0, self.nx, self.ny) if box is None else box
         reach = 0.5 * self.h * math.sqrt(2)
-        return wall_distance_grid(self.bounds[0] + i0 * self.h, self.bounds[1] + j0 * self.h, self.h,
-                                  (i1 - i0, j1 - j0), walls, reach) <= reach
+        hard = np.zeros((i1 - i0, j1 - j0), dtype=bool)
+        for box, d in wall_distance_boxes(self.bounds[0] + i0 * self.h, self.bounds[1] + j0 * self.h, self.h,
+                                          hard.shape, walls, reach):
+            hard[box] |= d <= reach
+        return hard
 
     def free(self, hard):
         """Poses (headings x nx x ny bool) where the grown body covers no cell of ``hard``."""
