@@ -292,17 +292,17 @@ class Controller:
         started = time.perf_counter() if started is None else started
         sup = self.supervisor
         forced = sup.forced(now, mode)
+        here = self._stall_key(mode, x, forced) if self._stall is not None else None
         # A stall search going on from this very state (the car waits for it): the plain search
         # from here has had its say, and with a deadline it would leave the stall search no time.
-        resuming = (self.deadline is not None and self._stall is not None
-                    and self._stall[0] == self._stall_key(mode, x, forced)[0])
+        resuming = self.deadline is not None and here is not None and self._stall[0] == here[0]
         left = self._left(started)
         decision = sup.decide(now, mode, x, budget=RESUMING_SHARE * left if resuming else left)
-        if (progress is not None and (decision.status == "decided" or resuming and decision.status != "blocked")
+        if (progress is not None and (decision.status == "decided" or (resuming and decision.status != "blocked"))
                 and self._stalled(now, progress)):
             # No progress along the cost-to-go: look twice as far ahead (with coarser dwells, so
             # the trace set stays small) to find the way out.
-            wide = self._stall_trace(now, mode, x, forced, started)
+            wide = self._stall_trace(mode, forced, started, *(here or self._stall_key(mode, x, forced)))
             if wide is not None:
                 decision = sup.adopt(decision, wide)
             elif self._stall is not None and forced is None:
@@ -340,8 +340,9 @@ class Controller:
             return None
         return self.deadline - self.reserve - (time.perf_counter() - started)
 
-    def _stall_trace(self, now, mode, x, forced, started):
-        """The stall search's trace from ``mode`` at ``x``, or None when it has none (yet).
+    def _stall_trace(self, mode, forced, started, key, x_switch):
+        """The stall search's trace from ``mode`` at the switch state ``x_switch`` (``key``: see
+        :meth:`_stall_key`), or None when it has none (yet).
 
         The search at 2H (2 t_min dwells) runs within what is left of the deadline; when that is not
         enough, it is resumed at the next decisions from the same state (a stalled car waits in
@@ -350,7 +351,6 @@ class Controller:
         goes on at 3H (3 t_min dwells), where a manoeuvre with two stops between its reverses fits,
         and then at 2H with dwells of at most t_max / 2, the short moves out of a tight spot.
         """
-        key, x_switch = self._stall_key(mode, x, forced)
         if self._stall is None or self._stall[0] != key:
             self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))
         _, level, search = self._stall
