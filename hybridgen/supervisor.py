@@ -250,6 +250,7 @@ class Controller:
         self._wide = (dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES),
                       dict(horizon=3 * horizon, t_min=min(3 * t_min, t_max), t_max=t_max, max_nodes=STALL_NODES),
                       dict(horizon=2 * horizon, t_min=t_min, t_max=max(t_min, t_max / 2), max_nodes=STALL_NODES))
+        self._still = frozenset(m.name for m in kernels.model.modes if kernels.model.holds_state(m))
         self.supervisor = None
 
     @property
@@ -284,8 +285,9 @@ class Controller:
         """Give the :class:`Decision` for the plant in ``mode`` at ``x`` at time ``now`` (s), committed.
 
         ``progress`` is the cost-to-go at the pose (m) of an exploring run: when it has not fallen
-        by STALL_PROGRESS over STALL_S, the decision looks twice as far ahead. ``clearance`` is a
-        callable giving the body's true clearance (m): when every trace is blocked inside the
+        by STALL_PROGRESS over STALL_S, or the plain decision's trace only waits where the car is,
+        the decision looks twice as far ahead. ``clearance`` is a callable giving the body's true
+        clearance (m): when every trace is blocked inside the
         safety margin, the decision is planned once with the margin the plant still has.
         ``started`` is when the state came in (``time.perf_counter()``): the deadline counts from it.
         """
@@ -299,9 +301,9 @@ class Controller:
         left = self._left(started)
         decision = sup.decide(now, mode, x, budget=RESUMING_SHARE * left if resuming else left)
         if (progress is not None and (decision.status == "decided" or (resuming and decision.status != "blocked"))
-                and self._stalled(now, progress)):
-            # No progress along the cost-to-go: look twice as far ahead (with coarser dwells, so
-            # the trace set stays small) to find the way out.
+                and (self._stalled(now, progress) or self._idle(mode, decision))):
+            # No progress along the cost-to-go, or none planned: look twice as far ahead (with
+            # coarser dwells, so the trace set stays small) to find the way out.
             wide = self._stall_trace(mode, forced, started, *(here or self._stall_key(mode, x, forced)))
             if wide is not None:
                 decision = sup.adopt(decision, wide)
@@ -402,16 +404,16 @@ class Controller:
 
         When ``trace`` begins by waiting in ``mode`` and ``mode`` does not move the plant (a stopped
         car turning its wheels waits as cheaply now as later), the receding horizon would put the
-        move off at every decision; so the level is searched again with the trace's next mode
-        forced as the first, within what is left of the deadline counted from ``started``; when
-        that finds nothing, ``trace`` stands. A forced transition is never put off.
+        move off at every decision; so the level is searched again with the trace's first other
+        mode forced as the first, within what is left of the deadline counted from ``started``;
+        when that finds nothing, ``trace`` stands. A forced transition is never put off.
         """
-        if len(trace.modes) < 2 or trace.modes[0] != mode or forced is not None:
+        first = next((q for q in trace.modes if q != mode), None)
+        if first is None or trace.modes[0] != mode or forced is not None:
             return trace
         if not self._in_place(mode, x, trace.dwells[0]):
             return trace
-        move = self.kernels.search(mode, x, self.environment, forced=trace.modes[1], deadline=self._left(started),
-                                   **wide)
+        move = self.kernels.search(mode, x, self.environment, forced=first, deadline=self._left(started), **wide)
         return trace if move is None else move
 
     def _in_place(self, mode, x, t):
@@ -419,8 +421,20 @@ class Controller:
         return float(np.max(np.abs(self.kernels.flow(mode, x, t, self.environment) - x))) <= 1e-12
 
     def _stalled(self, now, value):
+        """True when the cost-to-go at the pose, ``value`` (m) at ``now`` (s), has not fallen by
+        STALL_PROGRESS over the last STALL_S (logged at 0.9 STALL_S or more: decisions are dwells apart)."""
         log = self._progress
         log.append((now, value))
         while log and log[0][0] < now - STALL_S:
             log.pop(0)
-        return log[-1][0] - log[0][0] >= 0.9 * STALL_S and min(v for _, v in log) > log[0][1] - STALL_PROGRESS
+        return (log[-1][0] - log[0][0] >= 0.9 * STALL_S - 1e-9
+                and min(v for _, v in log) > log[0][1] - STALL_PROGRESS)
+
+    def _idle(self, mode, decision):
+        """True when ``decision`` from ``mode`` waits all along its trace in one mode that leaves the
+        plant where it is: the plain search sees no way on within the horizon, and waiting changes
+        nothing it sees."""
+        trace = decision.trace
+        if decision.status != "decided" or trace is None or (self.t_run > 0 and mode not in self._still):
+            return False
+        return len(set(trace.modes)) == 1 and trace.modes[0] in self._still

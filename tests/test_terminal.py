@@ -119,19 +119,20 @@ def test_with_the_terminal_cost_a_stuck_car_backs_away_to_end_nearer(kernels):
 @pytest.mark.parametrize("w_tail, first", [(0.0, "stop"), (1.0, "reverse_")])
 def test_a_stall_search_that_finds_no_way_on_looks_three_horizons_ahead(kernels, w_tail, first):
     # wall_end_7: the tracked car stopped facing the outer wall with the goal behind its left
-    # side. At 2H every trace waits (a reverse, two stops and a turn do not fit in 2 s); the
-    # terminal cost says waiting goes nowhere, and at 3H a back-stop-turn ends by the goal.
+    # side. The plain search waits, so the stall search starts at once, not STALL_S later. At 2H
+    # every trace waits too (a reverse, two stops and a turn do not fit in 2 s); the terminal cost
+    # says waiting goes nowhere, and at 3H a back-stop-turn ends by the goal.
     k = kernels("tracked_car")
     case = generate("wall_end", 7)
     ex = Explorer(case.walls, case.bounds, case.goal, k.model.body, sense_range=None, clearance=0.15)
     ctl = Controller(k, horizon=1.0, t_min=0.1, t_max=0.4, safety=0.05)
     ctl.update(walls=case.walls, parameters={**EXPLORING, "w_tail": w_tail}, field=ex.field())
     x = np.array([2.485, 1.292, 2.291])
-    decisions = [ctl.decide(t, "stop", x, progress=1.0) for t in np.arange(0.0, STALL_S + 0.5, 0.4)]
-    assert all(d.to_mode == "stop" for d in decisions[:-2])  # the plain search waits
-    assert decisions[-1].to_mode.startswith(first)
+    assert set(ctl.supervisor.decide(0.0, "stop", x).trace.modes) == {"stop"}  # the plain search waits
+    decision = ctl.decide(0.0, "stop", x, progress=1.0)
+    assert decision.to_mode.startswith(first)
     if w_tail > 0:
-        trace = decisions[-1].trace
+        trace = decision.trace
         assert sum(trace.dwells) == pytest.approx(3.0) and "stop" in trace.modes
         end = k.predict("stop", x, zip(trace.modes, trace.dwells), ctl.environment)
         assert k.terminal_cost(end, ctl.environment) < 0.2 * k.terminal_cost(x, ctl.environment)

@@ -198,6 +198,10 @@ class Model:
         inputs = self._controls(mode)
         return tuple(sp.sympify(f).xreplace(inputs) for f in self.plant)
 
+    def holds_state(self, mode: "str | Mode") -> bool:
+        """True when the mode leaves the plant where it is: its right-hand side is 0."""
+        return all(f == 0 for f in self.rhs(mode))
+
     def running_cost(self, mode: "str | Mode"):
         """Give the running cost ``g(x, cf(x))`` of the mode (a SymPy expression)."""
         return sp.sympify(self.cost).xreplace(self._controls(mode))

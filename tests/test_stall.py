@@ -1,0 +1,67 @@
+"""When the exploring controller looks wider (the stall search of ``Controller.decide``): after
+STALL_S without progress along the cost-to-go, whatever the rounding of the decision times, or at
+once when the plain search's trace only waits where the car is."""
+
+import numpy as np
+
+from hybridgen.model.system import load_model
+from hybridgen.supervisor import STALL_S, Controller
+from hybridgen.world.explore import Explorer
+from hybridgen.world.families import generate
+from hybridgen.world.maze import load_maze
+
+from conftest import ROOT
+
+MAZE = ROOT / "examples" / "mazes" / "paper.yaml"
+OPTS = dict(horizon=1.0, t_min=0.1, t_max=0.4)
+
+
+class _NeverDone:
+    """A stall search that needs more time than any decision has."""
+    done, trace = False, None
+
+    def resume(self, deadline=None):
+        pass
+
+
+def _controller(kernels, monkeypatch, **update):
+    ctl = Controller(kernels("tracked_car"), **OPTS, safety=0.05)
+    ctl.update(**(update or {"walls": load_maze(MAZE).walls}))
+    begun = []
+    monkeypatch.setattr(ctl, "_begin_stall", lambda *a: begun.append(a) or _NeverDone())
+    return ctl, begun
+
+
+def test_no_progress_for_stall_s_begins_the_stall_search_whatever_the_rounding_of_the_times(kernels, monkeypatch):
+    # The decision times of a run (corridor_0, the tracked car, 5 ms deadline) whose stall went
+    # unseen for 2.8 s: the log from the first to the last spans 0.9 STALL_S = 2.7 s, but in
+    # floating point 6.764780220855011 - 4.064780220855013 is 2.6999999999999975.
+    ctl, begun = _controller(kernels, monkeypatch)
+    x = np.array([0.5, 2.0, 0.0])  # in the open, facing the way on: the plain search drives
+    times = [4.064780220855013, 4.5, 5.0, 5.5, 6.0, 6.5, 6.764780220855011]
+    assert abs(times[-1] - times[0] - 0.9 * STALL_S) < 1e-14 and times[-1] - times[0] < 0.9 * STALL_S
+    decisions = [ctl.decide(t, "stop", x, progress=1.0) for t in times]
+    assert all(d.to_mode != "stop" for d in decisions[:-1])
+    assert len(begun) == 1  # at the last decision, not before
+
+
+def test_a_plan_that_only_waits_begins_the_stall_search_at_once(kernels, monkeypatch):
+    # wall_end_7: the tracked car stopped facing the outer wall, the goal behind its left side
+    case = generate("wall_end", 7)
+    body = kernels("tracked_car").model.body
+    field = Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15).field()
+    ctl, begun = _controller(kernels, monkeypatch, walls=case.walls, parameters={"w_goal": 0.0, "w_path": 1.0},
+                             field=field)
+    x = np.array([2.485, 1.292, 2.291])
+    plain = ctl.supervisor.decide(0.0, "stop", x)
+    assert set(plain.trace.modes) == {"stop"}
+    ctl.decide(0.0, "stop", x, progress=1.0)
+    assert len(begun) == 1
+
+
+def test_the_modes_that_leave_the_plant_where_it_is():
+    # a wheeled car turning its wheels at a stop changes its state: a manoeuvre, not a wait
+    still = {name: [m.name for m in model.modes if model.holds_state(m)]
+             for name in ("tracked_car", "wheeled_car", "two_tanks")
+             for model in [load_model(ROOT / "examples" / "models" / f"{name}.yaml")]}
+    assert still == {"tracked_car": ["stop"], "wheeled_car": ["hold_stop"], "two_tanks": []}
