@@ -208,6 +208,25 @@ def test_grid_of_a_sparse_maze_kilometres_wide_stays_small_and_exact(kernels):
         assert (k.margins("stop", at, grid) == k.margins("stop", at, k.environment(walls, grid=False))).all()
 
 
+def test_each_cell_of_the_wall_grid_lists_the_walls_whose_box_meets_it():
+    """The buckets against a cell-by-cell check: a wall is listed in a cell, once and in index
+    order, where its bounding box meets the cell's square (closed box, half-open square)."""
+    from hybridgen.kernels.compiled import wall_grid
+
+    rng = np.random.default_rng(11)
+    starts = rng.uniform(-4, 4, (300, 2))
+    walls = np.c_[starts, starts + rng.normal(size=(300, 2)) * rng.choice([0.0, 0.3, 2.0], (300, 1))]
+    for cell in (0.5, 0.37):
+        start, items, nx, ny, x0, y0, step = wall_grid(walls, cell)
+        lo, hi = np.minimum(walls[:, :2], walls[:, 2:]), np.maximum(walls[:, :2], walls[:, 2:])
+        for iy in range(ny):
+            for ix in range(nx):
+                a, b = x0 + ix * step, y0 + iy * step
+                meets = (lo[:, 0] < a + step) & (hi[:, 0] >= a) & (lo[:, 1] < b + step) & (hi[:, 1] >= b)
+                c = iy * nx + ix
+                assert items[start[c]:start[c + 1]].tolist() == np.flatnonzero(meets).tolist(), (cell, ix, iy)
+
+
 FAR_POSE_SCRIPT = r"""
 import os, sys
 sys.path.insert(0, {root!r})

@@ -125,18 +125,21 @@ def wall_grid(walls, cell):
         if nx * ny <= GRID_MAX_CELLS and listed <= GRID_MAX_ITEMS:
             break
         cell *= 2.0
-    buckets = [[] for _ in range(nx * ny)]
-    for i, (x1, y1, x2, y2) in enumerate(walls):
-        ix0 = int((min(x1, x2) - lo[0]) // cell)
-        ix1 = int((max(x1, x2) - lo[0]) // cell)
-        iy0 = int((min(y1, y2) - lo[1]) // cell)
-        iy1 = int((max(y1, y2) - lo[1]) // cell)
-        for iy in range(max(iy0, 0), min(iy1, ny - 1) + 1):
-            for ix in range(max(ix0, 0), min(ix1, nx - 1) + 1):
-                buckets[iy * nx + ix].append(i)
+    # every (cell, wall) pair, in wall order and row by row within a wall's box, then grouped by
+    # cell by a stable sort: each cell lists its walls in index order
+    i0 = np.clip(((np.minimum(walls[:, 0], walls[:, 2]) - lo[0]) // cell).astype(np.int64), 0, nx - 1)
+    i1 = np.clip(((np.maximum(walls[:, 0], walls[:, 2]) - lo[0]) // cell).astype(np.int64), 0, nx - 1)
+    j0 = np.clip(((np.minimum(walls[:, 1], walls[:, 3]) - lo[1]) // cell).astype(np.int64), 0, ny - 1)
+    j1 = np.clip(((np.maximum(walls[:, 1], walls[:, 3]) - lo[1]) // cell).astype(np.int64), 0, ny - 1)
+    wide = i1 - i0 + 1
+    count = wide * (j1 - j0 + 1)
+    wall = np.repeat(np.arange(len(walls)), count)
+    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)  # place in the wall's box
+    cells = (j0[wall] + k // wide[wall]) * nx + i0[wall] + k % wide[wall]
+    order = np.argsort(cells, kind="stable")
     start = np.zeros(nx * ny + 1, dtype=np.intc)
-    start[1:] = np.cumsum([len(b) for b in buckets])
-    items = np.array([i for b in buckets for i in b] or [0], dtype=np.intc)
+    start[1:] = np.cumsum(np.bincount(cells, minlength=nx * ny))
+    items = np.ascontiguousarray(wall[order] if len(wall) else [0], dtype=np.intc)
     return start, items, nx, ny, float(lo[0]), float(lo[1]), cell
 
 
