@@ -192,6 +192,24 @@ def _machine():
             "cffi": cffi.__version__}
 
 
+def _scheduling_gaps(seconds):
+    """How often this process lost the CPU: a spin loop reads the monotonic clock for ``seconds``
+    and counts the gaps between two reads above 0.5, 1 and 2 ms (the machine's share, not the
+    code's: a decision that meets one runs past its deadline by it)."""
+    clock = time.perf_counter
+    start = last = clock()
+    worst, over = 0.0, [0, 0, 0]
+    while last - start < seconds:
+        now = clock()
+        gap = now - last
+        if gap > 5e-4:
+            worst = max(worst, gap)
+            over = [n + (gap > limit) for n, limit in zip(over, (5e-4, 1e-3, 2e-3))]
+        last = now
+    return {"seconds": seconds, "worst_ms": 1e3 * worst, "over_0.5ms": over[0], "over_1ms": over[1],
+            "over_2ms": over[2]}
+
+
 def _revision():
     """The git revision measured (with ``+`` when the tree has changes), or None outside a checkout."""
     try:

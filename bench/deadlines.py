@@ -35,7 +35,7 @@ from hybridgen.simulate.scenario import load_scenario
 from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchmarks import _agrees, _decision_states, _machine, _machine_text  # noqa: E402
+from benchmarks import _agrees, _decision_states, _machine, _machine_text, _scheduling_gaps  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 KNOWN = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
@@ -228,6 +228,19 @@ def _targets(res):
     return ["| target | measured | |", "|---|---|---|", *rows]
 
 
+def _gaps_text(g):
+    """The paragraph on the machine's own scheduling gaps (none for results without them)."""
+    if g is None:
+        return []
+    rate = g["over_1ms"] / g["seconds"]
+    return [f"The machine's share: a {g['seconds']:g} s spin loop on the monotonic clock, just before the "
+            f"closed-loop runs, lost the CPU for more than 0.5 ms {g['over_0.5ms']} times, more than 1 ms "
+            f"{g['over_1ms']} times ({rate:.1f} per second) and more than 2 ms {g['over_2ms']} times, at worst "
+            f"for {g['worst_ms']:.2f} ms. A decision that meets such a gap runs past its deadline by it, whatever "
+            f"the code does: at that rate a run of 300 decisions of 5 ms meets {300 * 0.005 * rate:.1f} gaps of "
+            "more than 1 ms.", ""]
+
+
 def _pct(v):
     return f"{100 * v:.0f} %"
 
@@ -236,7 +249,7 @@ def report(res):
     m = res["machine"]
     lines = ["## Deadlines", "",
              f"`{res['command']}` on {_machine_text(m)} ({res['date']}).", "",
-             "### Targets of issue 12", "", *_targets(res), "",
+             "### Targets of issue 12", "", *_targets(res), "", *_gaps_text(res.get("gaps")),
              "### Anytime: a search stopped early", "",
              "Share of decision states (one run of each scenario, the maze known) where the search "
              "stopped after the given share of the full search's state evaluations chooses the full "
@@ -300,7 +313,8 @@ def main(argv=None):
     res["anytime"] = anytime(replayed)
     print("  horizons ...", file=sys.stderr)
     res["horizons"] = horizons(replayed, 1 if args.quick else 5)
-    print("  closed loop at deadlines ...", file=sys.stderr)
+    print("  scheduling gaps, then closed loop at deadlines ...", file=sys.stderr)
+    res["gaps"] = _scheduling_gaps(1.0 if args.quick else 10.0)
     names = known + ([] if args.quick else EXPLORING)
     res["runs"] = runs(names, (None, 0.005) if args.quick else DEADLINES, 10 if args.quick else None)
     shared = [n for n in MICROMOUSE if _available(n)]
