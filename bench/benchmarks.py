@@ -210,6 +210,19 @@ def _scheduling_gaps(seconds):
             "over_2ms": over[2]}
 
 
+def _gaps_text(g):
+    """The paragraph on the machine's own scheduling gaps (none for results without them)."""
+    if g is None:
+        return []
+    rate = g["over_1ms"] / g["seconds"]
+    return [f"The machine's share: a {g['seconds']:g} s spin loop on the monotonic clock, just before the "
+            f"runs, lost the CPU for more than 0.5 ms {g['over_0.5ms']} times, more than 1 ms "
+            f"{g['over_1ms']} times ({rate:.1f} per second) and more than 2 ms {g['over_2ms']} times, at worst "
+            f"for {g['worst_ms']:.2f} ms. A decision that meets such a gap runs past its deadline by it, whatever "
+            f"the code does: at that rate a run of 300 decisions of 5 ms meets {300 * 0.005 * rate:.1f} gaps of "
+            "more than 1 ms.", ""]
+
+
 def _revision():
     """The git revision measured (with ``+`` when the tree has changes), or None outside a checkout."""
     try:

@@ -35,7 +35,7 @@ from hybridgen.simulate.scenario import load_scenario
 from hybridgen.supervisor import SEARCH_CLEARANCE_CAP
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchmarks import _agrees, _decision_states, _machine, _machine_text, _scheduling_gaps  # noqa: E402
+from benchmarks import _agrees, _decision_states, _gaps_text, _machine, _machine_text, _scheduling_gaps  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 KNOWN = ["paper_tracked", "paper_wheeled", "slalom_tracked", "slalom_wheeled", "stairs_tracked",
@@ -226,19 +226,6 @@ def _targets(res):
                 f"{r['median_ms']:.3f} ms, {_pct(r['same_trace'])} same",
                 r["median_ms"] <= limit and r["same_trace"] == 1)
     return ["| target | measured | |", "|---|---|---|", *rows]
-
-
-def _gaps_text(g):
-    """The paragraph on the machine's own scheduling gaps (none for results without them)."""
-    if g is None:
-        return []
-    rate = g["over_1ms"] / g["seconds"]
-    return [f"The machine's share: a {g['seconds']:g} s spin loop on the monotonic clock, just before the "
-            f"closed-loop runs, lost the CPU for more than 0.5 ms {g['over_0.5ms']} times, more than 1 ms "
-            f"{g['over_1ms']} times ({rate:.1f} per second) and more than 2 ms {g['over_2ms']} times, at worst "
-            f"for {g['worst_ms']:.2f} ms. A decision that meets such a gap runs past its deadline by it, whatever "
-            f"the code does: at that rate a run of 300 decisions of 5 ms meets {300 * 0.005 * rate:.1f} gaps of "
-            "more than 1 ms.", ""]
 
 
 def _pct(v):

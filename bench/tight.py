@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchmarks import _machine, _machine_text  # noqa: E402
+from benchmarks import _gaps_text, _machine, _machine_text, _scheduling_gaps  # noqa: E402
 from fullmap import RADIUS, Footprint, path_clear, plan  # noqa: E402
 
 from hybridgen.errors import HybridgenError  # noqa: E402
@@ -275,7 +275,8 @@ def report(res):
                      f"{sum(r['collision'] for r in runs)} | {max(r['p99_ms'] for r in runs):.1f} | "
                      f"{max(r['max_ms'] for r in runs):.1f} | {ratio} | {sum(r['cusps'] > 0 for r in runs)} |")
     lines += ["", "Targets: >= 95 % of every family by both cars, 0 collisions, p99 <= 20 ms, max within the "
-              "deadline, corridor median time <= 2x the reference."]
+              "deadline (the real-time issue's 5 ms + 0.5 ms), corridor median time <= 2x the reference.", "",
+              *_gaps_text(res.get("gaps"))]
     ref = {(r["case"], r["car"]): r for r in res["references"]}
     lines += ["", "Every run (*reverse*: simulated seconds driven backwards; *cusps*: the run's changes "
               "between forward and reverse, and OMPL's on its reference path):", "",
@@ -315,6 +316,9 @@ def main(argv=None):
     p.add_argument("--micromouse", type=int, default=8, help="micromouse windows (default 8)")
     p.add_argument("--time-limit", type=float, default=60.0, help="simulated seconds per run (default 60)")
     p.add_argument("--budget", type=float, default=5.0, help="OMPL planning seconds per case and car (default 5)")
+    p.add_argument("--gaps", type=float, default=10.0,
+                   help="seconds of a spin loop before the runs that counts the machine's own scheduling gaps "
+                        "(default 10; 0: none)")
     p.add_argument("--out", default=str(ROOT / "bench"), help="folder for tight.md and tight.json")
     p.add_argument("--figures", action="store_true",
                    help="also draw the README's figures (docs/tight_alcove_xy.png, ..._heading.png, "
@@ -327,14 +331,15 @@ def main(argv=None):
     costs = [c for c in args.costs.split(",") if c]
     if not costs or any(c not in COSTS for c in costs):
         p.error(f"--costs: expected some of {', '.join(COSTS)}, got {args.costs!r}")
-    if args.seeds < 0 or args.micromouse < 0 or not args.time_limit > 0 or not args.budget > 0:
-        p.error("--seeds and --micromouse must be >= 0, --time-limit and --budget > 0")
+    if args.seeds < 0 or args.micromouse < 0 or args.gaps < 0 or not args.time_limit > 0 or not args.budget > 0:
+        p.error("--seeds, --micromouse and --gaps must be >= 0, --time-limit and --budget > 0")
     t0 = time.perf_counter()
     todo = cases(families, args.seeds, args.micromouse)
     res = {"command": "python bench/tight.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:])),
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": _machine(),
            "time_limit": args.time_limit, "budget_s": args.budget, "costs": costs, "tail_weight": TAIL_WEIGHT,
            "descriptions": {c.name: c.description for c in todo}, "runs": [], "references": []}
+    res["gaps"] = _scheduling_gaps(args.gaps) if args.gaps > 0 else None
     try:
         with tempfile.TemporaryDirectory() as tmp:
             for case in todo:
