@@ -250,6 +250,7 @@ class Controller:
         self._wide = (dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES),
                       dict(horizon=3 * horizon, t_min=min(3 * t_min, t_max), t_max=t_max, max_nodes=STALL_NODES),
                       dict(horizon=2 * horizon, t_min=t_min, t_max=max(t_min, t_max / 2), max_nodes=STALL_NODES))
+        # the modes that leave the plant where it is (a car that waits in one waits as well later)
         self._still = frozenset(m.name for m in kernels.model.modes if kernels.model.holds_state(m))
         self.supervisor = None
 
@@ -391,12 +392,11 @@ class Controller:
         """``decision``, or waiting t_min in ``mode`` when the mode keeps the plant in place and its
         invariants hold there (then they hold for as long as it waits: they read the state, which
         stays), so that the stall search goes on from the same state."""
-        t = self.t_run + self.t_min
-        if not self._in_place(mode, x, t) or (self.kernels.margins(mode, x, self.environment) < 0).any():
+        if mode not in self._still or (self.kernels.margins(mode, x, self.environment) < 0).any():
             return decision
         wait = Trace((mode,), (self.t_min,), float("nan"), None, 0, 0, 0, 0, truncated=True)
-        return replace(decision, to_mode=mode, dwell=t, cost=float("nan"), trace=wait, status="decided",
-                       truncated=True, forced_next=None)
+        return replace(decision, to_mode=mode, dwell=self.t_run + self.t_min, cost=float("nan"), trace=wait,
+                       status="decided", truncated=True, forced_next=None)
 
     def _without_idling(self, mode, x, trace, forced, started, wide):
         """``trace``, found by the stall search level ``wide`` (its search options) from ``mode`` at
@@ -411,14 +411,10 @@ class Controller:
         first = next((q for q in trace.modes if q != mode), None)
         if first is None or trace.modes[0] != mode or forced is not None:
             return trace
-        if not self._in_place(mode, x, trace.dwells[0]):
+        if mode not in self._still:
             return trace
         move = self.kernels.search(mode, x, self.environment, forced=first, deadline=self._left(started), **wide)
         return trace if move is None else move
-
-    def _in_place(self, mode, x, t):
-        """True when ``t`` seconds in ``mode`` leave the plant at ``x`` (a mode that does not move)."""
-        return float(np.max(np.abs(self.kernels.flow(mode, x, t, self.environment) - x))) <= 1e-12
 
     def _stalled(self, now, value):
         """True when the cost-to-go at the pose, ``value`` (m) at ``now`` (s), has not fallen by
