@@ -1,9 +1,13 @@
 """When the exploring controller looks wider (the stall search of ``Controller.decide``): after
 STALL_S without progress along the cost-to-go, whatever the rounding of the decision times, or at
-once when the plain search's trace only waits where the car is."""
+once when the plain search's trace only waits where the car is; and a wide trace that waits
+before it moves starts with the move."""
+
+import time
 
 import numpy as np
 
+from hybridgen.kernels.compiled import Trace
 from hybridgen.model.system import load_model
 from hybridgen.supervisor import STALL_S, Controller
 from hybridgen.world.explore import Explorer
@@ -65,3 +69,14 @@ def test_the_modes_that_leave_the_plant_where_it_is():
              for name in ("tracked_car", "wheeled_car", "two_tanks")
              for model in [load_model(ROOT / "examples" / "models" / f"{name}.yaml")]}
     assert still == {"tracked_car": ["stop"], "wheeled_car": ["hold_stop"], "two_tanks": []}
+
+
+def test_a_wide_trace_that_waits_several_segments_starts_with_its_first_move(kernels, monkeypatch):
+    # The stall search's receding horizon would put off a move that comes after several waits
+    # (stop, stop, then forward) at every decision: the level is searched again with the first
+    # mode other than the wait forced, not the second segment's (another stop).
+    ctl, _ = _controller(kernels, monkeypatch)
+    x = np.array([0.5, 2.0, 0.0])
+    waits = Trace(("stop", "stop", "stop", "forward_straight"), (0.4, 0.4, 0.4, 0.4), 1.0, None, 0, 0, 0, 0)
+    moved = ctl._without_idling("stop", x, waits, None, time.perf_counter(), ctl._wide[0])
+    assert moved is not waits and moved.modes[0] == "forward_straight"
