@@ -25,6 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from benchmarks import _LoadWatch, _machine, _machine_text, _revision  # noqa: E402
 
+from hybridgen.model.system import load_model  # noqa: E402
 from hybridgen.sweep import load_sweep, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -49,9 +50,11 @@ def _errors(run_dir):
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
 
-    def pose(row, which):  # (x, y, heading) of the predicted or the plant state: the first three states
-        names = [k for k in row if k.endswith(f" {which}")][:3]
-        return np.array([float(row[k]) for k in names])
+    names = load_model(Path(run_dir) / "model.yaml").body.pose  # the run's own model, as it ran
+
+    def pose(row, which):  # (x, y, heading) of the predicted or the plant state
+        return np.array([float(next(v for k, v in row.items() if k.startswith(f"{n} [") and k.endswith(f" {which}")))
+                         for n in names])
 
     errors = [[float(r["position_error [m]"]), float(r["heading_error [rad]"]), float(r["body_error [m]"])]
               for before, r in zip(rows, rows[1:])
