@@ -22,7 +22,7 @@ from hybridgen.kernels.compiled import MAX_NODES, KernelError, Trace, set_budget
 from hybridgen.reference.search import reference_search
 
 __all__ = ["Supervisor", "Decision", "Controller", "SEARCH_CLEARANCE_CAP", "STALL_S", "STALL_PROGRESS",
-           "STALL_NODES", "STATUSES", "RESERVE_WINDOW", "RESUMING_SHARE"]
+           "STALL_NODES", "STATUSES", "RESERVE_WINDOW", "RESUMING_SHARE", "REST"]
 
 # Wall margins are clamped at this clearance during the search: a clamp of c certifies a dwell of
 # up to 2c / (body speed) in one step, enough for t_max, and keeps the grid query small.
@@ -37,6 +37,9 @@ RESERVE_WINDOW = 100
 # With a deadline, while a stall search goes on from the state the car waits in, the plain search
 # gets this share of the time left and the stall search the rest.
 RESUMING_SHARE = 0.1
+# A car is at rest when its state moved less than this (m, rad, ...) over the last dwell: a real
+# robot coasts on for a moment after a stop, and a manoeuvre planned from there starts too early.
+REST = 1e-3
 
 
 @dataclass(frozen=True)
@@ -241,6 +244,7 @@ class Controller:
         self.walls, self.parameters, self.field = None, {}, None
         self.relaxed = 0        # decisions planned with a reduced margin
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
+        self._last_x = None     # the state the last decision was taken in
         self._stall = None      # (mode, state, forced), the level and the stall Search going on from there
         self._overruns = deque(maxlen=RESERVE_WINDOW)  # s each decision ran past its searches' budget
         # the stall search's levels: twice the horizon, with coarser dwells so the trace set stays
@@ -286,14 +290,18 @@ class Controller:
         """Give the :class:`Decision` for the plant in ``mode`` at ``x`` at time ``now`` (s), committed.
 
         ``progress`` is the cost-to-go at the pose (m) of an exploring run: when it has not fallen
-        by STALL_PROGRESS over STALL_S, or the plain decision's trace only waits where the car is,
-        the decision looks twice as far ahead. ``clearance`` is a callable giving the body's true
+        by STALL_PROGRESS over STALL_S, or the plain decision's trace only waits where the car is
+        and the car is at rest (its state moved less than REST since the last decision), the
+        decision looks twice as far ahead. ``clearance`` is a callable giving the body's true
         clearance (m): when every trace is blocked inside the
         safety margin, the decision is planned once with the margin the plant still has.
         ``started`` is when the state came in (``time.perf_counter()``): the deadline counts from it.
         """
         started = time.perf_counter() if started is None else started
         sup = self.supervisor
+        # at rest: in the state of the last decision (a car starts at rest), not still coasting
+        last, self._last_x = self._last_x, np.array(x, dtype=float)
+        at_rest = last is None or float(np.max(np.abs(self._last_x - last))) <= REST
         forced = sup.forced(now, mode)
         here = self._stall_key(mode, x, forced) if self._stall is not None else None
         # A stall search going on from this very state (the car waits for it): the plain search
@@ -302,7 +310,7 @@ class Controller:
         left = self._left(started)
         decision = sup.decide(now, mode, x, budget=RESUMING_SHARE * left if resuming else left)
         if (progress is not None and (decision.status == "decided" or (resuming and decision.status != "blocked"))
-                and (self._stalled(now, progress) or self._idle(mode, decision))):
+                and (self._stalled(now, progress) or (at_rest and self._idle(mode, decision)))):
             # No progress along the cost-to-go, or none planned: look twice as far ahead (with
             # coarser dwells, so the trace set stays small) to find the way out.
             wide = self._stall_trace(mode, forced, started, *(here or self._stall_key(mode, x, forced)))

@@ -1,7 +1,7 @@
 """When the exploring controller looks wider (the stall search of ``Controller.decide``): after
 STALL_S without progress along the cost-to-go, whatever the rounding of the decision times, or at
-once when the plain search's trace only waits where the car is; and a wide trace that waits
-before it moves starts with the move."""
+once when the plain search's trace only waits where the car is and the car is at rest; and a wide
+trace that waits before it moves starts with the move."""
 
 import time
 
@@ -36,6 +36,15 @@ def _controller(kernels, monkeypatch, **update):
     return ctl, begun
 
 
+def _wall_end_7(kernels, monkeypatch):
+    """wall_end_7: the tracked car stopped facing the outer wall, the goal behind its left side."""
+    case = generate("wall_end", 7)
+    body = kernels("tracked_car").model.body
+    field = Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15).field()
+    return _controller(kernels, monkeypatch, walls=case.walls, parameters={"w_goal": 0.0, "w_path": 1.0},
+                       field=field)
+
+
 def test_no_progress_for_stall_s_begins_the_stall_search_whatever_the_rounding_of_the_times(kernels, monkeypatch):
     # The decision times of a run (corridor_0, the tracked car, 5 ms deadline) whose stall went
     # unseen for 2.8 s: the log from the first to the last spans 0.9 STALL_S = 2.7 s, but in
@@ -50,16 +59,23 @@ def test_no_progress_for_stall_s_begins_the_stall_search_whatever_the_rounding_o
 
 
 def test_a_plan_that_only_waits_begins_the_stall_search_at_once(kernels, monkeypatch):
-    # wall_end_7: the tracked car stopped facing the outer wall, the goal behind its left side
-    case = generate("wall_end", 7)
-    body = kernels("tracked_car").model.body
-    field = Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15).field()
-    ctl, begun = _controller(kernels, monkeypatch, walls=case.walls, parameters={"w_goal": 0.0, "w_path": 1.0},
-                             field=field)
+    ctl, begun = _wall_end_7(kernels, monkeypatch)
     x = np.array([2.485, 1.292, 2.291])
     plain = ctl.supervisor.decide(0.0, "stop", x)
     assert set(plain.trace.modes) == {"stop"}
     ctl.decide(0.0, "stop", x, progress=1.0)
+    assert len(begun) == 1
+
+
+def test_a_car_still_coasting_after_a_stop_looks_wider_only_once_it_is_at_rest(kernels, monkeypatch):
+    # a robot coasts on for a moment after a stop: the plan that only waits starts the stall
+    # search when the state is the last decision's again (within REST), not while it still moves
+    ctl, begun = _wall_end_7(kernels, monkeypatch)
+    x = np.array([2.485, 1.292, 2.291])
+    ctl.decide(0.0, "stop", x - [0.05 * np.cos(x[2]), 0.05 * np.sin(x[2]), 0.0])  # 5 cm back, no stall log
+    ctl.decide(0.4, "stop", x, progress=1.0)
+    assert begun == []
+    ctl.decide(0.8, "stop", x, progress=1.0)
     assert len(begun) == 1
 
 
