@@ -1011,8 +1011,8 @@ def _explore_markdown(e, figure):
                                                                      for g in e["rows"]})) +
           " s of simulated time counts as not reached. "
           + (f"Micromouse cells are {' or '.join(f'{c:g}' for c in e['cell_sizes'])} m. " if e["cell_sizes"] else "")
-          + f"While a car has made no progress for {STALL_S:g} s, or at once when the plain search's trace "
-          f"only waits where it is, each decision searches again with twice the horizon (up to "
+          + f"While a car has made no progress for {STALL_S:g} s, or as soon as the plain search's trace "
+          f"only waits where the car is at rest, each decision searches again with twice the horizon (up to "
           f"{STALL_NODES:,} nodes): that is why the paper cost, which stalls, has the "
           "higher latencies, and where the exploration runs' p99 comes from. *Latency* is the time from "
           "state in to command out, the median of each run's median: the sensor's look at the state the "
