@@ -293,9 +293,9 @@ class Controller:
         by STALL_PROGRESS over STALL_S, or the plain decision's trace only waits where the car is
         and the car is at rest (its state moved less than REST since the last decision), the
         decision looks twice as far ahead. ``clearance`` is a callable giving the body's true
-        clearance (m): when every trace is blocked inside the
-        safety margin, the decision is planned once with the margin the plant still has.
-        ``started`` is when the state came in (``time.perf_counter()``): the deadline counts from it.
+        clearance (m): when every trace is blocked inside the safety margin, the decision is
+        planned once with the margin the plant still has. ``started`` is when the state came in
+        (``time.perf_counter()``): the deadline counts from it.
         """
         started = time.perf_counter() if started is None else started
         sup = self.supervisor
@@ -417,9 +417,7 @@ class Controller:
         when that finds nothing, ``trace`` stands. A forced transition is never put off.
         """
         first = next((q for q in trace.modes if q != mode), None)
-        if first is None or trace.modes[0] != mode or forced is not None:
-            return trace
-        if mode not in self._still:
+        if first is None or trace.modes[0] != mode or forced is not None or mode not in self._still:
             return trace
         move = self.kernels.search(mode, x, self.environment, forced=first, deadline=self._left(started), **wide)
         return trace if move is None else move
