@@ -192,22 +192,39 @@ def _machine():
             "cffi": cffi.__version__}
 
 
-def _scheduling_gaps(seconds):
-    """How often this process lost the CPU: a spin loop reads the monotonic clock for ``seconds``
-    and counts the gaps between two reads above 0.5, 1 and 2 ms (the machine's share, not the
-    code's: a decision that meets one runs past its deadline by it)."""
+def _spin(seconds, counts):
+    """Read the monotonic clock for ``seconds``; add the gaps between two reads above 0.5, 1 and
+    2 ms to ``counts`` (and the worst to ``counts["worst_ms"]``)."""
     clock = time.perf_counter
     start = last = clock()
-    worst, over = 0.0, [0, 0, 0]
     while last - start < seconds:
         now = clock()
         gap = now - last
         if gap > 5e-4:
-            worst = max(worst, gap)
-            over = [n + (gap > limit) for n, limit in zip(over, (5e-4, 1e-3, 2e-3))]
+            counts["worst_ms"] = max(counts["worst_ms"], 1e3 * gap)
+            for limit in (0.5, 1, 2):
+                counts[f"over_{limit:g}ms"] += gap > limit / 1e3
         last = now
-    return {"seconds": seconds, "worst_ms": 1e3 * worst, "over_0.5ms": over[0], "over_1ms": over[1],
-            "over_2ms": over[2]}
+
+
+def _scheduling_gaps(seconds):
+    """How often this process lost the CPU (the machine's share, not the code's: a decision that
+    meets a gap runs past its deadline by it), counted by spin loops on the monotonic clock:
+    ``seconds`` at the process's own policy, then ``seconds`` in 5 ms slices run as a deadline
+    run's decisions are (:class:`~hybridgen.simulate.run.DecisionPolicy`, SCHED_FIFO where
+    permitted) with 5 ms at the own policy between them, counted in the slices only."""
+    from hybridgen.simulate.run import DecisionPolicy
+
+    def counts():
+        return {"worst_ms": 0.0, "over_0.5ms": 0, "over_1ms": 0, "over_2ms": 0}
+
+    own, decisions, policy = counts(), counts(), DecisionPolicy(True)
+    _spin(seconds, own)
+    for _ in range(round(seconds / 0.005)):
+        with policy:
+            _spin(0.005, decisions)
+        _spin(0.005, counts())
+    return {"seconds": seconds, **own, "policy": policy.name, "decisions": decisions}
 
 
 def _gaps_text(g):
@@ -215,12 +232,18 @@ def _gaps_text(g):
     if g is None:
         return []
     rate = g["over_1ms"] / g["seconds"]
-    return [f"The machine's share: a {g['seconds']:g} s spin loop on the monotonic clock, just before the "
+    text = (f"The machine's share: a {g['seconds']:g} s spin loop on the monotonic clock, just before the "
             f"runs, lost the CPU for more than 0.5 ms {g['over_0.5ms']} times, more than 1 ms "
             f"{g['over_1ms']} times ({rate:.1f} per second) and more than 2 ms {g['over_2ms']} times, at worst "
             f"for {g['worst_ms']:.2f} ms. A decision that meets such a gap runs past its deadline by it, whatever "
-            f"the code does: at that rate a run of 300 decisions of 5 ms meets {300 * 0.005 * rate:.1f} gaps of "
-            "more than 1 ms.", ""]
+            f"the code does: at that rate a run of 300 decisions of 5 ms would meet {300 * 0.005 * rate:.1f} "
+            "gaps of more than 1 ms.")
+    d = g.get("decisions")
+    if d is not None:  # results before the decisions ran under their own policy have none
+        text += (f" The decisions of a deadline run run under {g['policy']}: {g['seconds']:g} s of 5 ms slices "
+                 f"under it lost the CPU for more than 1 ms {d['over_1ms']} times (more than 0.5 ms "
+                 f"{d['over_0.5ms']} times), at worst for {d['worst_ms']:.2f} ms.")
+    return [text, ""]
 
 
 def _revision():

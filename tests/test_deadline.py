@@ -3,6 +3,7 @@ hinted searches against one-shot ones, and the fallback on the rest of the last 
 checked against the walls with Shapely (independent of the C geometry)."""
 
 import math
+import os
 import time
 
 import numpy as np
@@ -10,9 +11,10 @@ import pytest
 import shapely
 
 from hybridgen.reference.search import reference_search
-from hybridgen.simulate.run import run_scenario
+from hybridgen.simulate.run import _Run, run_scenario
 from hybridgen.simulate.scenario import load_scenario
 from hybridgen.supervisor import RESUMING_SHARE, STALL_S, Controller, Supervisor
+from hybridgen.world.explore import Explorer
 from hybridgen.world.maze import load_maze
 
 from conftest import ROOT
@@ -201,3 +203,56 @@ def test_with_a_deadline_a_stall_search_going_on_gets_most_of_the_time(kernels, 
     assert all(p > 0.004 for p in plain[:first + 1])  # until a stall search is going on: all the time
     for p, q in zip(plain[first + 1:], stall[1:]):    # then a tenth for the plain search, the rest for it
         assert p <= RESUMING_SHARE * (0.005 - ctl.reserve) < q
+
+
+def _fifo_permitted():
+    try:
+        own = (os.sched_getscheduler(0), os.sched_getparam(0))
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+        os.sched_setscheduler(0, *own)
+        return True
+    except (AttributeError, OSError):
+        return False
+
+
+@pytest.mark.skipif(not _fifo_permitted(), reason="SCHED_FIFO is not permitted here (needs Linux and root)")
+def test_with_a_deadline_decisions_run_under_sched_fifo_and_the_rest_does_not(kernels, monkeypatch):
+    """From state in to command out (the looks during a dwell included: the last is the next
+    decision's) the process runs under SCHED_FIFO; the plant between decisions and the look at
+    start-up, before the clock runs, at the policy it had; without a deadline nothing changes."""
+    seen = {"decide": [], "sense": [], "advance": []}
+    decide, sense = Controller.decide, Explorer.sense
+
+    def watch(name, f):
+        def wrapped(*args, **kwargs):
+            seen[name].append(os.sched_getscheduler(0))
+            return f(*args, **kwargs)
+        return wrapped
+
+    monkeypatch.setattr(Controller, "decide", watch("decide", decide))
+    monkeypatch.setattr(Explorer, "sense", watch("sense", sense))
+    monkeypatch.setattr(_Run, "advance", watch("advance", _Run.advance))
+    own = os.sched_getscheduler(0)
+    scenario = load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml",
+                             {"controller.deadline": 0.005, "limits.time": 2})
+    record = run_scenario(scenario, kernels("tracked_car"))
+    assert record.summary()["decision_policy"] == "SCHED_FIFO 10"
+    assert seen["sense"][0] == own and len(seen["sense"]) > len(seen["decide"]) > 5
+    assert set(seen["decide"]) == set(seen["sense"][1:]) == {os.SCHED_FIFO} and set(seen["advance"]) == {own}
+    assert os.sched_getscheduler(0) == own
+    for s in seen.values():
+        s.clear()
+    record = run_scenario(load_scenario(SCENARIOS / "explore_u_trap_tracked.yaml", {"limits.time": 2}),
+                          kernels("tracked_car"))
+    assert record.summary()["decision_policy"] == "normal (no deadline)" and set(seen["decide"]) == {own}
+
+
+def test_where_sched_fifo_is_not_permitted_a_deadline_run_says_so_and_runs(kernels, monkeypatch):
+    def refuse(*args):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    scenario = load_scenario(SCENARIOS / "paper_wheeled.yaml", {"controller.deadline": 0.005, "limits.time": 1})
+    s = run_scenario(scenario, kernels("wheeled_car")).summary()
+    assert s["decision_policy"] == "normal (SCHED_FIFO not permitted: Operation not permitted)"
+    assert s["decisions"] > 0

@@ -115,6 +115,7 @@ class RunRecord:
     predictions: list = field(default_factory=list)  # (decision time s, predicted state, plant state) per dwell
     engine: dict | None = None                       # the engine plant's summary (EnginePlant.summary)
     folder: Path | None = None                       # the run folder; None for a run held in memory
+    decision_policy: str | None = None               # the CPU scheduling of the decisions (run.DecisionPolicy)
 
     def summary(self):
         """Give the summary.json content.
@@ -124,7 +125,9 @@ class RunRecord:
         the cost-to-go update, the rebuilt wall grid) and ``search_ms`` (the trace searches).
         With a deadline, an exploring run updates the cost-to-go after the command is out (the
         decision plans with the new walls and the last cost-to-go): ``field_update_ms``, outside the
-        latency. ``deadline_s`` is the controller's deadline (None: none); ``truncated_decisions`` counts the
+        latency. ``deadline_s`` is the controller's deadline (None: none), ``decision_policy`` the CPU
+        scheduling its decisions ran under (``SCHED_FIFO 10`` with a deadline where Linux permits it);
+        ``truncated_decisions`` counts the
         decisions the deadline cut short, ``fallback_decisions`` those that followed the rest of
         the last trace and ``safe_stops`` those that went to the safe mode for want of time.
         """
@@ -142,6 +145,7 @@ class RunRecord:
             "relaxed_decisions": self.relaxed,
             "decision_latency_ms": _stats([d.latency_ms for d in self.decisions]),
             "deadline_s": self.scenario.deadline,
+            "decision_policy": self.decision_policy,
             "truncated_decisions": sum(d.truncated for d in self.decisions),
             "fallback_decisions": sum(d.status == "fallback" for d in self.decisions),
             "safe_stops": sum(d.status == "safe" for d in self.decisions),
@@ -244,7 +248,8 @@ class RunRecord:
                        trace_paths=[None if t["path"] is None else np.array(t["path"], dtype=float).reshape(-1, 2)
                                     for t in traces],
                        new_walls=[list(t["new_walls"]) for t in traces], meta=meta, folder=folder,
-                       predictions=_read_predictions(folder / "predictions.csv", model), engine=summary.get("engine"))
+                       predictions=_read_predictions(folder / "predictions.csv", model), engine=summary.get("engine"),
+                       decision_policy=summary.get("decision_policy"))
         except (KeyError, TypeError, ValueError) as exc:
             raise RecordError(f"not what hybridgen writes ({type(exc).__name__}: {exc})",
                               file=str(folder / "summary.json")) from None

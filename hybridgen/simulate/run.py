@@ -6,6 +6,7 @@ around it: the plant, the sensor of an exploring run, the goal check and the run
 
 import gc
 import math
+import os
 import signal
 import threading
 import time
@@ -23,7 +24,7 @@ from hybridgen.simulate.record import RecordWriter, RunRecord, Sample, predictio
 from hybridgen.simulate.scenario import Scenario
 from hybridgen.supervisor import Controller
 
-__all__ = ["run_scenario", "SAMPLE_DT", "HookError"]
+__all__ = ["run_scenario", "SAMPLE_DT", "HookError", "DecisionPolicy"]
 
 SAMPLE_DT = 0.01  # s, the largest gap between trajectory samples
 SENSE_DT = 0.05  # s, how often the sensor looks during a dwell
@@ -111,6 +112,8 @@ class _Run:
         # to be planned with (``fresh``): that look belongs to the decision's latency.
         self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
         self.field_due = False  # a cost-to-go update waits for the command to be out
+        self.policy = DecisionPolicy(scenario.deadline is not None)
+        record.decision_policy = self.policy.name
         self.known_before = np.zeros(len(self.walls), dtype=bool) if self.explorer is not None else None
         try:
             if self.explorer is not None:  # the first look is taken at start-up, before the clock runs
@@ -279,9 +282,10 @@ class _Run:
                 x = self.advance(to_mode, x, step, now, resume=now > start)
                 now += step
                 if self.explorer is not None:
-                    look = time.perf_counter()
-                    self.fresh = self.explorer.sense(self._pose(x))
-                    self.sensed, self.sensed_ms = True, 1e3 * (time.perf_counter() - look)
+                    with self.policy:  # the look is the next decision's first part
+                        look = time.perf_counter()
+                        self.fresh = self.explorer.sense(self._pose(x))
+                        self.sensed, self.sensed_ms = True, 1e3 * (time.perf_counter() - look)
                     if self.fresh:
                         break
                 if redecide and prediction_errors(self.model, prediction(now), x)[2] > redecide:
@@ -393,9 +397,10 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
             record.reached, record.time_to_goal = True, 0.0
         while not record.reached and run.t < scenario.time_limit:
             interrupt.check()
-            state_in = time.perf_counter()
-            run.sense()
-            decision = run.decide(state_in)
+            with run.policy:
+                state_in = time.perf_counter()
+                run.sense()
+                decision = run.decide(state_in)
             collector.between_decisions()
             run.refresh_field()
             run.note(decision)
@@ -440,6 +445,40 @@ class _Collector:
         if self.hold:
             gc.enable()
             self.hold = False
+
+
+class DecisionPolicy:
+    """The CPU scheduling a decision runs under: with a deadline, Linux's real-time SCHED_FIFO
+    (priority PRIORITY) from state in to command out, the process's own policy between decisions.
+
+    No other process of the machine then takes the CPU from a decision (a hypervisor still can);
+    each switch costs a system call of a few us. Where SCHED_FIFO is not permitted (not root, no
+    CAP_SYS_NICE, not Linux) decisions run at the process's policy; ``name`` says which it was."""
+    PRIORITY = 10
+
+    def __init__(self, deadline):
+        self.own = None
+        self.name = "normal (no deadline)"
+        if not deadline:
+            return
+        try:
+            own = (os.sched_getscheduler(0), os.sched_getparam(0))
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.PRIORITY))
+            os.sched_setscheduler(0, *own)
+        except (AttributeError, OSError) as exc:
+            why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not on this system"
+            self.name = f"normal (SCHED_FIFO not permitted: {why})"
+            return
+        self.own, self.name = own, f"SCHED_FIFO {self.PRIORITY}"
+        self.fifo = os.sched_param(self.PRIORITY)
+
+    def __enter__(self):
+        if self.own is not None:
+            os.sched_setscheduler(0, os.SCHED_FIFO, self.fifo)
+
+    def __exit__(self, *exc):
+        if self.own is not None:
+            os.sched_setscheduler(0, *self.own)
 
 
 class _Interrupt:
