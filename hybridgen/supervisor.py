@@ -357,10 +357,11 @@ class Controller:
 
         The search at 2H (2 t_min dwells) runs within what is left of the deadline; when that is not
         enough, it is resumed at the next decisions from the same state (a stalled car waits in
-        place), and given up when the state moves on. For a model with a terminal cost, a trace
-        that does not end lower in it than the state it starts from has found no way on: the search
-        goes on at 3H (3 t_min dwells), where a manoeuvre with two stops between its reverses fits,
-        and then at 2H with dwells of at most t_max / 2, the short moves out of a tight spot.
+        place), and given up when the state moves on. A trace that only waits, or, for a model with
+        a terminal cost, one that does not end lower in it than the state it starts from, has found
+        no way on: the search goes on at 3H (3 t_min dwells), where a manoeuvre with two stops
+        between its reverses fits, and then at 2H with dwells of at most t_max / 2, the short moves
+        out of a tight spot.
         """
         if self._stall is None or self._stall[0] != key:
             self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))
@@ -390,7 +391,10 @@ class Controller:
         return self.kernels.begin_search(mode, x, self.environment, forced=forced, **self._wide[level])
 
     def _goes_on(self, mode, x, trace):
-        """False when the model's terminal cost is positive at ``x`` and no lower where ``trace`` ends."""
+        """False when ``trace`` only waits, or when the model's terminal cost is positive at ``x`` and
+        no lower where ``trace`` ends."""
+        if self._waits(trace):
+            return False
         env = self.environment
         here = self.kernels.terminal_cost(x, env)
         return not here > 0 or self.kernels.terminal_cost(
@@ -439,4 +443,8 @@ class Controller:
         trace = decision.trace
         if decision.status != "decided" or trace is None or (self.t_run > 0 and mode not in self._still):
             return False
+        return self._waits(trace)
+
+    def _waits(self, trace):
+        """True when ``trace`` stays in one mode that leaves the plant where it is."""
         return len(set(trace.modes)) == 1 and trace.modes[0] in self._still

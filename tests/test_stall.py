@@ -96,3 +96,30 @@ def test_a_wide_trace_that_waits_several_segments_starts_with_its_first_move(ker
     waits = Trace(("stop", "stop", "stop", "forward_straight"), (0.4, 0.4, 0.4, 0.4), 1.0, None, 0, 0, 0, 0)
     moved = ctl._without_idling("stop", x, waits, None, time.perf_counter(), ctl._wide[0])
     assert moved is not waits and moved.modes[0] == "forward_straight"
+
+
+class _Done:
+    """A stall search that has finished with ``trace``."""
+    done = True
+
+    def __init__(self, trace):
+        self.trace = trace
+
+    def resume(self, deadline=None):
+        pass
+
+
+def test_a_stall_search_whose_best_trace_only_waits_looks_at_the_next_level(kernels, monkeypatch):
+    # micromouse/aamc15_wheeled at 5 ms waited from 13 s to the 400 s limit: the 2H trace it found
+    # at each stall only waited (cheapest with no terminal cost), and waiting changes nothing it
+    # sees; so the next level (3H) is searched, with or without a terminal cost
+    ctl, _ = _controller(kernels, monkeypatch)
+    x = np.array([0.5, 2.0, 0.0])
+    wait = Trace(("stop",) * 5, (0.4,) * 5, 1.0, None, 0, 0, 0, 0)
+    turn = Trace(("forward_left", "forward_left", "stop"), (0.4, 0.4, 0.4), 2.0, None, 0, 0, 0, 0)
+    levels = []
+    monkeypatch.setattr(ctl, "_begin_stall",
+                        lambda mode, x, forced, level: levels.append(level) or _Done(wait if level == 0 else turn))
+    key, x_switch = ctl._stall_key("stop", x, None)
+    assert ctl._stall_trace("stop", None, time.perf_counter(), key, x_switch) is turn
+    assert levels == [0, 1]

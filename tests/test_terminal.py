@@ -116,12 +116,12 @@ def test_with_the_terminal_cost_a_stuck_car_backs_away_to_end_nearer(kernels):
     assert nearer < ex.distance(*centre(x)) - 0.2
 
 
-@pytest.mark.parametrize("w_tail, first", [(0.0, "stop"), (1.0, "reverse_")])
-def test_a_stall_search_that_finds_no_way_on_looks_three_horizons_ahead(kernels, w_tail, first):
+@pytest.mark.parametrize("w_tail", [0.0, 1.0])
+def test_a_stall_search_that_finds_no_way_on_looks_three_horizons_ahead(kernels, w_tail):
     # wall_end_7: the tracked car stopped facing the outer wall with the goal behind its left
     # side. The plain search waits, so the stall search starts at once, not STALL_S later. At 2H
-    # every trace waits too (a reverse, two stops and a turn do not fit in 2 s); the terminal cost
-    # says waiting goes nowhere, and at 3H a back-stop-turn ends by the goal.
+    # the best trace waits too (a reverse, two stops and a turn do not fit in 2 s): waiting goes
+    # nowhere, with a terminal cost or without, and at 3H a back-stop-turn ends by the goal.
     k = kernels("tracked_car")
     case = generate("wall_end", 7)
     ex = Explorer(case.walls, case.bounds, case.goal, k.model.body, sense_range=None, clearance=0.15)
@@ -130,12 +130,13 @@ def test_a_stall_search_that_finds_no_way_on_looks_three_horizons_ahead(kernels,
     x = np.array([2.485, 1.292, 2.291])
     assert set(ctl.supervisor.decide(0.0, "stop", x).trace.modes) == {"stop"}  # the plain search waits
     decision = ctl.decide(0.0, "stop", x, progress=1.0)
-    assert decision.to_mode.startswith(first)
-    if w_tail > 0:
-        trace = decision.trace
-        assert sum(trace.dwells) == pytest.approx(3.0) and "stop" in trace.modes
-        end = k.predict("stop", x, zip(trace.modes, trace.dwells), ctl.environment)
-        assert k.terminal_cost(end, ctl.environment) < 0.2 * k.terminal_cost(x, ctl.environment)
+    trace = decision.trace
+    assert decision.to_mode.startswith("reverse_")
+    assert sum(trace.dwells) == pytest.approx(3.0) and "stop" in trace.modes
+    end = k.predict("stop", x, zip(trace.modes, trace.dwells), ctl.environment)
+    near = {**EXPLORING, "w_tail": 1.0}  # how far it ends along the cost-to-go, whatever w_tail it ran with
+    phi = k.environment(case.walls, near, field=ex.field())
+    assert k.terminal_cost(end, phi) < 0.2 * k.terminal_cost(x, phi)
 
 
 def test_a_car_wedged_across_its_lane_gets_out_in_short_moves(kernels):
