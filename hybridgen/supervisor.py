@@ -246,9 +246,11 @@ class Controller:
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
         self._last_x = None     # the state the last decision was taken in
         self._stall = None      # (mode, state, forced), the level and the stall Search going on from there
+        self._no_way = None     # the key of the last stall search whose every level found only waiting
         self._overruns = deque(maxlen=RESERVE_WINDOW)  # s each decision ran past its searches' budget
         # the stall search's levels: twice the horizon, with coarser dwells so the trace set stays
-        # small; then, where the model's terminal cost says that found no way on, three times it;
+        # small; then, where that found no way on (a trace that only waits or, with a terminal
+        # cost, ends no lower in it), three times it;
         # then twice it with dwells of half t_max, the short moves of a car wedged in a tight spot
         # (a restricted trace's dwell is as long as the invariant holds, up to t_max)
         self._wide = (dict(horizon=2 * horizon, t_min=2 * t_min, t_max=t_max, max_nodes=STALL_NODES),
@@ -279,7 +281,7 @@ class Controller:
                                          t_run=self.t_run, reference=self.reference, deadline=self.deadline)
         else:
             self.supervisor.environment = env
-        self._stall = None
+        self._stall = self._no_way = None
 
     def _environment(self, safety):
         return self.kernels.environment(self.walls, self.parameters, safety=safety,
@@ -361,8 +363,11 @@ class Controller:
         a terminal cost, one that does not end lower in it than the state it starts from, has found
         no way on: the search goes on at 3H (3 t_min dwells), where a manoeuvre with two stops
         between its reverses fits, and then at 2H with dwells of at most t_max / 2, the short moves
-        out of a tight spot.
+        out of a tight spot. When every level found only waiting, the search is not run again from
+        the same state until what the controller knows changes (:meth:`update`).
         """
+        if key == self._no_way:  # searched from this very state with what is known now: only waiting
+            return None
         if self._stall is None or self._stall[0] != key:
             self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))
         _, level, search = self._stall
@@ -377,6 +382,8 @@ class Controller:
             search = self._begin_stall(mode, x_switch, forced, level)
             self._stall = (key, level, search)
         self._stall = None
+        if trace is None or self._waits(trace):
+            self._no_way = key
         if trace is None:
             return None
         return self._without_idling(mode, x_switch, trace, forced, started, self._wide[level])

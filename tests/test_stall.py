@@ -123,3 +123,21 @@ def test_a_stall_search_whose_best_trace_only_waits_looks_at_the_next_level(kern
     key, x_switch = ctl._stall_key("stop", x, None)
     assert ctl._stall_trace("stop", None, time.perf_counter(), key, x_switch) is turn
     assert levels == [0, 1]
+
+
+def test_a_stall_search_that_found_only_waiting_is_not_run_again_from_the_same_state(kernels, monkeypatch):
+    # a car with no way on waits where it is: searching again from there, with nothing new known,
+    # finds the same (the paper's cost in the exploration bench spent 0.6 s a decision on it);
+    # a new wall, cost-to-go or parameter (update) lets it search again
+    ctl, _ = _controller(kernels, monkeypatch)
+    x = np.array([0.5, 2.0, 0.0])
+    wait = Trace(("stop",) * 5, (0.4,) * 5, 1.0, None, 0, 0, 0, 0)
+    levels = []
+    monkeypatch.setattr(ctl, "_begin_stall", lambda mode, x, forced, level: levels.append(level) or _Done(wait))
+    key, x_switch = ctl._stall_key("stop", x, None)
+    assert ctl._stall_trace("stop", None, time.perf_counter(), key, x_switch) is wait
+    assert levels == [0, 1, 2]
+    assert ctl._stall_trace("stop", None, time.perf_counter(), key, x_switch) is None and levels == [0, 1, 2]
+    ctl.update(parameters=ctl.parameters)
+    ctl._stall_trace("stop", None, time.perf_counter(), key, x_switch)
+    assert levels == [0, 1, 2, 0, 1, 2]
