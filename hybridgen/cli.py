@@ -385,6 +385,9 @@ def _table(summary):
         ("latency median / p99 (ms)", f"{lat['median']:.3f} / {lat['p99']:.3f}"),
         ("largest J_{i+1}/J_i", "-" if summary["j_ratio_max"] is None else f"{summary['j_ratio_max']:.4f}"),
     ]
+    if summary["deadline_s"] is not None:
+        rows.append(("deadline / max latency (ms)", f"{1e3 * summary['deadline_s']:g} / {lat['max']:.3f}, "
+                                                    f"decisions at {summary['decision_policy']}"))
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")

@@ -93,3 +93,16 @@ def test_a_clearance_is_never_printed_as_negative_zero():
 
     assert _metres(0.05) == "0.0500" and _metres(0.0) == "0.0000" and _metres(-0.0) == "0.0000"
     assert _metres(-2e-5) == "-2.0e-05" and _metres(-0.01) == "-0.0100"
+
+
+def test_run_prints_the_deadline_its_worst_decision_and_their_policy(tmp_path):
+    scenario = tmp_path / "deadline.yaml"
+    text = (ROOT / "examples" / "scenarios" / "paper_tracked.yaml").read_text()
+    for old, new in (("../models/", f"{ROOT}/examples/models/"), ("../mazes/", f"{ROOT}/examples/mazes/"),
+                     ("t_run: 0.0}", "t_run: 0.0, deadline: 0.005}")):
+        text = text.replace(old, new)
+    scenario.write_text(text)
+    out = _hybridgen("run", scenario, "--out", tmp_path / "run", "--quiet")
+    assert out.returncode == 0, out.stderr
+    row = next(line for line in out.stdout.splitlines() if line.startswith("deadline / max latency (ms)"))
+    assert row.split()[5] == "5" and ("decisions at SCHED_FIFO 10" in row or "decisions at normal (" in row)
