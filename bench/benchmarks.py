@@ -240,7 +240,7 @@ def _gaps_text(g):
             "gaps of more than 1 ms.")
     d = g.get("decisions")
     if d is not None:  # results before the decisions ran under their own policy have none
-        text += (f" The decisions of a deadline run run under {g['policy']}: {g['seconds']:g} s of 5 ms slices "
+        text += (f" A deadline run's decisions run under {g['policy']}: {g['seconds']:g} s of 5 ms slices "
                  f"under it lost the CPU for more than 1 ms {d['over_1ms']} times (more than 0.5 ms "
                  f"{d['over_0.5ms']} times), at worst for {d['worst_ms']:.2f} ms.")
     return [text, ""]

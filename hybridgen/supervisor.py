@@ -246,7 +246,7 @@ class Controller:
         self._progress = []     # (t, cost-to-go at the pose) over the last STALL_S
         self._last_x = None     # the state the last decision was taken in
         self._stall = None      # (mode, state, forced), the level and the stall Search going on from there
-        self._no_way = None     # the key of the last stall search whose every level found only waiting
+        self._no_way = None     # the key of the last stall search that found only waiting, or nothing
         self._overruns = deque(maxlen=RESERVE_WINDOW)  # s each decision ran past its searches' budget
         # the stall search's levels: twice the horizon, with coarser dwells so the trace set stays
         # small; then, where that found no way on (a trace that only waits or, with a terminal
@@ -363,10 +363,11 @@ class Controller:
         a terminal cost, one that does not end lower in it than the state it starts from, has found
         no way on: the search goes on at 3H (3 t_min dwells), where a manoeuvre with two stops
         between its reverses fits, and then at 2H with dwells of at most t_max / 2, the short moves
-        out of a tight spot. When every level found only waiting, the search is not run again from
-        the same state until what the controller knows changes (:meth:`update`).
+        out of a tight spot. When the last level found only waiting, or a level found no trace at
+        all, the search is not run again from the same state until what the controller knows
+        changes (:meth:`update`).
         """
-        if key == self._no_way:  # searched from this very state with what is known now: only waiting
+        if key == self._no_way:  # searched from this very state with what is known now: no way on
             return None
         if self._stall is None or self._stall[0] != key:
             self._stall = (key, 0, self._begin_stall(mode, x_switch, forced, 0))

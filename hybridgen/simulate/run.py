@@ -453,7 +453,8 @@ class DecisionPolicy:
 
     No other process of the machine then takes the CPU from a decision (a hypervisor still can);
     each switch costs a system call of a few us. Where SCHED_FIFO is not permitted (not root, no
-    CAP_SYS_NICE, not Linux) decisions run at the process's policy; ``name`` says which it was."""
+    CAP_SYS_NICE, not Linux) decisions run at the process's policy; ``name`` says which it was.
+    ``deadline``: whether the run has one (without, nothing changes)."""
     PRIORITY = 10
 
     def __init__(self, deadline):
