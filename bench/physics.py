@@ -51,10 +51,12 @@ def _errors(run_dir):
         rows = list(csv.DictReader(fh))
 
     names = load_model(Path(run_dir) / "model.yaml").body.pose  # the run's own model, as it ran
+    header = list(rows[0]) if rows else []
+    columns = {which: [next(k for k in header if k.startswith(f"{n} [") and k.endswith(f" {which}")) for n in names]
+               for which in ("predicted", "plant")} if rows else {}
 
     def pose(row, which):  # (x, y, heading) of the predicted or the plant state
-        return np.array([float(next(v for k, v in row.items() if k.startswith(f"{n} [") and k.endswith(f" {which}")))
-                         for n in names])
+        return np.array([float(row[k]) for k in columns[which]])
 
     errors = [[float(r["position_error [m]"]), float(r["heading_error [rad]"]), float(r["body_error [m]"])]
               for before, r in zip(rows, rows[1:])

@@ -2,12 +2,13 @@
 And the README's copies of benchmark tables match the benchmark's files."""
 
 import json
-from pathlib import Path
 
 import pytest
 
 from bench.benchmarks import run_benchmarks
 from hybridgen.errors import HybridgenError
+
+from conftest import ROOT
 
 
 def test_quick_benchmark_writes_the_report(tmp_path):
@@ -61,7 +62,6 @@ def test_explore_only_needs_a_whole_benchmark_first(tmp_path):
 def test_the_readme_shows_the_physics_tables_as_the_benchmark_wrote_them():
     """The README copies bench/physics.md's tables (`make bench-physics` writes them): every row of
     them is in the README as it is there, so a re-run benchmark cannot leave stale numbers behind."""
-    root = Path(__file__).resolve().parent.parent
-    readme = set((root / "README.md").read_text().splitlines())
-    rows = [line for line in (root / "bench" / "physics.md").read_text().splitlines() if line.startswith("| ")]
+    readme = set((ROOT / "README.md").read_text().splitlines())
+    rows = [line for line in (ROOT / "bench" / "physics.md").read_text().splitlines() if line.startswith("| ")]
     assert len(rows) > 10 and [r for r in rows if r not in readme] == []

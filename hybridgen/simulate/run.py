@@ -462,16 +462,15 @@ class DecisionPolicy:
         self.name = "normal (no deadline)"
         if not deadline:
             return
-        try:
-            own = (os.sched_getscheduler(0), os.sched_getparam(0))
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.PRIORITY))
+        try:  # one switch there and back: is it permitted?
+            own, self.fifo = (os.sched_getscheduler(0), os.sched_getparam(0)), os.sched_param(self.PRIORITY)
+            os.sched_setscheduler(0, os.SCHED_FIFO, self.fifo)
             os.sched_setscheduler(0, *own)
         except (AttributeError, OSError) as exc:
             why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not on this system"
             self.name = f"normal (SCHED_FIFO not permitted: {why})"
             return
         self.own, self.name = own, f"SCHED_FIFO {self.PRIORITY}"
-        self.fifo = os.sched_param(self.PRIORITY)
 
     def __enter__(self):
         if self.own is not None:
