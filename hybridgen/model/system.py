@@ -47,6 +47,20 @@ _IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,47}$")
 MAX_SECONDS = 1e6  # the longest dwell the kernels accept (HG_T_LIMIT, through hybridgen.codegen.constants)
 
 
+SIGNS = ("positive", "negative")
+
+
+def has_sign(value: float, sign: str | None) -> bool:
+    """Tell whether ``value`` has the declared ``sign`` (always, when none is declared)."""
+    return sign is None or (value > 0 if sign == "positive" else value < 0)
+
+
+def _parameter_symbol(name, sign):
+    if sign is None:
+        return sp.Symbol(name, real=True)
+    return sp.Symbol(name, **{sign: True})
+
+
 def _c_names():
     """_C_NAMES and the macros the templates define under fixed names."""
     return _C_NAMES | template_macros()
@@ -72,6 +86,7 @@ class Parameter:
     unit: str
     symbol: sp.Symbol
     from_goal: str | None = None
+    sign: str | None = None  # "positive" or "negative": declared, so SymPy may use it in the closed forms
 
 
 @dataclass(frozen=True)
@@ -211,9 +226,16 @@ class Model:
         return {sym: sp.sympify(m.inputs[sym.name]) for sym in self.inputs}
 
     def parameter_values(self, overrides: dict | None = None) -> list[float]:
-        """Give the parameter vector: defaults, replaced by ``overrides`` (a name -> value dict)."""
+        """Give the parameter vector: defaults, replaced by ``overrides`` (a name -> value dict).
+
+        A parameter with a declared sign must keep it: the closed forms were solved with it.
+        """
         overrides = overrides or {}
-        return [float(overrides.get(p.name, p.default)) for p in self.parameters]
+        values = [float(overrides.get(p.name, p.default)) for p in self.parameters]
+        for p, value in zip(self.parameters, values):
+            if not has_sign(value, p.sign):
+                raise ValueError(f"parameter {p.name} of model {self.name} is declared {p.sign}, got {value:g}")
+        return values
 
     @property
     def has_collision(self):
@@ -300,7 +322,8 @@ def load_model(path: str | PathLike[str]) -> Model:
 
     state_objs = tuple(State(n, u, sp.Symbol(n, real=True)) for n, (u, _) in states.items())
     input_syms = {n: sp.Symbol(n, real=True) for n in inputs}
-    param_objs = tuple(Parameter(n, d, u, sp.Symbol(n, real=True), g) for n, (u, d, g) in params_raw.items())
+    param_objs = tuple(Parameter(n, d, u, _parameter_symbol(n, sign), g, sign)
+                       for n, (u, d, g, sign) in params_raw.items())
     for p in param_objs:
         if p.from_goal is not None and p.from_goal not in states:
             r.fail(("parameters", p.name, "from_goal"),
@@ -406,22 +429,29 @@ def load_model(path: str | PathLike[str]) -> Model:
 
 def _named_entries(r, raw, keys, what, with_default=False):
     """Read ``{name: {unit:, description:}}``; parameters also take ``default:`` (or are
-    ``{name: number}``) and ``from_goal:`` (unit, default, state) -- states and inputs (unit, None)."""
+    ``{name: number}``), ``from_goal:`` and ``sign:`` (unit, default, state, sign) -- states and
+    inputs (unit, None)."""
     r.mapping(raw, keys)
     out = {}
     for n, spec in raw.items():
         r.ident(n, keys + (n,), what)
         if with_default:
             if isinstance(spec, dict):
-                r.mapping(spec, keys + (n,), ("default", "unit", "description", "from_goal"),
+                r.mapping(spec, keys + (n,), ("default", "unit", "description", "from_goal", "sign"),
                           required=("default",))
                 unit = r.text(optional(spec, "unit", ""), keys + (n, "unit"))
                 from_goal = spec.get("from_goal")
                 if from_goal is not None:
                     r.text(from_goal, keys + (n, "from_goal"))
-                out[n] = (unit, r.number(spec["default"], keys + (n, "default")), from_goal)
+                sign = spec.get("sign")
+                if sign is not None and sign not in SIGNS:
+                    r.fail(keys + (n, "sign"), f"expected one of {', '.join(SIGNS)}, got {sign!r}")
+                default = r.number(spec["default"], keys + (n, "default"))
+                if sign is not None and not has_sign(default, sign):
+                    r.fail(keys + (n, "default"), f"expected a {sign} number (sign: {sign}), got {default:g}")
+                out[n] = (unit, default, from_goal, sign)
             else:
-                out[n] = ("", r.number(spec, keys + (n,)), None)
+                out[n] = ("", r.number(spec, keys + (n,)), None, None)
         else:
             spec = {} if spec is None else spec
             r.mapping(spec, keys + (n,), ("unit", "description"))

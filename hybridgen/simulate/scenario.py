@@ -14,7 +14,7 @@ from hybridgen.geometry import orient, pose_corners, segments_meet
 from hybridgen.inputs.expr import ExprSyntaxError, parse_expr
 from hybridgen.inputs.reader import Reader, optional
 from hybridgen.inputs.source import read_source
-from hybridgen.model.system import MAX_SECONDS, load_model
+from hybridgen.model.system import MAX_SECONDS, has_sign, load_model
 from hybridgen.world.loaders import DEFAULT_CELL_SIZE, load_maze_file
 from hybridgen.world.maze import Maze
 
@@ -135,11 +135,11 @@ def _scenario(src, path):
     goal_after = number(goal_raw.get("after", 0.0), ("goal", "after"), nonnegative=True)
 
     params = {}
-    known = {p.name for p in model.parameters}
+    known = {p.name: p for p in model.parameters}
     for key, value in mapping(optional(data, "parameters", {}), ("parameters",)).items():
         if key not in known:
             src.fail(("parameters", key), f"{key!r} is not a parameter of model {model.name}")
-        params[key] = number(value, ("parameters", key))
+        params[key] = _parameter(r, known[key], value, ("parameters", key))
     for p in model.parameters:  # the goal is stated once: parameters that follow it take its value
         if p.from_goal is None or p.from_goal not in goal:
             continue
@@ -187,7 +187,7 @@ def _scenario(src, path):
         for key, value in mapping(item.get("parameters", {}), ("schedule", i, "parameters")).items():
             if key not in known:
                 src.fail(("schedule", i, "parameters", key), f"{key!r} is not a parameter")
-            values[key] = number(value, ("schedule", i, "parameters", key))
+            values[key] = _parameter(r, known[key], value, ("schedule", i, "parameters", key))
         schedule.append((t, values))
 
     hook = data.get("hook")
@@ -241,6 +241,14 @@ def _reads_heading(cost):
     """True when every ``cost_to_go`` call of the running cost ``cost`` has a third argument (the heading)."""
     calls = [f for f in cost.atoms(sp.Function) if f.func.__name__ == "cost_to_go"]
     return bool(calls) and all(len(f.args) == 3 for f in calls)
+
+
+def _parameter(r, p, value, keys):
+    """Read the value of model parameter ``p``; a declared sign must hold (the closed forms use it)."""
+    value = r.number(value, keys)
+    if not has_sign(value, p.sign):
+        r.fail(keys, f"expected a {p.sign} number (the model declares {p.name} {p.sign}), got {value:g}")
+    return value
 
 
 class _NumberReader(Reader):

@@ -184,7 +184,7 @@ def integrate_from_zero(f, s, t):
     """Give ``∫_0^t f(s) ds`` in closed form from hybridgen's table, or None.
 
     Handles sums of terms ``c * h(s)`` with ``h`` a polynomial, ``cos``/``sin`` of a polynomial
-    phase of degree 1 or 2 (numeric leading coefficient for degree 2), or a polynomial times
+    phase of degree 1 or 2 (a leading coefficient of known sign for degree 2), or a polynomial times
     ``exp`` of a linear phase.
     """
     total = sp.Integer(0)
@@ -223,7 +223,7 @@ def _integrate_term(h, s, t):
             # ∫_0^t cos(a + b s) ds = t cos(a + b t / 2) sinc(b t / 2), exact also for b = 0.
             half = b * t / 2
             return t * h.func(a + half) * sp.sinc(half)
-        if c.is_number and c.is_nonzero:
+        if c.is_positive or c.is_negative:  # a number, or of parameters with declared signs
             return _fresnel(h.func, a, b, c, t)
         return None
     if h.is_Mul or isinstance(h, sp.exp):
@@ -238,7 +238,7 @@ def _integrate_term(h, s, t):
 
 
 def _fresnel(func, a, b, c, t):
-    """∫_0^t func(a + b s + c s²) ds for numeric c ≠ 0, through Fresnel integrals.
+    """∫_0^t func(a + b s + c s²) ds for c of known sign (c ≠ 0), through Fresnel integrals.
 
     With k = sqrt(2|c|/π), w(s) = k (s + b/(2c)) and φ = a - b²/(4c), the phase is
     φ ± (π/2) w², so the integral is (1/k) [α ΔC(w) + β ΔS(w)] with ΔC, ΔS the changes of the
@@ -250,7 +250,7 @@ def _fresnel(func, a, b, c, t):
     w1, w0 = k * (t + shift), k * shift
     dC = sp.fresnelc(w1) - sp.fresnelc(w0)
     dS = sp.fresnels(w1) - sp.fresnels(w0)
-    sign = 1 if c > 0 else -1
+    sign = 1 if c.is_positive else -1
     if func is sp.cos:
         return (sp.cos(phi) * dC - sign * sp.sin(phi) * dS) / k
     return (sp.sin(phi) * dC + sign * sp.cos(phi) * dS) / k

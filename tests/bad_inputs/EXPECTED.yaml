@@ -11,6 +11,8 @@ models:
   acos_out_of_range.yaml: {line: 3, key: "plant.x", says: "'acos(2)' is not a finite real number (a"}
   attribute.yaml: {line: 3, key: "plant.x", says: "attribute access is not allowed in an"}
   boolean_as_number.yaml: {line: 3, key: "parameters.gain", says: "expected a number, got a boolean"}
+  parameter_sign_unknown.yaml: {line: 3, key: "parameters.gain.sign", says: "expected one of positive, negative, got 'upward'"}
+  parameter_sign_default.yaml: {line: 4, key: "parameters.gain.default", says: "expected a positive number (sign: positive), got 0"}
   brackets_too_deep.yaml: {line: 3, key: "plant.x", says: "brackets are nested deeper than 40"}
   c_keyword.yaml: {line: 1, key: "name", says: "model name 'int' is reserved (a C or"}
   c_keyword_mode.yaml: {line: 4, key: "modes[0].name", says: "mode name 'while' is reserved (a C or"}
@@ -133,6 +135,8 @@ scenarios:
   goal_stated_twice.yaml: {line: 5, key: "parameters.goal_x", says: "4 disagrees with goal.x = 3; model car takes goal_x from goal.x"}
   unknown_goal_state.yaml: {line: 4, key: "goal.z", says: "'z' is not a state of model car"}
   unknown_parameter.yaml: {line: 5, key: "parameters.goal_z", says: "'goal_z' is not a parameter of model car"}
+  parameter_against_sign.yaml: {line: 5, key: "parameters.v_max", says: "expected a positive number (the model declares v_max positive), got -0.5"}
+  schedule_against_sign.yaml: {line: 6, key: "schedule[0].parameters.v_max", says: "expected a positive number (the model declares v_max positive), got 0"}
   unknown_start_mode.yaml: {line: 3, key: "start.mode", says: "unknown mode 'park'"}
   unknown_top_key.yaml: {line: 5, key: "walls", says: "unknown key 'walls' (allowed: model"}
 mazes:

@@ -5,6 +5,7 @@ inputs: {v: {unit: m/s}, u: {unit: 1/m}}
 parameters:
   goal_x: {default: 3, unit: m, from_goal: x}
   goal_y: {default: 2, unit: m, from_goal: y}
+  v_max: {default: 1, unit: m/s, sign: positive}
 plant: {x: v*cos(theta), y: v*sin(theta), theta: v*u}
 body: {pose: [x, y, theta], length: 0.7, width: 0.4, rear_offset: 0.2}
 clock: {t_min: 0.1, t_max: 0.4}
@@ -12,7 +13,7 @@ invariants: [no_collision]
 modes:
   - family: "{v}_{u}"
     values:
-      v: {forward: 1, reverse: -1}
+      v: {forward: v_max, reverse: -v_max}
       u: {left: 2, straight: 0, right: -2}
   - {name: stop, inputs: {v: 0, u: 0}}
 safe_mode: stop
