@@ -254,6 +254,34 @@ def test_wheeled_flow_satisfies_plant_to_30_digits(solutions, mode_name):
     assert abs(sp.N(wrong.xreplace(point | {t: sp.Rational(1, 2)}), 30)) > 1e-3
 
 
+@pytest.mark.parametrize("speed", [0.655, 0.3])
+def test_racecar_flows_with_a_signed_speed_parameter(speed):
+    """The racecar's speed is a parameter declared positive: every mode keeps a closed form
+    (Fresnel integrals need the sign of the phase rate speed * du / 2), and its kernel flows at
+    the default and at a slower speed match DOP853 on the model file's plant at that speed."""
+    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.solve.cascade import solve_model
+
+    from conftest import model_path
+
+    k = compile_model(model_path("racecar"))
+    model = k.model
+    assert {ms.method for ms in solve_model(model).modes} == {"closed form"}
+    env = k.environment(params={"speed": speed})
+    rng = np.random.default_rng(int(speed * 1000))
+    for mode in model.modes:
+        x0s = np.c_[rng.uniform(-3, 3, (8, 2)), rng.uniform(-4, 4, 8), rng.uniform(-2.5, 2.5, 8)]
+        ts = np.array([0.4, 1.5, 0.1, 1e-6, 0.77, 1.0, 0.25, 1.2])
+        got = k.flow(mode.name, x0s, ts, env)
+        for x0, t, g in zip(x0s, ts, got):
+            ref = reference_solution(model, mode, x0, t, params={"speed": speed}).sol(t)
+            err = np.abs(g - ref).max()
+            record_worst("flow |kernel - solve_ivp| racecar, speed a parameter", err)
+            assert err <= FLOW_TOL, f"{mode.name} speed {speed}: flow error {err:.3e} from {x0.tolist()}, t {t}"
+    with pytest.raises(ValueError, match="declared positive"):
+        k.environment(params={"speed": -speed})
+
+
 # ---------------------------------------------------------------------------------------------
 # segment costs
 

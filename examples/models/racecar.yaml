@@ -14,10 +14,12 @@
 # the front wheels slip): driven in steady circles at 0.655 m/s (tests/test_physics.py repeats it)
 # its curvature is tan(a) / (0.325 + 0.2 a^2) for a steering angle a (rad), which the scenario's
 # plant block reads as the state u; its largest curvature, at a = 1 rad, is 2.97 1/m. The model
-# keeps |u| <= 2.5 (a = 0.89 rad). The speed is the paper's 1 m/s scaled by 0.655 (this body's
-# length over the paper's 0.7 m); the steering rate du = 6 1/(m s) reaches full lock in 0.42 s.
+# keeps |u| <= 2.5 (a = 0.89 rad). The speed is a parameter, by default the paper's 1 m/s scaled
+# by 0.655 (this body's length over the paper's 0.7 m); it is declared positive, so the steering
+# modes keep their closed (Fresnel) flows at any speed a scenario sets. The steering rate
+# du = 6 1/(m s) reaches full lock in 0.42 s.
 name: racecar
-description: PyBullet's MIT RACECAR as a wheeled car (u in [-2.5, 2.5], du in {-6, 0, 6}, v in {-0.655, 0, 0.655}).
+description: PyBullet's MIT RACECAR as a wheeled car (u in [-2.5, 2.5], du in {-6, 0, 6}, v in {-speed, 0, speed}).
 
 states:
   x:     {unit: m,   description: "rear-axle centre, east"}
@@ -34,6 +36,7 @@ parameters:
   goal_y: {default: 1.3, unit: m, from_goal: y}
   w_goal: {default: 1, description: weight of the paper's squared distance to the goal}
   w_path: {default: 0, unit: 1/s, description: "weight of the squared cost-to-go (exploring scenarios)"}
+  speed: {default: 0.655, unit: m/s, sign: positive, description: "top speed, forward and reverse"}
   w_tail: {default: 0, description: "weight of the terminal cost: the cost-to-go's running cost still to come"}
 
 plant:
@@ -59,7 +62,7 @@ modes:
         steer_right:
           value: -6
           invariants: [{expr: "u >= -2.5", forced: "hold_{v}"}]
-      v: {fwd: 0.655, stop: 0, rev: -0.655}
+      v: {fwd: speed, stop: 0, rev: -speed}
 
 safe_mode: hold_stop
 
@@ -73,5 +76,5 @@ transitions:
 cost: w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x + 0.177*cos(theta), y + 0.177*sin(theta))**2
 
 # terminal cost phi(x(H)) (off by default, w_tail = 0): the running cost w_path*c^2 still to come
-# if the robot went on along the cost-to-go c at its top speed, 0.655 m/s (see tracked_car.yaml)
-terminal: w_tail*w_path*cost_to_go(x + 0.177*cos(theta), y + 0.177*sin(theta))**3/(3*0.655)
+# if the robot went on along the cost-to-go c at its top speed (see tracked_car.yaml)
+terminal: w_tail*w_path*cost_to_go(x + 0.177*cos(theta), y + 0.177*sin(theta))**3/(3*speed)

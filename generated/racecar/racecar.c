@@ -53,55 +53,58 @@ static const hg_real BODY_RADIUS = HG_R(0.44028851052463314);  /* farthest corne
 #include "hg_runtime.h"
 
 /* ==========================================================================================
- * Mode 0: steer_left_fwd (racecar.yaml, line 52: du = steer_left at line 55; v = fwd at line 62)
- * control function: du = 6, v = 131/200
- * plant: x' = 131*cos(theta)/200
- * plant: y' = 131*sin(theta)/200
- * plant: theta' = 131*u/200
+ * Mode 0: steer_left_fwd (racecar.yaml, line 55: du = steer_left at line 58; v = fwd at line 65)
+ * control function: du = 6, v = speed
+ * plant: x' = speed*cos(theta)
+ * plant: y' = speed*sin(theta)
+ * plant: theta' = speed*u
  * plant: u' = 6
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = x0 + sqrt(393)*sqrt(pi)*((-fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t +
- *     u0/6)/(10*sqrt(pi))))*cos(theta0 - 131*u0**2/2400) - (-fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t + u0/6)/(10*sqrt(pi))))*sin(theta0 - 131*u0**2/2400))/60
- * y(t) = y0 + sqrt(393)*sqrt(pi)*((-fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t +
- *     u0/6)/(10*sqrt(pi))))*sin(theta0 - 131*u0**2/2400) + (-fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t + u0/6)/(10*sqrt(pi))))*cos(theta0 - 131*u0**2/2400))/60
- * theta(t) = 393*t**2/200 + 131*t*u0/200 + theta0
+ * x(t) = sqrt(6)*sqrt(pi)*sqrt(speed)*((-fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t + u0/6)/sqrt(pi)))*cos(speed*u0**2/12 - theta0) +
+ *     (-fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t +
+ *     u0/6)/sqrt(pi)))*sin(speed*u0**2/12 - theta0))/6 + x0
+ * y(t) = sqrt(6)*sqrt(pi)*sqrt(speed)*(-(-fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t + u0/6)/sqrt(pi)))*sin(speed*u0**2/12 - theta0) +
+ *     (-fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t +
+ *     u0/6)/sqrt(pi)))*cos(speed*u0**2/12 - theta0))/6 + y0
+ * theta(t) = 3*speed*t**2 + speed*t*u0 + theta0
  * u(t) = 6*t + u0
  */
 static void flow_steer_left_fwd(const hg_real *hg_x0, hg_real t, const racecar_env *env, hg_real *hg_out)
 {
     const hg_real *hg_p = env->params;
-    (void)hg_p;
     /* inputs */
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     const hg_real u = hg_x0[3];
+    const hg_real speed = hg_p[4];
     /* intermediate terms */
-    const hg_real hg_c0 = theta - 0.05458333333333333*pow(u, 2.0);
+    const hg_real hg_c0 = (0.08333333333333333)*speed*pow(u, 2.0) - theta;
     const hg_real hg_c1 = cos(hg_c0);
-    const hg_real hg_c2 = sqrt(393.0);
+    const hg_real hg_c2 = (0.16666666666666666)*u;
     const hg_real hg_c3 = sqrt(3.141592653589793);
-    const hg_real hg_c4 = hg_c2/hg_c3;
-    const hg_real hg_c5 = (0.016666666666666666)*hg_c4*u;
-    const hg_real hg_c6 = (0.1)*hg_c4*(t + (0.16666666666666666)*u);
-    const hg_real hg_c7 = -hg_fresnel_c(hg_c5) + hg_fresnel_c(hg_c6);
-    const hg_real hg_c8 = sin(hg_c0);
-    const hg_real hg_c9 = -hg_fresnel_s(hg_c5) + hg_fresnel_s(hg_c6);
-    const hg_real hg_c10 = (0.016666666666666666)*hg_c2*hg_c3;
+    const hg_real hg_c4 = sqrt(6.0)*sqrt(speed);
+    const hg_real hg_c5 = hg_c4/hg_c3;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(hg_c2 + t);
+    const hg_real hg_c8 = -hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = -hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.16666666666666666)*hg_c3*hg_c4;
     /* outputs (45 operations) */
-    hg_out[0] = hg_c10*(hg_c1*hg_c7 - hg_c8*hg_c9) + x;
-    hg_out[1] = hg_c10*(hg_c1*hg_c9 + hg_c7*hg_c8) + y;
-    hg_out[2] = (1.965)*pow(t, 2.0) + (0.655)*t*u + theta;
+    hg_out[0] = hg_c11*(hg_c1*hg_c8 + hg_c10*hg_c9) + x;
+    hg_out[1] = hg_c11*(hg_c1*hg_c10 - hg_c8*hg_c9) + y;
+    hg_out[2] = 3.0*speed*pow(t, 2.0) + speed*t*u + theta;
     hg_out[3] = 6.0*t + u;
 }
 
 /* Margins of the invariants of steer_left_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
- * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 57), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 52)
+ * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 60), forced -> hold_fwd
  */
 static void margins_steer_left_fwd(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -113,30 +116,32 @@ static void margins_steer_left_fwd(const hg_real *hg_x, const racecar_env *env, 
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 131*sqrt(77541589)*Abs(u)/4000000 + 131/200
+ * [0] sqrt(77541589)*speed*Abs(u)/20000 + speed
  * [1] 6
  */
 static void rates_steer_left_fwd(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (8 operations) */
-    hg_out[0] = (3.275e-05)*sqrt(77541589.0)*fabs(u) + 0.655;
+    const hg_real speed = hg_p[4];
+    /* outputs (7 operations) */
+    hg_out[0] = (5e-05)*sqrt(77541589.0)*speed*fabs(u) + speed;
     hg_out[1] = 6.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= sqrt(77541589)*(17161*u**2/40000 + 393/100)/20000 + 17161*Abs(u)/40000
+ * |a| <= speed**2*Abs(u) + sqrt(77541589)*(speed**2*u**2 + 6*speed)/20000
  */
 static hg_real accel_steer_left_fwd(const hg_real *hg_x, const hg_real *hg_p)
 {
     hg_real hg_a;
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (13 operations) */
-    hg_a = (5e-05)*sqrt(77541589.0)*((0.429025)*pow(u, 2.0) + 3.93) + (0.429025)*fabs(u);
+    const hg_real speed = hg_p[4];
+    /* intermediate terms */
+    const hg_real hg_c0 = pow(speed, 2.0);
+    /* outputs (12 operations) */
+    hg_a = hg_c0*fabs(u) + (5e-05)*sqrt(77541589.0)*(hg_c0*pow(u, 2.0) + 6.0*speed);
     return hg_a;
 }
 
@@ -178,7 +183,7 @@ static hg_real segment_cost_steer_left_fwd(const hg_real *hg_x0, hg_real t, cons
 }
 
 /* ==========================================================================================
- * Mode 1: steer_left_stop (racecar.yaml, line 52: du = steer_left at line 55; v = stop at line 62)
+ * Mode 1: steer_left_stop (racecar.yaml, line 55: du = steer_left at line 58; v = stop at line 65)
  * control function: du = 6, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -209,8 +214,8 @@ static void flow_steer_left_stop(const hg_real *hg_x0, hg_real t, const racecar_
 }
 
 /* Margins of the invariants of steer_left_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
- * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 57), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 52)
+ * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 60), forced -> hold_stop
  */
 static void margins_steer_left_stop(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -272,55 +277,58 @@ static hg_real segment_cost_steer_left_stop(const hg_real *hg_x0, hg_real t, con
 }
 
 /* ==========================================================================================
- * Mode 2: steer_left_rev (racecar.yaml, line 52: du = steer_left at line 55; v = rev at line 62)
- * control function: du = 6, v = -131/200
- * plant: x' = -131*cos(theta)/200
- * plant: y' = -131*sin(theta)/200
- * plant: theta' = -131*u/200
+ * Mode 2: steer_left_rev (racecar.yaml, line 55: du = steer_left at line 58; v = rev at line 65)
+ * control function: du = 6, v = -speed
+ * plant: x' = -speed*cos(theta)
+ * plant: y' = -speed*sin(theta)
+ * plant: theta' = -speed*u
  * plant: u' = 6
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = x0 - sqrt(393)*sqrt(pi)*((-fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t +
- *     u0/6)/(10*sqrt(pi))))*cos(theta0 + 131*u0**2/2400) + (-fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t + u0/6)/(10*sqrt(pi))))*sin(theta0 + 131*u0**2/2400))/60
- * y(t) = y0 + sqrt(393)*sqrt(pi)*(-(-fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t +
- *     u0/6)/(10*sqrt(pi))))*sin(theta0 + 131*u0**2/2400) + (-fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t + u0/6)/(10*sqrt(pi))))*cos(theta0 + 131*u0**2/2400))/60
- * theta(t) = -393*t**2/200 - 131*t*u0/200 + theta0
+ * x(t) = -sqrt(6)*sqrt(pi)*sqrt(speed)*((-fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t + u0/6)/sqrt(pi)))*cos(speed*u0**2/12 + theta0) +
+ *     (-fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t +
+ *     u0/6)/sqrt(pi)))*sin(speed*u0**2/12 + theta0))/6 + x0
+ * y(t) = sqrt(6)*sqrt(pi)*sqrt(speed)*(-(-fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t + u0/6)/sqrt(pi)))*sin(speed*u0**2/12 + theta0) +
+ *     (-fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t +
+ *     u0/6)/sqrt(pi)))*cos(speed*u0**2/12 + theta0))/6 + y0
+ * theta(t) = -3*speed*t**2 - speed*t*u0 + theta0
  * u(t) = 6*t + u0
  */
 static void flow_steer_left_rev(const hg_real *hg_x0, hg_real t, const racecar_env *env, hg_real *hg_out)
 {
     const hg_real *hg_p = env->params;
-    (void)hg_p;
     /* inputs */
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     const hg_real u = hg_x0[3];
+    const hg_real speed = hg_p[4];
     /* intermediate terms */
-    const hg_real hg_c0 = theta + (0.05458333333333333)*pow(u, 2.0);
+    const hg_real hg_c0 = (0.08333333333333333)*speed*pow(u, 2.0) + theta;
     const hg_real hg_c1 = cos(hg_c0);
-    const hg_real hg_c2 = sqrt(393.0);
+    const hg_real hg_c2 = (0.16666666666666666)*u;
     const hg_real hg_c3 = sqrt(3.141592653589793);
-    const hg_real hg_c4 = hg_c2/hg_c3;
-    const hg_real hg_c5 = (0.016666666666666666)*hg_c4*u;
-    const hg_real hg_c6 = (0.1)*hg_c4*(t + (0.16666666666666666)*u);
-    const hg_real hg_c7 = -hg_fresnel_c(hg_c5) + hg_fresnel_c(hg_c6);
-    const hg_real hg_c8 = sin(hg_c0);
-    const hg_real hg_c9 = -hg_fresnel_s(hg_c5) + hg_fresnel_s(hg_c6);
-    const hg_real hg_c10 = (0.016666666666666666)*hg_c2*hg_c3;
+    const hg_real hg_c4 = sqrt(6.0)*sqrt(speed);
+    const hg_real hg_c5 = hg_c4/hg_c3;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(hg_c2 + t);
+    const hg_real hg_c8 = -hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = -hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.16666666666666666)*hg_c3*hg_c4;
     /* outputs (45 operations) */
-    hg_out[0] = -hg_c10*(hg_c1*hg_c7 + hg_c8*hg_c9) + x;
-    hg_out[1] = hg_c10*(hg_c1*hg_c9 - hg_c7*hg_c8) + y;
-    hg_out[2] = -1.965*pow(t, 2.0) - 0.655*t*u + theta;
+    hg_out[0] = -hg_c11*(hg_c1*hg_c8 + hg_c10*hg_c9) + x;
+    hg_out[1] = hg_c11*(hg_c1*hg_c10 - hg_c8*hg_c9) + y;
+    hg_out[2] = -3.0*speed*pow(t, 2.0) - speed*t*u + theta;
     hg_out[3] = 6.0*t + u;
 }
 
 /* Margins of the invariants of steer_left_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
- * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 57), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 52)
+ * [1] 5/2 - u >= 0  (modes[0].values.du.steer_left.invariants[0], line 60), forced -> hold_rev
  */
 static void margins_steer_left_rev(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -332,30 +340,32 @@ static void margins_steer_left_rev(const hg_real *hg_x, const racecar_env *env, 
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 131*sqrt(77541589)*Abs(u)/4000000 + 131/200
+ * [0] sqrt(77541589)*speed*Abs(u)/20000 + speed
  * [1] 6
  */
 static void rates_steer_left_rev(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (8 operations) */
-    hg_out[0] = (3.275e-05)*sqrt(77541589.0)*fabs(u) + 0.655;
+    const hg_real speed = hg_p[4];
+    /* outputs (7 operations) */
+    hg_out[0] = (5e-05)*sqrt(77541589.0)*speed*fabs(u) + speed;
     hg_out[1] = 6.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= sqrt(77541589)*(17161*u**2/40000 + 393/100)/20000 + 17161*Abs(u)/40000
+ * |a| <= speed**2*Abs(u) + sqrt(77541589)*(speed**2*u**2 + 6*speed)/20000
  */
 static hg_real accel_steer_left_rev(const hg_real *hg_x, const hg_real *hg_p)
 {
     hg_real hg_a;
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (13 operations) */
-    hg_a = (5e-05)*sqrt(77541589.0)*((0.429025)*pow(u, 2.0) + 3.93) + (0.429025)*fabs(u);
+    const hg_real speed = hg_p[4];
+    /* intermediate terms */
+    const hg_real hg_c0 = pow(speed, 2.0);
+    /* outputs (12 operations) */
+    hg_a = hg_c0*fabs(u) + (5e-05)*sqrt(77541589.0)*(hg_c0*pow(u, 2.0) + 6.0*speed);
     return hg_a;
 }
 
@@ -397,43 +407,44 @@ static hg_real segment_cost_steer_left_rev(const hg_real *hg_x0, hg_real t, cons
 }
 
 /* ==========================================================================================
- * Mode 3: hold_fwd (racecar.yaml, line 52: du = hold at line 58; v = fwd at line 62)
- * control function: du = 0, v = 131/200
- * plant: x' = 131*cos(theta)/200
- * plant: y' = 131*sin(theta)/200
- * plant: theta' = 131*u/200
+ * Mode 3: hold_fwd (racecar.yaml, line 55: du = hold at line 61; v = fwd at line 65)
+ * control function: du = 0, v = speed
+ * plant: x' = speed*cos(theta)
+ * plant: y' = speed*sin(theta)
+ * plant: theta' = speed*u
  * plant: u' = 0
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = 131*t*cos(131*t*u0/400 + theta0)*sinc(131*t*u0/400)/200 + x0
- * y(t) = 131*t*sin(131*t*u0/400 + theta0)*sinc(131*t*u0/400)/200 + y0
- * theta(t) = 131*t*u0/200 + theta0
+ * x(t) = speed*t*cos(speed*t*u0/2 + theta0)*sinc(speed*t*u0/2) + x0
+ * y(t) = speed*t*sin(speed*t*u0/2 + theta0)*sinc(speed*t*u0/2) + y0
+ * theta(t) = speed*t*u0 + theta0
  * u(t) = u0
  */
 static void flow_hold_fwd(const hg_real *hg_x0, hg_real t, const racecar_env *env, hg_real *hg_out)
 {
     const hg_real *hg_p = env->params;
-    (void)hg_p;
     /* inputs */
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     const hg_real u = hg_x0[3];
+    const hg_real speed = hg_p[4];
     /* intermediate terms */
-    const hg_real hg_c0 = t*u;
-    const hg_real hg_c1 = (0.3275)*hg_c0;
-    const hg_real hg_c2 = hg_c1 + theta;
-    const hg_real hg_c3 = (0.655)*t*hg_sinc(hg_c1);
-    /* outputs (17 operations) */
-    hg_out[0] = hg_c3*cos(hg_c2) + x;
-    hg_out[1] = hg_c3*sin(hg_c2) + y;
-    hg_out[2] = (0.655)*hg_c0 + theta;
+    const hg_real hg_c0 = speed*t;
+    const hg_real hg_c1 = hg_c0*u;
+    const hg_real hg_c2 = (0.5)*hg_c1;
+    const hg_real hg_c3 = hg_c2 + theta;
+    const hg_real hg_c4 = hg_c0*hg_sinc(hg_c2);
+    /* outputs (13 operations) */
+    hg_out[0] = hg_c4*cos(hg_c3) + x;
+    hg_out[1] = hg_c4*sin(hg_c3) + y;
+    hg_out[2] = hg_c1 + theta;
     hg_out[3] = u;
 }
 
 /* Margins of the invariants of hold_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
+ * [0] body vs walls  (invariants[0], line 52)
  */
 static void margins_hold_fwd(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -442,28 +453,30 @@ static void margins_hold_fwd(const hg_real *hg_x, const racecar_env *env, hg_rea
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 131*sqrt(77541589)*Abs(u)/4000000 + 131/200
+ * [0] sqrt(77541589)*speed*Abs(u)/20000 + speed
  */
 static void rates_hold_fwd(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (8 operations) */
-    hg_out[0] = (3.275e-05)*sqrt(77541589.0)*fabs(u) + 0.655;
+    const hg_real speed = hg_p[4];
+    /* outputs (7 operations) */
+    hg_out[0] = (5e-05)*sqrt(77541589.0)*speed*fabs(u) + speed;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= 17161*sqrt(77541589)*u**2/800000000 + 17161*Abs(u)/40000
+ * |a| <= sqrt(77541589)*speed**2*u**2/20000 + speed**2*Abs(u)
  */
 static hg_real accel_hold_fwd(const hg_real *hg_x, const hg_real *hg_p)
 {
     hg_real hg_a;
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
+    const hg_real speed = hg_p[4];
+    /* intermediate terms */
+    const hg_real hg_c0 = pow(speed, 2.0);
     /* outputs (10 operations) */
-    hg_a = (2.145125e-05)*sqrt(77541589.0)*pow(u, 2.0) + (0.429025)*fabs(u);
+    hg_a = (5e-05)*sqrt(77541589.0)*hg_c0*pow(u, 2.0) + hg_c0*fabs(u);
     return hg_a;
 }
 
@@ -505,7 +518,7 @@ static hg_real segment_cost_hold_fwd(const hg_real *hg_x0, hg_real t, const race
 }
 
 /* ==========================================================================================
- * Mode 4: hold_stop (racecar.yaml, line 52: du = hold at line 58; v = stop at line 62)
+ * Mode 4: hold_stop (racecar.yaml, line 55: du = hold at line 61; v = stop at line 65)
  * control function: du = 0, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -537,7 +550,7 @@ static void flow_hold_stop(const hg_real *hg_x0, hg_real t, const racecar_env *e
 }
 
 /* Margins of the invariants of hold_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
+ * [0] body vs walls  (invariants[0], line 52)
  */
 static void margins_hold_stop(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -594,44 +607,45 @@ static hg_real segment_cost_hold_stop(const hg_real *hg_x0, hg_real t, const rac
 }
 
 /* ==========================================================================================
- * Mode 5: hold_rev (racecar.yaml, line 52: du = hold at line 58; v = rev at line 62)
- * control function: du = 0, v = -131/200
- * plant: x' = -131*cos(theta)/200
- * plant: y' = -131*sin(theta)/200
- * plant: theta' = -131*u/200
+ * Mode 5: hold_rev (racecar.yaml, line 55: du = hold at line 61; v = rev at line 65)
+ * control function: du = 0, v = -speed
+ * plant: x' = -speed*cos(theta)
+ * plant: y' = -speed*sin(theta)
+ * plant: theta' = -speed*u
  * plant: u' = 0
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = -131*t*cos(131*t*u0/400 - theta0)*sinc(131*t*u0/400)/200 + x0
- * y(t) = 131*t*sin(131*t*u0/400 - theta0)*sinc(131*t*u0/400)/200 + y0
- * theta(t) = -131*t*u0/200 + theta0
+ * x(t) = -speed*t*cos(speed*t*u0/2 - theta0)*sinc(speed*t*u0/2) + x0
+ * y(t) = speed*t*sin(speed*t*u0/2 - theta0)*sinc(speed*t*u0/2) + y0
+ * theta(t) = -speed*t*u0 + theta0
  * u(t) = u0
  */
 static void flow_hold_rev(const hg_real *hg_x0, hg_real t, const racecar_env *env, hg_real *hg_out)
 {
     const hg_real *hg_p = env->params;
-    (void)hg_p;
     /* inputs */
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     const hg_real u = hg_x0[3];
+    const hg_real speed = hg_p[4];
     /* intermediate terms */
     const hg_real hg_c0 = -theta;
-    const hg_real hg_c1 = t*u;
-    const hg_real hg_c2 = (0.3275)*hg_c1;
-    const hg_real hg_c3 = hg_c0 + hg_c2;
-    const hg_real hg_c4 = (0.655)*t*hg_sinc(hg_c2);
-    /* outputs (19 operations) */
-    hg_out[0] = -hg_c4*cos(hg_c3) + x;
-    hg_out[1] = hg_c4*sin(hg_c3) + y;
-    hg_out[2] = -hg_c0 - 0.655*hg_c1;
+    const hg_real hg_c1 = speed*t;
+    const hg_real hg_c2 = hg_c1*u;
+    const hg_real hg_c3 = (0.5)*hg_c2;
+    const hg_real hg_c4 = hg_c0 + hg_c3;
+    const hg_real hg_c5 = hg_c1*hg_sinc(hg_c3);
+    /* outputs (15 operations) */
+    hg_out[0] = -hg_c5*cos(hg_c4) + x;
+    hg_out[1] = hg_c5*sin(hg_c4) + y;
+    hg_out[2] = -hg_c0 - hg_c2;
     hg_out[3] = u;
 }
 
 /* Margins of the invariants of hold_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
+ * [0] body vs walls  (invariants[0], line 52)
  */
 static void margins_hold_rev(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -640,28 +654,30 @@ static void margins_hold_rev(const hg_real *hg_x, const racecar_env *env, hg_rea
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 131*sqrt(77541589)*Abs(u)/4000000 + 131/200
+ * [0] sqrt(77541589)*speed*Abs(u)/20000 + speed
  */
 static void rates_hold_rev(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (8 operations) */
-    hg_out[0] = (3.275e-05)*sqrt(77541589.0)*fabs(u) + 0.655;
+    const hg_real speed = hg_p[4];
+    /* outputs (7 operations) */
+    hg_out[0] = (5e-05)*sqrt(77541589.0)*speed*fabs(u) + speed;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= 17161*sqrt(77541589)*u**2/800000000 + 17161*Abs(u)/40000
+ * |a| <= sqrt(77541589)*speed**2*u**2/20000 + speed**2*Abs(u)
  */
 static hg_real accel_hold_rev(const hg_real *hg_x, const hg_real *hg_p)
 {
     hg_real hg_a;
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
+    const hg_real speed = hg_p[4];
+    /* intermediate terms */
+    const hg_real hg_c0 = pow(speed, 2.0);
     /* outputs (10 operations) */
-    hg_a = (2.145125e-05)*sqrt(77541589.0)*pow(u, 2.0) + (0.429025)*fabs(u);
+    hg_a = (5e-05)*sqrt(77541589.0)*hg_c0*pow(u, 2.0) + hg_c0*fabs(u);
     return hg_a;
 }
 
@@ -703,55 +719,58 @@ static hg_real segment_cost_hold_rev(const hg_real *hg_x0, hg_real t, const race
 }
 
 /* ==========================================================================================
- * Mode 6: steer_right_fwd (racecar.yaml, line 52: du = steer_right at line 59; v = fwd at line 62)
- * control function: du = -6, v = 131/200
- * plant: x' = 131*cos(theta)/200
- * plant: y' = 131*sin(theta)/200
- * plant: theta' = 131*u/200
+ * Mode 6: steer_right_fwd (racecar.yaml, line 55: du = steer_right at line 62; v = fwd at line 65)
+ * control function: du = -6, v = speed
+ * plant: x' = speed*cos(theta)
+ * plant: y' = speed*sin(theta)
+ * plant: theta' = speed*u
  * plant: u' = -6
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = x0 + sqrt(393)*sqrt(pi)*((fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t -
- *     u0/6)/(10*sqrt(pi))))*cos(theta0 + 131*u0**2/2400) + (fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t - u0/6)/(10*sqrt(pi))))*sin(theta0 + 131*u0**2/2400))/60
- * y(t) = y0 + sqrt(393)*sqrt(pi)*((fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t -
- *     u0/6)/(10*sqrt(pi))))*sin(theta0 + 131*u0**2/2400) - (fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t - u0/6)/(10*sqrt(pi))))*cos(theta0 + 131*u0**2/2400))/60
- * theta(t) = -393*t**2/200 + 131*t*u0/200 + theta0
+ * x(t) = sqrt(6)*sqrt(pi)*sqrt(speed)*((fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t - u0/6)/sqrt(pi)))*cos(speed*u0**2/12 + theta0) +
+ *     (fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t -
+ *     u0/6)/sqrt(pi)))*sin(speed*u0**2/12 + theta0))/6 + x0
+ * y(t) = sqrt(6)*sqrt(pi)*sqrt(speed)*((fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t - u0/6)/sqrt(pi)))*sin(speed*u0**2/12 + theta0) -
+ *     (fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t -
+ *     u0/6)/sqrt(pi)))*cos(speed*u0**2/12 + theta0))/6 + y0
+ * theta(t) = -3*speed*t**2 + speed*t*u0 + theta0
  * u(t) = -6*t + u0
  */
 static void flow_steer_right_fwd(const hg_real *hg_x0, hg_real t, const racecar_env *env, hg_real *hg_out)
 {
     const hg_real *hg_p = env->params;
-    (void)hg_p;
     /* inputs */
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     const hg_real u = hg_x0[3];
+    const hg_real speed = hg_p[4];
     /* intermediate terms */
-    const hg_real hg_c0 = theta + (0.05458333333333333)*pow(u, 2.0);
+    const hg_real hg_c0 = (0.08333333333333333)*speed*pow(u, 2.0) + theta;
     const hg_real hg_c1 = cos(hg_c0);
-    const hg_real hg_c2 = sqrt(393.0);
+    const hg_real hg_c2 = (0.16666666666666666)*u;
     const hg_real hg_c3 = sqrt(3.141592653589793);
-    const hg_real hg_c4 = hg_c2/hg_c3;
-    const hg_real hg_c5 = (0.016666666666666666)*hg_c4*u;
-    const hg_real hg_c6 = (0.1)*hg_c4*(t - 0.16666666666666666*u);
-    const hg_real hg_c7 = hg_fresnel_c(hg_c5) + hg_fresnel_c(hg_c6);
-    const hg_real hg_c8 = sin(hg_c0);
-    const hg_real hg_c9 = hg_fresnel_s(hg_c5) + hg_fresnel_s(hg_c6);
-    const hg_real hg_c10 = (0.016666666666666666)*hg_c2*hg_c3;
+    const hg_real hg_c4 = sqrt(6.0)*sqrt(speed);
+    const hg_real hg_c5 = hg_c4/hg_c3;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(-hg_c2 + t);
+    const hg_real hg_c8 = hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.16666666666666666)*hg_c3*hg_c4;
     /* outputs (45 operations) */
-    hg_out[0] = hg_c10*(hg_c1*hg_c7 + hg_c8*hg_c9) + x;
-    hg_out[1] = hg_c10*(-hg_c1*hg_c9 + hg_c7*hg_c8) + y;
-    hg_out[2] = -1.965*pow(t, 2.0) + (0.655)*t*u + theta;
+    hg_out[0] = hg_c11*(hg_c1*hg_c8 + hg_c10*hg_c9) + x;
+    hg_out[1] = hg_c11*(-hg_c1*hg_c10 + hg_c8*hg_c9) + y;
+    hg_out[2] = -3.0*speed*pow(t, 2.0) + speed*t*u + theta;
     hg_out[3] = -6.0*t + u;
 }
 
 /* Margins of the invariants of steer_right_fwd (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
- * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 61), forced -> hold_fwd
+ * [0] body vs walls  (invariants[0], line 52)
+ * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 64), forced -> hold_fwd
  */
 static void margins_steer_right_fwd(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -763,30 +782,32 @@ static void margins_steer_right_fwd(const hg_real *hg_x, const racecar_env *env,
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 131*sqrt(77541589)*Abs(u)/4000000 + 131/200
+ * [0] sqrt(77541589)*speed*Abs(u)/20000 + speed
  * [1] 6
  */
 static void rates_steer_right_fwd(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (8 operations) */
-    hg_out[0] = (3.275e-05)*sqrt(77541589.0)*fabs(u) + 0.655;
+    const hg_real speed = hg_p[4];
+    /* outputs (7 operations) */
+    hg_out[0] = (5e-05)*sqrt(77541589.0)*speed*fabs(u) + speed;
     hg_out[1] = 6.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= sqrt(77541589)*(17161*u**2/40000 + 393/100)/20000 + 17161*Abs(u)/40000
+ * |a| <= speed**2*Abs(u) + sqrt(77541589)*(speed**2*u**2 + 6*speed)/20000
  */
 static hg_real accel_steer_right_fwd(const hg_real *hg_x, const hg_real *hg_p)
 {
     hg_real hg_a;
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (13 operations) */
-    hg_a = (5e-05)*sqrt(77541589.0)*((0.429025)*pow(u, 2.0) + 3.93) + (0.429025)*fabs(u);
+    const hg_real speed = hg_p[4];
+    /* intermediate terms */
+    const hg_real hg_c0 = pow(speed, 2.0);
+    /* outputs (12 operations) */
+    hg_a = hg_c0*fabs(u) + (5e-05)*sqrt(77541589.0)*(hg_c0*pow(u, 2.0) + 6.0*speed);
     return hg_a;
 }
 
@@ -828,7 +849,7 @@ static hg_real segment_cost_steer_right_fwd(const hg_real *hg_x0, hg_real t, con
 }
 
 /* ==========================================================================================
- * Mode 7: steer_right_stop (racecar.yaml, line 52: du = steer_right at line 59; v = stop at line 62)
+ * Mode 7: steer_right_stop (racecar.yaml, line 55: du = steer_right at line 62; v = stop at line 65)
  * control function: du = -6, v = 0
  * plant: x' = 0
  * plant: y' = 0
@@ -859,8 +880,8 @@ static void flow_steer_right_stop(const hg_real *hg_x0, hg_real t, const racecar
 }
 
 /* Margins of the invariants of steer_right_stop (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
- * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 61), forced -> hold_stop
+ * [0] body vs walls  (invariants[0], line 52)
+ * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 64), forced -> hold_stop
  */
 static void margins_steer_right_stop(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -922,55 +943,58 @@ static hg_real segment_cost_steer_right_stop(const hg_real *hg_x0, hg_real t, co
 }
 
 /* ==========================================================================================
- * Mode 8: steer_right_rev (racecar.yaml, line 52: du = steer_right at line 59; v = rev at line 62)
- * control function: du = -6, v = -131/200
- * plant: x' = -131*cos(theta)/200
- * plant: y' = -131*sin(theta)/200
- * plant: theta' = -131*u/200
+ * Mode 8: steer_right_rev (racecar.yaml, line 55: du = steer_right at line 62; v = rev at line 65)
+ * control function: du = -6, v = -speed
+ * plant: x' = -speed*cos(theta)
+ * plant: y' = -speed*sin(theta)
+ * plant: theta' = -speed*u
  * plant: u' = -6
  */
 
 /* Flow in closed form, the state after dwelling t from x0:
- * x(t) = x0 - sqrt(393)*sqrt(pi)*((fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t -
- *     u0/6)/(10*sqrt(pi))))*cos(theta0 - 131*u0**2/2400) - (fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t - u0/6)/(10*sqrt(pi))))*sin(theta0 - 131*u0**2/2400))/60
- * y(t) = y0 - sqrt(393)*sqrt(pi)*((fresnelc(sqrt(393)*u0/(60*sqrt(pi))) + fresnelc(sqrt(393)*(t -
- *     u0/6)/(10*sqrt(pi))))*sin(theta0 - 131*u0**2/2400) + (fresnels(sqrt(393)*u0/(60*sqrt(pi))) +
- *     fresnels(sqrt(393)*(t - u0/6)/(10*sqrt(pi))))*cos(theta0 - 131*u0**2/2400))/60
- * theta(t) = 393*t**2/200 - 131*t*u0/200 + theta0
+ * x(t) = -sqrt(6)*sqrt(pi)*sqrt(speed)*((fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t - u0/6)/sqrt(pi)))*cos(speed*u0**2/12 - theta0) +
+ *     (fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t -
+ *     u0/6)/sqrt(pi)))*sin(speed*u0**2/12 - theta0))/6 + x0
+ * y(t) = -sqrt(6)*sqrt(pi)*sqrt(speed)*(-(fresnelc(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) +
+ *     fresnelc(sqrt(6)*sqrt(speed)*(t - u0/6)/sqrt(pi)))*sin(speed*u0**2/12 - theta0) +
+ *     (fresnels(sqrt(6)*sqrt(speed)*u0/(6*sqrt(pi))) + fresnels(sqrt(6)*sqrt(speed)*(t -
+ *     u0/6)/sqrt(pi)))*cos(speed*u0**2/12 - theta0))/6 + y0
+ * theta(t) = 3*speed*t**2 - speed*t*u0 + theta0
  * u(t) = -6*t + u0
  */
 static void flow_steer_right_rev(const hg_real *hg_x0, hg_real t, const racecar_env *env, hg_real *hg_out)
 {
     const hg_real *hg_p = env->params;
-    (void)hg_p;
     /* inputs */
     const hg_real x = hg_x0[0];
     const hg_real y = hg_x0[1];
     const hg_real theta = hg_x0[2];
     const hg_real u = hg_x0[3];
+    const hg_real speed = hg_p[4];
     /* intermediate terms */
-    const hg_real hg_c0 = theta - 0.05458333333333333*pow(u, 2.0);
+    const hg_real hg_c0 = (0.08333333333333333)*speed*pow(u, 2.0) - theta;
     const hg_real hg_c1 = cos(hg_c0);
-    const hg_real hg_c2 = sqrt(393.0);
+    const hg_real hg_c2 = (0.16666666666666666)*u;
     const hg_real hg_c3 = sqrt(3.141592653589793);
-    const hg_real hg_c4 = hg_c2/hg_c3;
-    const hg_real hg_c5 = (0.016666666666666666)*hg_c4*u;
-    const hg_real hg_c6 = (0.1)*hg_c4*(t - 0.16666666666666666*u);
-    const hg_real hg_c7 = hg_fresnel_c(hg_c5) + hg_fresnel_c(hg_c6);
-    const hg_real hg_c8 = sin(hg_c0);
-    const hg_real hg_c9 = hg_fresnel_s(hg_c5) + hg_fresnel_s(hg_c6);
-    const hg_real hg_c10 = (0.016666666666666666)*hg_c2*hg_c3;
+    const hg_real hg_c4 = sqrt(6.0)*sqrt(speed);
+    const hg_real hg_c5 = hg_c4/hg_c3;
+    const hg_real hg_c6 = hg_c2*hg_c5;
+    const hg_real hg_c7 = hg_c5*(-hg_c2 + t);
+    const hg_real hg_c8 = hg_fresnel_c(hg_c6) + hg_fresnel_c(hg_c7);
+    const hg_real hg_c9 = sin(hg_c0);
+    const hg_real hg_c10 = hg_fresnel_s(hg_c6) + hg_fresnel_s(hg_c7);
+    const hg_real hg_c11 = (0.16666666666666666)*hg_c3*hg_c4;
     /* outputs (45 operations) */
-    hg_out[0] = -hg_c10*(hg_c1*hg_c7 - hg_c8*hg_c9) + x;
-    hg_out[1] = -hg_c10*(hg_c1*hg_c9 + hg_c7*hg_c8) + y;
-    hg_out[2] = (1.965)*pow(t, 2.0) - 0.655*t*u + theta;
+    hg_out[0] = -hg_c11*(hg_c1*hg_c8 + hg_c10*hg_c9) + x;
+    hg_out[1] = -hg_c11*(hg_c1*hg_c10 - hg_c8*hg_c9) + y;
+    hg_out[2] = 3.0*speed*pow(t, 2.0) - speed*t*u + theta;
     hg_out[3] = -6.0*t + u;
 }
 
 /* Margins of the invariants of steer_right_rev (>= 0 holds):
- * [0] body vs walls  (invariants[0], line 49)
- * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 61), forced -> hold_rev
+ * [0] body vs walls  (invariants[0], line 52)
+ * [1] u + 5/2 >= 0  (modes[0].values.du.steer_right.invariants[0], line 64), forced -> hold_rev
  */
 static void margins_steer_right_rev(const hg_real *hg_x, const racecar_env *env, hg_real *hg_out)
 {
@@ -982,30 +1006,32 @@ static void margins_steer_right_rev(const hg_real *hg_x, const racecar_env *env,
 }
 
 /* Bounds on |d margin / dt| at a state, used to certify dwell intervals free of violations:
- * [0] 131*sqrt(77541589)*Abs(u)/4000000 + 131/200
+ * [0] sqrt(77541589)*speed*Abs(u)/20000 + speed
  * [1] 6
  */
 static void rates_steer_right_rev(const hg_real *hg_x, const hg_real *hg_p, hg_real *hg_out)
 {
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (8 operations) */
-    hg_out[0] = (3.275e-05)*sqrt(77541589.0)*fabs(u) + 0.655;
+    const hg_real speed = hg_p[4];
+    /* outputs (7 operations) */
+    hg_out[0] = (5e-05)*sqrt(77541589.0)*speed*fabs(u) + speed;
     hg_out[1] = 6.0;
 }
 
 /* Bound on the acceleration of every body point (m/s^2):
- * |a| <= sqrt(77541589)*(17161*u**2/40000 + 393/100)/20000 + 17161*Abs(u)/40000
+ * |a| <= speed**2*Abs(u) + sqrt(77541589)*(speed**2*u**2 + 6*speed)/20000
  */
 static hg_real accel_steer_right_rev(const hg_real *hg_x, const hg_real *hg_p)
 {
     hg_real hg_a;
-    (void)hg_p;
     /* inputs */
     const hg_real u = hg_x[3];
-    /* outputs (13 operations) */
-    hg_a = (5e-05)*sqrt(77541589.0)*((0.429025)*pow(u, 2.0) + 3.93) + (0.429025)*fabs(u);
+    const hg_real speed = hg_p[4];
+    /* intermediate terms */
+    const hg_real hg_c0 = pow(speed, 2.0);
+    /* outputs (12 operations) */
+    hg_a = hg_c0*fabs(u) + (5e-05)*sqrt(77541589.0)*(hg_c0*pow(u, 2.0) + 6.0*speed);
     return hg_a;
 }
 
@@ -1065,15 +1091,15 @@ static const int FORCED[N_MODES][MAX_MARGINS] = {
 
 /* SUCCESSORS[q]: delta from q, the implicit self transition first, ended by -1. */
 static const int SUCCESSORS[N_MODES][N_MODES + 1] = {
-    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 67) */
-    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 69) */
-    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 68) */
-    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 67) */
-    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 69) */
-    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 68) */
-    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 67) */
-    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 69) */
-    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 68) */
+    { 0, 3, 6, 1, 4, 7, -1 },  /* steer_left_fwd (line 70) */
+    { 1, 0, 2, 3, 4, 5, 6, 7, 8, -1 },  /* steer_left_stop (line 72) */
+    { 2, 5, 8, 1, 4, 7, -1 },  /* steer_left_rev (line 71) */
+    { 3, 0, 6, 1, 4, 7, -1 },  /* hold_fwd (line 70) */
+    { 4, 0, 1, 2, 3, 5, 6, 7, 8, -1 },  /* hold_stop (line 72) */
+    { 5, 2, 8, 1, 4, 7, -1 },  /* hold_rev (line 71) */
+    { 6, 0, 3, 1, 4, 7, -1 },  /* steer_right_fwd (line 70) */
+    { 7, 0, 1, 2, 3, 4, 5, 6, 8, -1 },  /* steer_right_stop (line 72) */
+    { 8, 2, 5, 1, 4, 7, -1 },  /* steer_right_rev (line 71) */
 };
 
 static void flow_any(int mode, const hg_real *x0, hg_real t, const racecar_env *env, hg_real *out)
@@ -1154,7 +1180,7 @@ static const int COLLISION[N_MODES][MAX_MARGINS] = {
 };
 
 /* The cost still to come is bounded below (hybridgen/solve/bound.py):
- * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most 131/200
+ * g >= w_goal |(x, y) - (goal_x, goal_y)|^2 while w_path >= 0; the pose point moves at most speed
  *     m/s in every mode.
  * hg_out: c, a, b, the speed bound (m/s) and the least residual weight. */
 static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
@@ -1164,16 +1190,17 @@ static void cost_bound_terms(const hg_real *hg_p, hg_real *hg_out)
     const hg_real goal_y = hg_p[1];
     const hg_real w_goal = hg_p[2];
     const hg_real w_path = hg_p[3];
-    /* outputs (1 operations) */
+    const hg_real speed = hg_p[4];
+    /* outputs (0 operations) */
     hg_out[0] = w_goal;
     hg_out[1] = goal_x;
     hg_out[2] = goal_y;
-    hg_out[3] = 0.655;
+    hg_out[3] = speed;
     hg_out[4] = w_path;
 }
 
 /* Terminal cost at the end of a trace (added to the running cost of a trace that reaches the horizon):
- * phi = 200*w_path*w_tail*cost_to_go(x + 177*cos(theta)/1000, y + 177*sin(theta)/1000)**3/393
+ * phi = w_path*w_tail*cost_to_go(x + 177*cos(theta)/1000, y + 177*sin(theta)/1000)**3/(3*speed)
  */
 static hg_real terminal_cost(const hg_real *hg_x, const racecar_env *env)
 {
@@ -1184,9 +1211,10 @@ static hg_real terminal_cost(const hg_real *hg_x, const racecar_env *env)
     const hg_real y = hg_x[1];
     const hg_real theta = hg_x[2];
     const hg_real w_path = hg_p[3];
-    const hg_real w_tail = hg_p[4];
+    const hg_real speed = hg_p[4];
+    const hg_real w_tail = hg_p[5];
     /* outputs (14 operations) */
-    hg_phi = (0.5089058524173028)*w_path*w_tail*pow(hg_field_value(env, x + (0.177)*cos(theta), y + (0.177)*sin(theta), 0.0), 3.0);
+    hg_phi = (0.3333333333333333)*w_path*w_tail*pow(hg_field_value(env, x + (0.177)*cos(theta), y + (0.177)*sin(theta), 0.0), 3.0)/speed;
     (void)hg_p;
     return hg_phi;
 }
