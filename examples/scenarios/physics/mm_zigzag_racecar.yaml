@@ -2,11 +2,15 @@
 # 0.655 = 0.786 m (the robot's length over the paper car's 0.7 m scales the 1.2 m cells of
 # examples/scenarios/micromouse/), sensing range, grid and clearances scaled alike; the
 # exploration cost (cost-to-go over the walls seen). The maze file is read from ../shared/mazes.
+# In cells this narrow the racecar drives at 0.4 m/s, not 0.655: from full speed it starts 0.07 m
+# late and coasts 0.08 m on after a stop (friction-limited, about 2.5 m/s^2; README, "Real
+# robots"), as much as the safety margin, where 0.4 m/s leaves about 0.03 m. At 0.4 m/s the 1.5 s
+# horizon sees 0.6 m ahead, so the terminal cost (w_tail) carries the cost-to-go past it.
 model: ../../models/racecar.yaml
 maze: {file: ../../../../shared/mazes/micromouse/test-zigzag-a.txt, cell_size: 0.786}
 start: {x: 0.393, y: 0.393, theta: 1.5707963267948966, u: 0.0, mode: hold_stop}   # (0.6, 0.6) x 0.655
 goal: {x: 5.895, y: 5.895, tolerance: 0.262}   # (9, 9) x 0.655
-parameters: {w_goal: 0, w_path: 1}
+parameters: {w_goal: 0, w_path: 1, speed: 0.4, w_tail: 1}
 controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
 limits: {time: 400}
 safety: 0.083          # m: the paper's 0.05 scaled, and the 0.05 m the racecar coasts after a stop from full speed
