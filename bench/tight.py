@@ -46,10 +46,12 @@ MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
 GENERATED = ("corridor", "wall_end", "alcove")
 # the variants: the cost-to-go read in the running cost, today's (x, y) one or heading-aware; the
 # (x, y) one with the models' terminal cost (the running cost still to come after the horizon, as if
-# the car went on at 1 m/s: w_tail = 1); and that with the real-time issue's 5 ms deadline
-COSTS = ("xy", "heading", "tail", "tail_5ms")
+# the car went on at 1 m/s: w_tail = 1); and the heading-aware and the terminal-cost ones with the
+# real-time issue's 5 ms deadline, where a cost-to-go update follows the command (it is computed
+# while the car drives the dwell, and the next decision reads it)
+COSTS = ("xy", "heading", "tail", "tail_5ms", "heading_5ms")
 TAIL_WEIGHT = 1.0
-DEADLINES = {"tail_5ms": 0.005}  # s, per variant (none: no deadline)
+DEADLINES = {"tail_5ms": 0.005, "heading_5ms": 0.005}  # s, per variant (none: no deadline)
 # the heading-aware variant of a car: its model file with the running cost reading the 3-D field at
 # the pose (the lattice covers the whole body, so no point ahead of the rear axle is needed)
 HEADING_COST = "w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y, theta)**2"
@@ -90,7 +92,7 @@ def scenario_file(case, car, folder, time_limit, cost="xy", tail_weight=TAIL_WEI
     start = {"x": x, "y": y, "theta": theta, "mode": model.safe_mode}
     start.update({s.name: 0.0 for s in model.states if s.name not in start})
     data = {"description": f"{case.name} ({case.description}), {car}, {cost} cost-to-go",
-            "model": str(heading_model(car, folder) if cost == "heading" else MODELS[car]),
+            "model": str(heading_model(car, folder) if cost.startswith("heading") else MODELS[car]),
             "maze": maze.name, "start": start,
             "goal": {"x": float(case.goal[0]), "y": float(case.goal[1]), "tolerance": case.tolerance},
             "limits": {"time": time_limit}, **EXPLORING}
@@ -98,7 +100,7 @@ def scenario_file(case, car, folder, time_limit, cost="xy", tail_weight=TAIL_WEI
         data["controller"] = {**EXPLORING["controller"], "deadline": DEADLINES[cost]}
     if cost.startswith("tail"):
         data["parameters"] = {**EXPLORING["parameters"], "w_tail": tail_weight}
-    if cost == "heading":
+    if cost.startswith("heading"):
         data["explore"] = {**EXPLORING["explore"], "heading": {"radius": RADIUS[car]}}
     path = folder / f"{case.name}_{car}_{cost}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -121,11 +123,14 @@ def run_case(case, car, cost, folder, time_limit, tail_weight=TAIL_WEIGHT):
     poses = np.array([smp.state[pose] for smp in record.samples])
     fp = Footprint(case.walls, sc.model.body)
     lat = s["decision_latency_ms"]
+    update = s.get("field_update_ms")  # with a deadline: the cost-to-go updates after the command
     return {"case": case.name, "family": case.family, "car": car, "cost": cost, "reached": bool(s["reached"]),
             "time_to_goal": s["time_to_goal"], "collision": not path_clear(fp, poses),
             "clearance": fp.clearance(poses), "decisions": s["decisions"], "p99_ms": lat["p99"],
             "max_ms": lat["max"], "median_ms": lat["median"], "simulated_s": s["simulated_time"],
-            "reverse_s": _reverse_time(record, sc.model), "cusps": _cusps(record, sc.model)}
+            "reverse_s": _reverse_time(record, sc.model), "cusps": _cusps(record, sc.model),
+            "field_updates": len(record.field_updates_ms),
+            "field_update_max_ms": update["max"] if record.field_updates_ms else None}
 
 
 def _speeds(record, model):
@@ -243,8 +248,10 @@ def report(res):
              "`hybridgen/world/heading.py` over a 5 m window round the car, read at the pose; *tail* the "
              f"(x, y) one with the models' terminal cost at w_tail = {res.get('tail_weight', TAIL_WEIGHT):g} "
              "(the running cost still to come after the horizon if the car went on along the cost-to-go "
-             "at 1 m/s); *tail_5ms* that within the real-time issue's 5 ms deadline (state in to command "
-             "out); the others have no deadline. "
+             "at 1 m/s); *tail_5ms* and *heading_5ms* those within the real-time issue's 5 ms deadline (state "
+             "in to command out), where the decision plans with the walls just seen and the last cost-to-go, "
+             "and the new cost-to-go is computed after the command, while the car drives the dwell (at "
+             "least t_min = 0.1 s), for the next decision; the others have no deadline. "
              f"{res['time_limit']:g} s of simulated time per run. *Collisions* are counted by Shapely: the body "
              "at every trajectory sample against the true walls. The reference is the full map planned by "
              f"OMPL's RRT* over a Reeds-Shepp space ({res['budget_s']:g} s per case, `bench/fullmap.py`): "
@@ -261,7 +268,8 @@ def report(res):
     lines += ["", "The issue's targets per variant (success per family and car, the worst of them; collisions "
               "and latency over all runs; the time ratio on the corridor family, the worse car):", "",
               "| variant | runs | reached | worst family and car | collisions | p99 (ms) | max (ms) | "
-              "corridor: median time / reference | runs with a cusp |", "|---|---:|---:|---|---:|---:|---:|---:|---:|"]
+              "corridor: median time / reference | runs with a cusp | cost-to-go update after the command: "
+              "max (ms) |", "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
     for cost in res["costs"]:
         runs = [r for r in res["runs"] if r["cost"] == cost]
         groups = [g for g in res["summary"] if g["cost"] == cost]
@@ -274,7 +282,8 @@ def report(res):
         lines.append(f"| {cost} | {len(runs)} | {_pct(sum(r['reached'] for r in runs) / len(runs))} | "
                      f"{worst['family']}, {worst['car']}: {_pct(worst['success'])} | "
                      f"{sum(r['collision'] for r in runs)} | {max(r['p99_ms'] for r in runs):.1f} | "
-                     f"{max(r['max_ms'] for r in runs):.1f} | {ratio} | {sum(r['cusps'] > 0 for r in runs)} |")
+                     f"{max(r['max_ms'] for r in runs):.1f} | {ratio} | {sum(r['cusps'] > 0 for r in runs)} | "
+                     f"{_update_text(runs)} |")
     lines += ["", "Targets: >= 95 % of every family by both cars, 0 collisions, p99 <= 20 ms, max within the "
               "deadline (the real-time issue's 5 ms + 0.5 ms), corridor median time <= 2x the reference.", "",
               *_gaps_text(res.get("gaps"))]
@@ -299,12 +308,20 @@ def report(res):
                   f"20 m maze ({f['maze']}, every wall known, the tracked car): {f['headings']} headings, "
                   f"{f['resolution']:g} m cells, forward and reverse, Dijkstra in SciPy; best of the repeats, "
                   "against the 5 ms deadline budget of issue 12. The window's border takes the (x, y) "
-                  "cost-to-go.", "",
-                  "| what | lattice states | best (ms) | repeats | within 5 ms |", "|---|---:|---:|---:|---|"]
+                  "cost-to-go. With a deadline the update follows the command, so it must fit in the dwell "
+                  "the car drives meanwhile, at least t_min = 0.1 s (*heading_5ms* above).", "",
+                  "| what | lattice states | best (ms) | repeats | within 5 ms | within t_min (100 ms) |",
+                  "|---|---:|---:|---:|---|---|"]
         for r in f["rows"]:
             lines.append(f"| {r['what']} | {r['states']} | {r['best_ms']:.1f} | {r['repeats']} | "
-                         f"{'yes' if r['best_ms'] <= 5 else 'no'} |")
+                         f"{'yes' if r['best_ms'] <= 5 else 'no'} | {'yes' if r['best_ms'] <= 100 else 'no'} |")
     return "\n".join(lines) + "\n"
+
+
+def _update_text(runs):
+    """The slowest cost-to-go update after a command over ``runs`` (ms), or - where none followed one."""
+    times = [r["field_update_max_ms"] for r in runs if r.get("field_update_max_ms") is not None]
+    return f"{max(times):.1f}" if times else "-"
 
 
 def main(argv=None):
