@@ -147,7 +147,7 @@ def _scenario(src, path):
             src.fail(("parameters", p.name),
                      f"{params[p.name]:g} disagrees with goal.{p.from_goal} = {goal[p.from_goal]:g}; "
                      f"model {model.name} takes {p.name} from goal.{p.from_goal}, so state it there only")
-        params[p.name] = goal[p.from_goal]
+        params[p.name] = _parameter(r, p, goal[p.from_goal], ("goal", p.from_goal))
 
     ctl = mapping(optional(data, "controller", {}), ("controller",),
                   ("horizon", "t_min", "t_max", "t_run", "deadline"))
