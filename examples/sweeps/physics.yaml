@@ -4,6 +4,7 @@
 # slalom and the micromouse mazes the exploration cost (no map; with the plain cost the model, as
 # its own plant too, stalls in front of the slalom's first fin). The racecar runs the micromouse
 # mazes twice: cells scaled by its length (0.786 m) and by its turning radius (1.44 m, *_wide).
+# In the 0.786 m cells it drives at 0.4 m/s with the terminal cost (w_tail: 1); the scenario files say why.
 # Five variants: the plant files as written (the motors track the model's flow), the motors fed
 # forward only (plant.track: false), the model as its own plant (plant: null, the baseline of the
 # decision latency), and the two robustness options: the margin grown by the largest body error
