@@ -130,7 +130,8 @@ def run_case(case, car, cost, folder, time_limit, tail_weight=TAIL_WEIGHT):
             "max_ms": lat["max"], "median_ms": lat["median"], "simulated_s": s["simulated_time"],
             "reverse_s": _reverse_time(record, sc.model), "cusps": _cusps(record, sc.model),
             "field_updates": len(record.field_updates_ms),
-            "field_update_max_ms": update["max"] if record.field_updates_ms else None}
+            "field_update_max_ms": update["max"] if record.field_updates_ms else None,
+            "cpu_max_ms": s["decision_cpu_ms"]["max"], "late": s.get("late_decisions")}
 
 
 def _speeds(record, model):
@@ -269,7 +270,8 @@ def report(res):
               "and latency over all runs; the time ratio on the corridor family, the worse car):", "",
               "| variant | runs | reached | worst family and car | collisions | p99 (ms) | max (ms) | "
               "corridor: median time / reference | runs with a cusp | cost-to-go update after the command: "
-              "max (ms) |", "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
+              "max (ms) | decisions past the deadline: all / CPU time within it |",
+              "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
     for cost in res["costs"]:
         runs = [r for r in res["runs"] if r["cost"] == cost]
         groups = [g for g in res["summary"] if g["cost"] == cost]
@@ -283,9 +285,11 @@ def report(res):
                      f"{worst['family']}, {worst['car']}: {_pct(worst['success'])} | "
                      f"{sum(r['collision'] for r in runs)} | {max(r['p99_ms'] for r in runs):.1f} | "
                      f"{max(r['max_ms'] for r in runs):.1f} | {ratio} | {sum(r['cusps'] > 0 for r in runs)} | "
-                     f"{_update_text(runs)} |")
+                     f"{_update_text(runs)} | {_late_text(runs)} |")
     lines += ["", "Targets: >= 95 % of every family by both cars, 0 collisions, p99 <= 20 ms, max within the "
-              "deadline (the real-time issue's 5 ms + 0.5 ms), corridor median time <= 2x the reference.", "",
+              "deadline (the real-time issue's 5 ms + 0.5 ms), corridor median time <= 2x the reference. A "
+              "decision past the deadline whose thread's CPU time (`decision_cpu_ms`) stayed within it was off "
+              "the CPU for the rest: the machine made it late, not the work.", "",
               *_gaps_text(res.get("gaps"))]
     ref = {(r["case"], r["car"]): r for r in res["references"]}
     lines += ["", "Every run (*reverse*: simulated seconds driven backwards; *cusps*: the run's changes "
@@ -322,6 +326,15 @@ def _update_text(runs):
     """The slowest cost-to-go update after a command over ``runs`` (ms), or - where none followed one."""
     times = [r["field_update_max_ms"] for r in runs if r.get("field_update_max_ms") is not None]
     return f"{max(times):.1f}" if times else "-"
+
+
+def _late_text(runs):
+    """Decisions past the deadline over ``runs``, and of those the ones the thread's CPU time kept
+    within it (the machine's doing), or - without a deadline."""
+    late = [r["late"] for r in runs if r.get("late")]
+    if not late:
+        return "-"
+    return f"{sum(x['count'] for x in late)} / {sum(x['cpu_within'] for x in late)}"
 
 
 def main(argv=None):

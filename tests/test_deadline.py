@@ -256,3 +256,34 @@ def test_where_sched_fifo_is_not_permitted_a_deadline_run_says_so_and_runs(kerne
     s = run_scenario(scenario, kernels("wheeled_car")).summary()
     assert s["decision_policy"] == "normal (SCHED_FIFO not permitted: Operation not permitted)"
     assert s["decisions"] > 0
+
+
+def test_a_decision_late_for_want_of_the_cpu_is_told_from_one_late_for_its_work(kernels, monkeypatch):
+    """summary.json's ``decision_cpu_ms`` is the deciding thread's CPU time over the latency's span:
+    a decision that sleeps (off the CPU) is late with its CPU time within the deadline, one that
+    spins is late with it past the deadline; ``late_decisions`` counts both kinds."""
+    decide, calls = Controller.decide, []
+
+    def slow(self, *args, **kwargs):
+        calls.append(None)
+        start = time.perf_counter()
+        if len(calls) % 3 == 1:
+            time.sleep(0.008)            # off the CPU
+        elif len(calls) % 3 == 2:
+            while time.perf_counter() - start < 0.008:
+                pass                     # on it
+        return decide(self, *args, **kwargs)
+
+    monkeypatch.setattr(Controller, "decide", slow)
+    scenario = load_scenario(SCENARIOS / "paper_tracked.yaml", {"controller.deadline": 0.005, "limits.time": 2})
+    record = run_scenario(scenario, kernels("tracked_car"))
+    s = record.summary()
+    cpu, lat = record.decision_cpu_ms, [d.latency_ms for d in record.decisions]
+    assert len(cpu) == len(lat) >= 6
+    assert all(0 < c <= w + 0.05 for c, w in zip(cpu, lat))  # CPU time never exceeds the wall time
+    slept, spun = cpu[0::3], cpu[1::3]
+    assert all(w > 8 for w in lat[0::3] + lat[1::3]) and max(slept) < 5 < min(spun)
+    late = s["late_decisions"]
+    assert late["count"] >= len(slept) + len(spun) and late["cpu_within"] >= len(slept)
+    assert late["count"] - late["cpu_within"] >= len(spun)
+    assert s["decision_cpu_ms"]["max"] >= 8

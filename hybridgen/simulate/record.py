@@ -105,6 +105,7 @@ class RunRecord:
     blocked_stops: int = 0
     relaxed: int = 0                                 # decisions planned with a reduced margin
     field_updates_ms: list = field(default_factory=list)  # cost-to-go updates after the command (ms)
+    decision_cpu_ms: list = field(default_factory=list)   # per decision, the thread's CPU time over its latency (ms)
     walls_seen: list | None = None                   # indices of the walls sensed, when sensing
     min_clearance: float | None = None
     collision: bool = False
@@ -130,6 +131,10 @@ class RunRecord:
         ``truncated_decisions`` counts the
         decisions the deadline cut short, ``fallback_decisions`` those that followed the rest of
         the last trace and ``safe_stops`` those that went to the safe mode for want of time.
+        ``decision_cpu_ms`` is the deciding thread's CPU time over the same span as the latency
+        (median, p99, max; a latency above it is time the thread was off the CPU); with a deadline,
+        ``late_decisions`` counts the decisions past it and, of those, ``cpu_within`` the ones whose
+        CPU time kept it (the machine made them late, not the work).
         """
         costs = [d.cost for d in self.decisions if d.trace is not None and d.cost > 0]
         ratios = [b / a for a, b in zip(costs, costs[1:])]
@@ -158,6 +163,12 @@ class RunRecord:
             "contacts": None if self.engine is None else self.engine["contacts"],
             "engine": self.engine,
         }
+        if len(self.decision_cpu_ms) == len(self.decisions) and self.decisions:  # not a record read back
+            out["decision_cpu_ms"] = _stats(self.decision_cpu_ms)
+            if self.scenario.deadline is not None:
+                limit = 1e3 * self.scenario.deadline
+                late = [c for d, c in zip(self.decisions, self.decision_cpu_ms) if d.latency_ms > limit]
+                out["late_decisions"] = {"count": len(late), "cpu_within": sum(c <= limit for c in late)}
         if senses(self.scenario):
             out["perception_ms"] = _stats([d.perception_ms for d in self.decisions])
             out["search_ms"] = _stats([d.search_ms for d in self.decisions])

@@ -110,7 +110,7 @@ class _Run:
         # The sensor looks at the end of every step of a dwell, so the state a decision starts
         # from has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting
         # to be planned with (``fresh``): that look belongs to the decision's latency.
-        self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
+        self.sensed, self.sensed_ms, self.sensed_cpu_ms, self.fresh = False, 0.0, 0.0, False
         self.field_due = False  # a cost-to-go update waits for the command to be out
         self.policy = DecisionPolicy(scenario.deadline is not None)
         record.decision_policy = self.policy.name
@@ -177,10 +177,11 @@ class _Run:
             self.field_due = False
 
     # -- decide -----------------------------------------------------------------------------------
-    def decide(self, state_in):
+    def decide(self, state_in, cpu_in):
         """Give the controller's decision, its latency measured from ``state_in`` (perf_counter) plus
         the look at this state taken at the end of the last dwell (``sensed_ms``); the deadline counts
-        from the same moment."""
+        from the same moment. The thread's CPU time over the same span, from ``cpu_in``
+        (thread_time), goes to the record."""
         search_start = time.perf_counter()
         # progress for the stall detector: with the cost-to-go update after the command, the last one
         progress = (self.explorer.distance(*self._pose(self.x)[:2], last=self.field_due)
@@ -189,10 +190,11 @@ class _Run:
         decision = self.controller.decide(self.t, self.mode, self.x, progress=progress,
                                           clearance=self._clearance if measures else None,
                                           started=state_in - self.sensed_ms / 1e3)
-        command_out = time.perf_counter()
+        command_out, cpu_out = time.perf_counter(), time.thread_time()
         decision = replace(decision, latency_ms=self.sensed_ms + 1e3 * (command_out - state_in),
                            perception_ms=self.sensed_ms + 1e3 * (search_start - state_in))
-        self.sensed, self.sensed_ms, self.fresh = False, 0.0, False
+        self.record.decision_cpu_ms.append(self.sensed_cpu_ms + 1e3 * (cpu_out - cpu_in))
+        self.sensed, self.sensed_ms, self.sensed_cpu_ms, self.fresh = False, 0.0, 0.0, False
         return decision
 
     # -- record -----------------------------------------------------------------------------------
@@ -283,9 +285,10 @@ class _Run:
                 now += step
                 if self.explorer is not None:
                     with self.policy:  # the look is the next decision's first part
-                        look = time.perf_counter()
+                        look, look_cpu = time.perf_counter(), time.thread_time()
                         self.fresh = self.explorer.sense(self._pose(x))
                         self.sensed, self.sensed_ms = True, 1e3 * (time.perf_counter() - look)
+                        self.sensed_cpu_ms = 1e3 * (time.thread_time() - look_cpu)
                     if self.fresh:
                         break
                 if redecide and prediction_errors(self.model, prediction(now), x)[2] > redecide:
@@ -398,9 +401,9 @@ def run_scenario(scenario: Scenario, kernels: Kernels, out_dir: str | PathLike[s
         while not record.reached and run.t < scenario.time_limit:
             interrupt.check()
             with run.policy:
-                state_in = time.perf_counter()
+                state_in, cpu_in = time.perf_counter(), time.thread_time()
                 run.sense()
-                decision = run.decide(state_in)
+                decision = run.decide(state_in, cpu_in)
             collector.between_decisions()
             run.refresh_field()
             run.note(decision)
