@@ -131,7 +131,7 @@ def run_case(case, car, cost, folder, time_limit, tail_weight=TAIL_WEIGHT):
             "reverse_s": _reverse_time(record, sc.model), "cusps": _cusps(record, sc.model),
             "field_updates": len(record.field_updates_ms),
             "field_update_max_ms": update["max"] if record.field_updates_ms else None,
-            "cpu_max_ms": s["decision_cpu_ms"]["max"], "late": s.get("late_decisions")}
+            "cpu_max_ms": s.get("decision_cpu_ms", {}).get("max"), "late": s.get("late_decisions")}
 
 
 def _speeds(record, model):

@@ -259,7 +259,7 @@ def test_racecar_flows_with_a_signed_speed_parameter(speed):
     """The racecar's speed is a parameter declared positive: every mode keeps a closed form
     (Fresnel integrals need the sign of the phase rate speed * du / 2), and its kernel flows at
     the default and at a slower speed match DOP853 on the model file's plant at that speed."""
-    from hybridgen.kernels.compiled import compile_model
+    from hybridgen.kernels.compiled import KernelError, compile_model
     from hybridgen.solve.cascade import solve_model
 
     from conftest import model_path
@@ -278,8 +278,9 @@ def test_racecar_flows_with_a_signed_speed_parameter(speed):
             err = np.abs(g - ref).max()
             record_worst("flow |kernel - solve_ivp| racecar, speed a parameter", err)
             assert err <= FLOW_TOL, f"{mode.name} speed {speed}: flow error {err:.3e} from {x0.tolist()}, t {t}"
-    with pytest.raises(ValueError, match="declared positive"):
-        k.environment(params={"speed": -speed})
+    for wrong in ({"speed": -speed}, [-speed if p.name == "speed" else p.default for p in model.parameters]):
+        with pytest.raises(KernelError, match="declared positive"):
+            k.environment(params=wrong)  # as a dict or as the vector itself
 
 
 # ---------------------------------------------------------------------------------------------

@@ -40,7 +40,7 @@ typedef double racecar_real;
 
 /* What every kernel reads besides the state. The caller owns all memory. */
 typedef struct {
-    const racecar_real *params;  /* RACECAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path, speed, w_tail */
+    const racecar_real *params;  /* RACECAR_N_PARAMS values: goal_x, goal_y, w_goal, w_path, speed (positive), w_tail */
     const racecar_real *walls;   /* n_walls rows of x1, y1, x2, y2 (m) */
     int n_walls;
     racecar_real safety;         /* clearance kept from every wall (m), >= 0 */

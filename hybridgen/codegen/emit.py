@@ -373,7 +373,8 @@ def emit_model(solution, real="double", max_segments=MAX_SEGMENTS):
         "cost_lower": cost_lower, "terminal": terminal,
         "source": _safe_filename(model.path), "n_states": n, "n_params": len(params),
         "n_modes": len(model.modes), "max_margins": max_margins, "max_segments": max_segments, "real": real,
-        "states": [s.name for s in model.states], "params": [p.name for p in model.parameters],
+        "states": [s.name for s in model.states],
+        "params": [p.name + (f" ({p.sign})" if p.sign else "") for p in model.parameters],  # the API's comment
         "modes": modes, "successors": successors, "successor_lines": successor_lines, "special": special,
         "geometry": geometry,
         "max_step": repr(model.max_step), "math_header": MATH_HEADER, "runtime_header": RUNTIME_HEADER,

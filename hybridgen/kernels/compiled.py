@@ -67,11 +67,15 @@ class Environment:
             raise KernelError(f"walls must be an n x 4 array, got shape {self.walls.shape}")
         if not np.all(np.isfinite(self.walls)):
             raise KernelError("walls must be finite numbers")
-        if params is None or isinstance(params, dict):
-            params = model.parameter_values(params)
-        self.params = np.ascontiguousarray(params, dtype=real).reshape(-1)
-        if self.params.size != len(model.parameters):
-            raise KernelError(f"expected {len(model.parameters)} parameter values, got {self.params.size}")
+        try:
+            if params is None or isinstance(params, dict):
+                params = model.parameter_values(params)
+            self.params = np.ascontiguousarray(params, dtype=real).reshape(-1)
+            if self.params.size != len(model.parameters):
+                raise KernelError(f"expected {len(model.parameters)} parameter values, got {self.params.size}")
+            model.check_signs(self.params)  # the closed forms were solved with the declared signs
+        except ValueError as exc:
+            raise KernelError(str(exc)) from None
         self.safety = float(safety)
         self.clearance_cap = float(clearance_cap)
         use_grid = len(self.walls) >= GRID_MIN_WALLS if grid is None else bool(grid)

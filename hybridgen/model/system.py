@@ -56,6 +56,7 @@ def has_sign(value: float, sign: str | None) -> bool:
 
 
 def _parameter_symbol(name, sign):
+    """The SymPy symbol of a parameter: real, or positive / negative as declared."""
     if sign is None:
         return sp.Symbol(name, real=True)
     return sp.Symbol(name, **{sign: True})
@@ -231,10 +232,13 @@ class Model:
         A parameter with a declared sign must keep it: the closed forms were solved with it.
         """
         overrides = overrides or {}
-        values = [float(overrides.get(p.name, p.default)) for p in self.parameters]
+        return self.check_signs([float(overrides.get(p.name, p.default)) for p in self.parameters])
+
+    def check_signs(self, values):
+        """Give ``values`` (the parameter vector) back; ValueError where one breaks its declared sign."""
         for p, value in zip(self.parameters, values):
-            if not has_sign(value, p.sign):
-                raise ValueError(f"parameter {p.name} of model {self.name} is declared {p.sign}, got {value:g}")
+            if not has_sign(float(value), p.sign):
+                raise ValueError(f"parameter {p.name} of model {self.name} is declared {p.sign}, got {float(value):g}")
         return values
 
     @property

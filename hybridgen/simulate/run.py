@@ -111,6 +111,7 @@ class _Run:
         # from has been sensed already (``sensed``), in ``sensed_ms``, and new walls may be waiting
         # to be planned with (``fresh``): that look belongs to the decision's latency.
         self.sensed, self.sensed_ms, self.sensed_cpu_ms, self.fresh = False, 0.0, 0.0, False
+        self.cpu_ms = 0.0  # the last decision's CPU time (ms)
         self.field_due = False  # a cost-to-go update waits for the command to be out
         self.policy = DecisionPolicy(scenario.deadline is not None)
         record.decision_policy = self.policy.name
@@ -193,7 +194,7 @@ class _Run:
         command_out, cpu_out = time.perf_counter(), time.thread_time()
         decision = replace(decision, latency_ms=self.sensed_ms + 1e3 * (command_out - state_in),
                            perception_ms=self.sensed_ms + 1e3 * (search_start - state_in))
-        self.record.decision_cpu_ms.append(self.sensed_cpu_ms + 1e3 * (cpu_out - cpu_in))
+        self.cpu_ms = self.sensed_cpu_ms + 1e3 * (cpu_out - cpu_in)  # recorded with the decision, in note()
         self.sensed, self.sensed_ms, self.sensed_cpu_ms, self.fresh = False, 0.0, 0.0, False
         return decision
 
@@ -202,6 +203,7 @@ class _Run:
         """Record a decision with its predicted path and the walls first seen for it."""
         record = self.record
         record.decisions.append(decision)
+        record.decision_cpu_ms.append(self.cpu_ms)
         record.trace_paths.append(_trace_path(self.kernels, self.controller.environment, self.mode, self.x,
                                               decision.trace, self.scenario.t_run))
         new = []

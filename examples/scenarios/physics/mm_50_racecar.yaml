@@ -13,7 +13,7 @@ goal: {from_maze: true, tolerance: 0.262}
 parameters: {w_goal: 0, w_path: 1, speed: 0.4, w_tail: 1}
 controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
 limits: {time: 400}
-safety: 0.083          # m: the paper's 0.05 scaled, and the 0.05 m the racecar coasts after a stop from full speed
+safety: 0.083          # m: the paper's 0.05 scaled, plus 0.05 m for the coast after a stop (README, "Scale")
 sensing: {range: 1.638}
 explore: {resolution: 0.0655, clearance: 0.131}
 plant: {file: racecar.plant.yaml}

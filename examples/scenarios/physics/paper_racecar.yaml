@@ -11,5 +11,5 @@ goal: {x: 4.585, y: 1.31, tolerance: 0.2}
 # and, having coasted on past the model's instant stop, finds no trace (README, "Real robots").
 controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
 limits: {time: 60}
-safety: 0.083          # m: the paper's 0.05 scaled, and the 0.05 m the racecar coasts after a stop from full speed
+safety: 0.083          # m: the paper's 0.05 scaled, plus 0.05 m for the coast after a stop (README, "Scale")
 plant: {file: racecar.plant.yaml}   # the robot, its motors and its measured state

@@ -11,7 +11,7 @@ goal: {x: 4.585, y: 1.31, tolerance: 0.1638}
 controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
 parameters: {w_goal: 0.5, w_path: 1}
 limits: {time: 100}
-safety: 0.083          # m: the paper's 0.05 scaled, and the 0.05 m the racecar coasts after a stop from full speed
+safety: 0.083          # m: the paper's 0.05 scaled, plus 0.05 m for the coast after a stop (README, "Scale")
 sensing: {range: 1.638}
 explore: {resolution: 0.0655, clearance: 0.131}
 plant: {file: racecar.plant.yaml}

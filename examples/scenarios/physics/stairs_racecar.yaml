@@ -8,5 +8,5 @@ start: {x: 0.524, y: 0.393, theta: 0.0, u: 0.0, mode: hold_stop}
 goal: {x: 4.585, y: 1.31, tolerance: 0.1638}
 controller: {horizon: 1.5, t_min: 0.1, t_max: 0.4}
 limits: {time: 60}
-safety: 0.083          # m: the paper's 0.05 scaled, and the 0.05 m the racecar coasts after a stop from full speed
+safety: 0.083          # m: the paper's 0.05 scaled, plus 0.05 m for the coast after a stop (README, "Scale")
 plant: {file: racecar.plant.yaml}
