@@ -123,14 +123,14 @@ def run_case(case, car, cost, folder, time_limit, tail_weight=TAIL_WEIGHT):
     poses = np.array([smp.state[pose] for smp in record.samples])
     fp = Footprint(case.walls, sc.model.body)
     lat = s["decision_latency_ms"]
-    update = s.get("field_update_ms")  # with a deadline: the cost-to-go updates after the command
     return {"case": case.name, "family": case.family, "car": car, "cost": cost, "reached": bool(s["reached"]),
             "time_to_goal": s["time_to_goal"], "collision": not path_clear(fp, poses),
             "clearance": fp.clearance(poses), "decisions": s["decisions"], "p99_ms": lat["p99"],
             "max_ms": lat["max"], "median_ms": lat["median"], "simulated_s": s["simulated_time"],
             "reverse_s": _reverse_time(record, sc.model), "cusps": _cusps(record, sc.model),
             "field_updates": len(record.field_updates_ms),
-            "field_update_max_ms": update["max"] if record.field_updates_ms else None,
+            # with a deadline the cost-to-go updates after the command
+            "field_update_max_ms": max(record.field_updates_ms) if record.field_updates_ms else None,
             "cpu_max_ms": s.get("decision_cpu_ms", {}).get("max"), "late": s.get("late_decisions")}
 
 

@@ -67,13 +67,14 @@ class Environment:
             raise KernelError(f"walls must be an n x 4 array, got shape {self.walls.shape}")
         if not np.all(np.isfinite(self.walls)):
             raise KernelError("walls must be finite numbers")
-        try:
-            if params is None or isinstance(params, dict):
-                params = model.parameter_values(params)
-            self.params = np.ascontiguousarray(params, dtype=real).reshape(-1)
+        named = params is None or isinstance(params, dict)
+        try:  # a declared sign must hold: the closed forms were solved with it
+            self.params = np.ascontiguousarray(model.parameter_values(params) if named else params,
+                                               dtype=real).reshape(-1)
             if self.params.size != len(model.parameters):
                 raise KernelError(f"expected {len(model.parameters)} parameter values, got {self.params.size}")
-            model.check_signs(self.params)  # the closed forms were solved with the declared signs
+            if not named:  # parameter_values checked the others
+                model.check_signs(self.params)
         except ValueError as exc:
             raise KernelError(str(exc)) from None
         self.safety = float(safety)

@@ -236,9 +236,9 @@ class Model:
 
     def check_signs(self, values):
         """Give ``values`` (the parameter vector) back; ValueError where one breaks its declared sign."""
-        for p, value in zip(self.parameters, values):
-            if not has_sign(float(value), p.sign):
-                raise ValueError(f"parameter {p.name} of model {self.name} is declared {p.sign}, got {float(value):g}")
+        for p, value in zip(self.parameters, map(float, values)):
+            if not has_sign(value, p.sign):
+                raise ValueError(f"parameter {p.name} of model {self.name} is declared {p.sign}, got {value:g}")
         return values
 
     @property
@@ -451,7 +451,7 @@ def _named_entries(r, raw, keys, what, with_default=False):
                 if sign is not None and sign not in SIGNS:
                     r.fail(keys + (n, "sign"), f"expected one of {', '.join(SIGNS)}, got {sign!r}")
                 default = r.number(spec["default"], keys + (n, "default"))
-                if sign is not None and not has_sign(default, sign):
+                if not has_sign(default, sign):
                     r.fail(keys + (n, "default"), f"expected a {sign} number (sign: {sign}), got {default:g}")
                 out[n] = (unit, default, from_goal, sign)
             else:

@@ -271,8 +271,10 @@ class _Predictor:
         self.model = model
         self.n_states = len(model.states)
         if params is None or isinstance(params, dict):
-            params = model.parameter_values(params)
-        self.params = tuple(model.check_signs([float(v) for v in params]))
+            params = model.parameter_values(params)  # checks the declared signs
+        else:
+            params = model.check_signs([float(v) for v in params])
+        self.params = tuple(float(v) for v in params)
         self.safety, self.clearance_cap = float(safety), float(clearance_cap)
         self.walls = np.zeros((0, 4)) if walls is None else np.asarray(walls, dtype=float).reshape(-1, 4)
         self.geometry = self._geometry_for(self.walls) if model.has_collision else None
