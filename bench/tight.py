@@ -178,14 +178,26 @@ def field_cost(repeats=3):
         rows.append({"what": label, "states": states(out), "best_ms": min(times), "repeats": n})
         return out
 
-    xy = best("(x, y) cost-to-go, whole maze (Explorer.field)", lambda f: int(f[0].size),
-              lambda: Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15).field(),
-              repeats)
+    explorer = Explorer(case.walls, case.bounds, case.goal, body, sense_range=None, clearance=0.15)
+
+    def xy_field():
+        explorer._field = None  # as when new walls are seen
+        return explorer.field()
+
+    xy = best("(x, y) cost-to-go, whole maze (Explorer.field)", lambda f: int(f[0].size), xy_field, repeats)
     field = HeadingField(case.bounds, body, RADIUS["tracked_car"])
-    best("heading-aware, whole maze", lambda f: int(f[0].size), lambda: field.compute(case.walls, case.goal, 0.3), 1)
+    times = []
+    for w in case.walls:  # as a run sees them: one by one, each marking the poses it blocks
+        t0 = time.perf_counter()
+        field.add_walls(w[None])
+        times.append(1e3 * (time.perf_counter() - t0))
+    rows.append({"what": f"heading-aware: a new wall taken in (HeadingField.add_walls), the slowest of the "
+                         f"maze's {len(times)} (median {np.median(times):.2f} ms)",
+                 "states": int(field.free.size), "best_ms": max(times), "repeats": 1})
+    best("heading-aware, whole maze", lambda f: int(f[0].size), lambda: field.compute(case.goal, 0.3), repeats)
     for half in (1.0, 1.5, 2.5):
         best(f"heading-aware, window of {2 * half:g} m round the car", lambda f: int(f[0].size),
-             lambda: field.window(case.walls, case.goal, 0.3, (10.6, 9.4), half, xy[0]), repeats)
+             lambda: field.window(case.goal, 0.3, (10.6, 9.4), half, xy[0]), repeats)
     return {"maze": case.description, "headings": field.k, "resolution": field.h, "rows": rows}
 
 
@@ -308,12 +320,14 @@ def report(res):
     f = res.get("field_cost")
     if f is not None:
         lines += ["", "### Heading-aware cost-to-go: its cost", "",
-                  f"`hybridgen/world/heading.py` (a prototype) on a 20 m x "
+                  f"`hybridgen/world/heading.py` on a 20 m x "
                   f"20 m maze ({f['maze']}, every wall known, the tracked car): {f['headings']} headings, "
-                  f"{f['resolution']:g} m cells, forward and reverse, Dijkstra in SciPy; best of the repeats, "
-                  "against the 5 ms deadline budget of issue 12. The window's border takes the (x, y) "
-                  "cost-to-go. With a deadline the update follows the command, so it must fit in the dwell "
-                  "the car drives meanwhile, at least t_min = 0.1 s (*heading_5ms* above).", "",
+                  f"{f['resolution']:g} m cells, forward and reverse, Dijkstra in C "
+                  "(`templates/fields/hg_fields.c`); best of the repeats, against the 5 ms deadline budget of "
+                  "issue 12. The window's border takes the (x, y) cost-to-go, so new walls cost both its "
+                  "update and the window's; the car moving on costs the window's alone. With a deadline the "
+                  "update follows the command, so it must fit in the dwell the car drives meanwhile, at least "
+                  "t_min = 0.1 s (*heading_5ms* above).", "",
                   "| what | lattice states | best (ms) | repeats | within 5 ms | within t_min (100 ms) |",
                   "|---|---:|---:|---:|---|---|"]
         for r in f["rows"]:

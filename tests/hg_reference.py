@@ -95,3 +95,65 @@ def record_worst(key, value):
     value = float(value)
     if key not in WORST or value > WORST[key]:
         WORST[key] = value
+
+
+def grid_field_scipy(hard, penalty, source, step):
+    """The (x, y) cost-to-go by SciPy's Dijkstra on an explicit graph: 8 neighbours, no step into
+    or out of a ``hard`` cell nor diagonally past one, a step costing its length times the mean
+    penalty of its two cells (the compiled ``hg_grid_field``'s definition); ``inf`` unreached."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    nx, ny = hard.shape
+    hard, penalty = hard.ravel(), penalty.ravel()
+    idx = np.arange(nx * ny).reshape(nx, ny)
+    rows, cols, weights = [], [], []
+    for di, dj in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]:
+        a = idx[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)].ravel()
+        b = idx[max(0, di):nx + min(0, di) or None, max(0, dj):ny + min(0, dj) or None].ravel()
+        ok = ~hard[a] & ~hard[b]
+        if di and dj:
+            ok &= ~hard[a + dj] & ~hard[a + di * ny]
+        rows.append(a[ok])
+        cols.append(b[ok])
+        weights.append(step * np.hypot(di, dj) * 0.5 * (penalty[a[ok]] + penalty[b[ok]]))
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(nx * ny, nx * ny)).tocsr()
+    return dijkstra(graph, directed=True, indices=source).reshape(nx, ny)
+
+
+def lattice_field_scipy(free, moves, cusp, seeds):
+    """The heading lattice's field by SciPy's Dijkstra on an explicit graph with a virtual source
+    joined to every seeded pose at its seed's cost (the compiled ``hg_lattice_field``'s
+    definition: forward moves (q, a) -> (q + dq, a + (di, dj)), the same moves backwards in
+    reverse, ``cusp`` between the directions, all between free poses)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    k, wx, wy = free.shape
+    n = 2 * k * wx * wy
+    idx = np.arange(n).reshape(2, k, wx, wy)
+    rows, cols, weights = [], [], []
+    for q in range(k):
+        for di, dj, dq, length in moves[q]:
+            di, dj, e = int(di), int(dj), (q + int(dq)) % k
+            if abs(di) >= wx or abs(dj) >= wy:
+                continue  # every such move leaves the window
+            a = (slice(max(0, -di), wx - max(0, di)), slice(max(0, -dj), wy - max(0, dj)))
+            b = (slice(max(0, di), wx + min(0, di) or None), slice(max(0, dj), wy + min(0, dj) or None))
+            ok = free[q][a] & free[e][b]
+            # edges stored end -> start, as Dijkstra runs from the goal
+            rows += [idx[0, e][b][ok], idx[1, q][a][ok]]
+            cols += [idx[0, q][a][ok], idx[1, e][b][ok]]
+            weights += [np.full(int(ok.sum()), length)] * 2
+    both = free.ravel()
+    rows += [idx[0].ravel()[both], idx[1].ravel()[both]]
+    cols += [idx[1].ravel()[both], idx[0].ravel()[both]]
+    weights += [np.full(int(both.sum()), cusp)] * 2
+    seeded = np.nonzero(np.isfinite(seeds).ravel() & np.concatenate([free.ravel()] * 2))[0]
+    rows.append(np.full(len(seeded), n))
+    cols.append(seeded)
+    weights.append(seeds.ravel()[seeded] + 1e-12)  # a zero weight would be no edge
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(n + 1, n + 1)).tocsr()
+    return dijkstra(graph, directed=True, indices=n)[:n].reshape(2, k, wx, wy) - 1e-12

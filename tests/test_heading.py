@@ -27,7 +27,7 @@ def body():
 def test_on_open_ground_the_field_is_the_reeds_shepp_distance(body):
     ob = pytest.importorskip("ompl.base")
     field = HeadingField((0, 0, 6, 6), body, 0.5, cusp=0.0)
-    values = field.compute(np.zeros((0, 4)), (3.0, 3.0), 0.05)
+    values = field.compute((3.0, 3.0), 0.05)
     space = ob.ReedsSheppStateSpace(0.5)
     a, g = space.allocState(), space.allocState()
     g.setX(3.0)
@@ -58,7 +58,8 @@ def test_in_a_corridor_too_narrow_to_turn_facing_away_costs_a_reverse(body):
     bounds, goal = (-0.5, -2.5, 6.5, 3.5), (0.5, 0.39)
     cusp = 0.5
     field = HeadingField(bounds, body, 0.5, cusp=cusp)
-    values = field.compute(walls, goal, 0.3)
+    field.add_walls(walls)
+    values = field.compute(goal, 0.3)
     x, y = 4.0, 0.39
     facing_goal = field.value(values, x, y, math.pi)
     facing_away = field.value(values, x, y, 0.0)  # driving forward now: stop, then back out
@@ -75,8 +76,9 @@ def test_a_window_round_the_goal_gives_the_full_fields_values_near_it(body):
     bounds, goal = (0, 0, 8, 8), (6.0, 1.5)
     edge = Explorer(walls, bounds, goal, body, sense_range=None, clearance=0.1).field()[0]
     field = HeadingField(bounds, body, 0.5)
-    window = field.window(walls, goal, 0.3, (6.0, 2.0), 1.5, edge)
-    full = field.compute(walls, goal, 0.3)
+    field.add_walls(walls)
+    window = field.window(goal, 0.3, (6.0, 2.0), 1.5, edge)
+    full = field.compute(goal, 0.3)
     values, (x0, y0), h = window
     assert values.shape[2:] == (31, 31) and (x0, y0) == pytest.approx((4.5, 0.5))
     # 0.5 m from the goal the shortest way stays well inside the window: the border does not matter
@@ -85,7 +87,7 @@ def test_a_window_round_the_goal_gives_the_full_fields_values_near_it(body):
             got = field.value(window, 6.0, 2.0, q * math.pi / 8, reverse)
             assert got == pytest.approx(field.value(full, 6.0, 2.0, q * math.pi / 8, reverse), abs=1e-9)
     # on the far side of the wall the window's border is what leads out: a finite value all the same
-    far = field.window(walls, goal, 0.3, (2.0, 1.0), 1.0, edge)
+    far = field.window(goal, 0.3, (2.0, 1.0), 1.0, edge)
     assert any(np.isfinite(field.value(far, 2.0, 1.0, q * math.pi / 8)) for q in range(16))
 
 

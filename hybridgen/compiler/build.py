@@ -28,8 +28,8 @@ from hybridgen import __version__
 from hybridgen.errors import BuildError
 from hybridgen.resources import PACKAGE_DIR, TEMPLATE_DIR
 
-__all__ = ["STRICT_FLAGS", "BuildResult", "build_model", "cache_root", "export_sources", "find_cached",
-           "write_generated", "write_sources"]
+__all__ = ["STRICT_FLAGS", "BuildResult", "build_fields", "build_model", "cache_root", "export_sources",
+           "find_cached", "write_generated", "write_sources"]
 
 # -Wdouble-promotion: a float build computes in float throughout (no literal or call promotes to double)
 STRICT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Wdouble-promotion", "-Werror"]
@@ -53,6 +53,8 @@ _PACKAGE_DIR = PACKAGE_DIR
 # The stages whose sources shape the C and the module: editing the simulator or a figure does not
 # invalidate a build.
 SHAPING = ("resources.py", "inputs", "model", "solve", "codegen", "compiler")
+# The fixed C of the exploring run's cost-to-go fields: one module for every model.
+FIELDS_DIR = TEMPLATE_DIR / "fields"
 
 
 @dataclass
@@ -116,6 +118,46 @@ def build_key(model_path, extra_flags=(), real="double", max_segments=None):
     for var in BUILD_ENV:
         h.update(f"\n{var}={os.environ.get(var, '')}".encode())
     return h.hexdigest()
+
+
+def _fields_key():
+    """The cache key of the fields module: its C, the flags, the compiler and the build's environment."""
+    h = hashlib.sha256(f"hybridgen {__version__} fields\n".encode())
+    for f in sorted(FIELDS_DIR.iterdir()):
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS).encode())
+    h.update(_compiler_id().encode())
+    for var in BUILD_ENV:
+        h.update(f"\n{var}={os.environ.get(var, '')}".encode())
+    return h.hexdigest()
+
+
+def build_fields():
+    """Give the compiled cost-to-go fields (``templates/fields/hg_fields.c``) as a cffi module,
+    built once per cache (a second or so) and loaded from it after."""
+    key = _fields_key()
+    root = cache_root()
+    root.mkdir(parents=True, exist_ok=True)
+    final = root / f"fields-{key[:20]}"
+    module_name = f"_hg_fields_{key[:20]}"
+
+    def build():
+        import cffi
+
+        _strict_check(FIELDS_DIR, "hg_fields")
+        work = Path(tempfile.mkdtemp(prefix=f".build-{final.name}-", dir=root))
+        try:
+            ffi = cffi.FFI()
+            header = (FIELDS_DIR / "hg_fields.h").read_text()
+            ffi.cdef(header.split("#define HG_FIELDS_H", 1)[1].rsplit("#endif", 1)[0])  # the declarations
+            ffi.set_source(module_name, '#include "hg_fields.h"\n', sources=[str(FIELDS_DIR / "hg_fields.c")],
+                           include_dirs=[str(FIELDS_DIR)], extra_compile_args=MODULE_FLAGS, libraries=["m"])
+            _compile_into(ffi, work, final, str(FIELDS_DIR / "hg_fields.c"))
+        finally:
+            if work.exists():
+                shutil.rmtree(work, ignore_errors=True)
+
+    return _cached_module(final, module_name, build)
 
 
 def find_cached(model_path, real="double", max_segments=None):
@@ -225,6 +267,25 @@ def _load(directory, module_name):
     return module
 
 
+def _cached_module(final, module_name, build):
+    """Load ``module_name`` from the cache folder ``final``, first calling ``build()`` to make it
+    there when it is missing, under the lock of that key."""
+    module = _load(final, module_name) if final.is_dir() else None
+    if module is None:
+        with open(final.with_name(f".{final.name}.lock"), "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            module = _load(final, module_name) if final.is_dir() else None
+            if module is None:
+                # Holding the lock of this key: any build folder of it is left by a killed build.
+                for stale in final.parent.glob(f".build-{final.name}-*"):
+                    shutil.rmtree(stale, ignore_errors=True)
+                build()
+                module = _load(final, module_name)
+    if module is None:
+        raise BuildError("the build produced no extension module", file=str(final))
+    return module
+
+
 def build_model(model_or_path, generated_dir=None, progress=None, real="double", max_segments=None):
     """Compile a model's kernels, or take them from the cache.
 
@@ -257,24 +318,39 @@ def build_model(model_or_path, generated_dir=None, progress=None, real="double",
     root.mkdir(parents=True, exist_ok=True)
     final = root / f"{model.name}-{key[:20]}"
     module_name = f"_hg_{model.name}_{key[:20]}"
-    module = _load(final, module_name) if final.is_dir() else None
-    if module is None:
-        with open(root / f".{model.name}-{key[:20]}.lock", "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
-            module = _load(final, module_name) if final.is_dir() else None
-            if module is None:
-                # Holding the lock of this key: any build folder of it is left by a killed build.
-                for stale in root.glob(f".build-{final.name}-*"):
-                    shutil.rmtree(stale, ignore_errors=True)
-                _build_into(model, final, module_name, timings, say, real, max_segments)
-                module = _load(final, module_name)
+    module = _cached_module(final, module_name,
+                            lambda: _build_into(model, final, module_name, timings, say, real, max_segments))
     cached = sum(timings.values()) == 0.0
-    if module is None:
-        raise BuildError("the build produced no extension module", file=str(final))
     result = BuildResult(model.name, key, final, module, cached, timings)
     if generated_dir is not None:
         export_sources(result, generated_dir)
     return result
+
+
+def _compile_into(ffi, work, final, main_source):
+    """Compile the cffi module of ``ffi`` in the build folder ``work``, tidy it (the module, the
+    notes and ``src/`` stay) and move it to ``final``; a compiler error names ``main_source``'s
+    file and line."""
+    log = work / "compile.log"
+    try:
+        with _output_to(log):
+            ffi.compile(tmpdir=str(work), verbose=False)
+    except Exception as exc:  # cffi wraps compiler failures in several exception types
+        output = log.read_text(errors="replace") if log.is_file() else ""
+        if re.search(r"\berror\b", output):
+            raise _compiler_error(output, main_source) from None
+        raise BuildError(f"building the cffi module failed: {' '.join(str(exc).split())[:300]}",
+                         file=main_source) from None
+    for junk in work.iterdir():
+        if junk.is_file() and not junk.name.endswith((".so", ".txt")):
+            junk.unlink()
+        elif junk.is_dir() and junk.name != "src":
+            shutil.rmtree(junk, ignore_errors=True)
+    try:
+        os.rename(work, final)
+    except OSError:
+        if not final.is_dir():
+            raise
 
 
 def _build_into(model, final, module_name, timings, say, real, max_segments):
@@ -306,27 +382,8 @@ def _build_into(model, final, module_name, timings, say, real, max_segments):
         ffi.set_source(module_name, HOST_CLOCK + f'#include "{model.name}.h"\n',
                        sources=[str(src / f"{model.name}.c")],
                        include_dirs=[str(src)], extra_compile_args=MODULE_FLAGS, libraries=["m"])
-        log = work / "compile.log"
-        try:
-            with _output_to(log):
-                ffi.compile(tmpdir=str(work), verbose=False)
-        except Exception as exc:  # cffi wraps compiler failures in several exception types
-            output = log.read_text(errors="replace") if log.is_file() else ""
-            if re.search(r"\berror\b", output):
-                raise _compiler_error(output, str(src / f"{model.name}.c")) from None
-            raise BuildError(f"building the cffi module failed: {' '.join(str(exc).split())[:300]}",
-                             file=str(src / f"{model.name}.c")) from None
-        for junk in work.iterdir():
-            if junk.is_file() and not junk.name.endswith((".so", ".txt")):
-                junk.unlink()
-            elif junk.is_dir() and junk.name != "src":
-                shutil.rmtree(junk, ignore_errors=True)
+        _compile_into(ffi, work, final, str(src / f"{model.name}.c"))
         timings["compile"] = time.perf_counter() - t2
-        try:
-            os.rename(work, final)
-        except OSError:
-            if not final.is_dir():
-                raise
     except BuildError as exc:
         # Keep the sources the compiler rejected where the message points (replaced next time).
         failed = final.with_name(final.name + ".failed")

@@ -14,16 +14,14 @@ trace search itself is unchanged. With ``heading`` the cost-to-go is heading-awa
 import math
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from hybridgen.geometry import point_segment_distance, pose_corners, segments_meet, wall_distance_boxes
+from hybridgen.kernels.fields import grid_field
 from hybridgen.world.heading import HeadingField
 
 __all__ = ["Explorer"]
 
 _SIGHT_CHUNK = 32  # fresh walls tested at once: bounds the arrays of sight lines x occluders
-_NEIGHBOURS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
 
 
 def _point_segment_distance(px, py, walls):
@@ -73,15 +71,15 @@ class Explorer:
         self.blocked = np.zeros(self.nx * self.ny, dtype=bool)   # near a known wall: costly
         self.hard = np.zeros(self.nx * self.ny, dtype=bool)      # on a known wall: impassable
         self.seen = np.zeros(len(self.walls), dtype=bool)
-        if sense_range is None:
-            self.seen[:] = True
-            self._block(self.walls)
         self._field = self._last = None  # the cost-to-go, and the one computed last (see distance)
         self.heading, self._window = None, None  # the lattice, and (field, centre) of its last window
         if heading is not None:
             self.heading = HeadingField(bounds, body, heading["radius"], resolution, cusp=heading["cusp"],
                                         inflate=heading["inflate"])
             self.window_m, self.tolerance = float(heading["window"]), float(heading["tolerance"])
+        if sense_range is None:
+            self.seen[:] = True
+            self._block(self.walls)
 
     @property
     def known_walls(self):
@@ -131,6 +129,8 @@ class Explorer:
                                           max(self.inflate, 0.75 * self.h)):
             blocked[box] |= d < self.inflate
             hard[box] |= d < 0.75 * self.h
+        if self.heading is not None:
+            self.heading.add_walls(walls)
 
     # ---- planning ----------------------------------------------------------------------------
     def _cell(self, x, y):
@@ -160,22 +160,9 @@ class Explorer:
         Cells that cannot reach the goal get the largest finite value plus 1 m.
         """
         if self._field is None:
-            idx = np.arange(self.nx * self.ny).reshape(self.nx, self.ny)
-            rows, cols, weights = [], [], []
-            penalty = 1.0 + 4.0 * self.blocked
-            for di, dj in _NEIGHBOURS:
-                a = idx[max(0, -di):self.nx - max(0, di), max(0, -dj):self.ny - max(0, dj)].ravel()
-                b = idx[max(0, di):self.nx + min(0, di) or None, max(0, dj):self.ny + min(0, dj) or None].ravel()
-                ok = ~self.hard[a] & ~self.hard[b]
-                if di and dj:  # no squeezing diagonally between two wall cells
-                    ok &= ~self.hard[a + dj] & ~self.hard[a + di * self.ny]
-                rows.append(a[ok])
-                cols.append(b[ok])
-                weights.append(self.h * math.hypot(di, dj) * 0.5 * (penalty[a[ok]] + penalty[b[ok]]))
-            n = self.nx * self.ny
-            graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                               shape=(n, n)).tocsr()
-            dist = dijkstra(graph, directed=True, indices=self._open_near(self._cell(*self.goal)))
+            hard = self.hard.reshape(self.nx, self.ny)
+            penalty = (1.0 + 4.0 * self.blocked).reshape(self.nx, self.ny)
+            dist = grid_field(hard, penalty, self._open_near(self._cell(*self.goal)), self.h)
             finite = np.isfinite(dist)
             dist[~finite] = (dist[finite].max() if finite.any() else 0.0) + 1.0
             self._field = self._last = (dist.reshape(self.nx, self.ny), (self.x0, self.y0), self.h)
@@ -201,8 +188,8 @@ class Explorer:
         of headings the body does not fit at; a cliff there would leave the search no slope to
         follow. A cell with no usable heading gets the largest finite value plus 1 m."""
         if self.window_stale(x, y):
-            values, origin, step = self.heading.window(self.known_walls, self.goal, self.tolerance, (x, y),
-                                                       self.window_m / 2, self.field()[0])
+            values, origin, step = self.heading.window(self.goal, self.tolerance, (x, y), self.window_m / 2,
+                                                       self.field()[0])
             best = values.min(axis=0)
             finite = np.isfinite(best)
             top = (best[finite].max() if finite.any() else 0.0) + 1.0

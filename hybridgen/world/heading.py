@@ -1,5 +1,5 @@
 """A heading-aware cost-to-go: shortest path lengths over (x, y, heading) for a car that drives
-arcs and straights forward and in reverse, on the walls seen so far (issue 14, a prototype).
+arcs and straights forward and in reverse, on the walls seen so far (issue 14).
 
 The (x, y) cost-to-go of :class:`~hybridgen.world.explore.Explorer` is a distance for a disc: it
 leads the car into places it cannot turn in. This field is the one Hybrid A* (Dolgov et al.)
@@ -8,22 +8,23 @@ travel) joined by the car's motion primitives (arcs of the least turning radius 
 bin, and a straight step, forward and reverse, a stop of ``cusp`` metres between the two
 directions, as the models' δ asks), each end pose rounded to the nearest lattice pose. A pose is
 free when the body rectangle at it, grown by ``inflate``, covers no cell on a known wall. The field
-is computed backwards from the goal (every pose within the tolerance, any heading) by Dijkstra.
+is computed backwards from the goal (every pose within the tolerance, any heading) by Dijkstra, in
+C (:mod:`hybridgen.kernels.fields`).
 
-Over the whole of a large maze that is too slow for a decision (``bench/tight.py`` measures it);
-:meth:`HeadingField.window` computes it over a square round the car instead, its edge valued by
-the (x, y) cost-to-go, which keeps the cost bounded whatever the maze's size. The Explorer hands
-the window to the kernels as heading layers, read by a running cost's ``cost_to_go(x, y, theta)``.
+The lattice's free poses are kept up to date incrementally: :meth:`HeadingField.add_walls` marks
+only the poses the new walls block. Over the whole of a large maze the Dijkstra is still too slow
+for a decision (``bench/tight.py`` measures it); :meth:`HeadingField.window` computes it over a
+square round the car instead, its edge valued by the (x, y) cost-to-go, which keeps the cost
+bounded whatever the maze's size. The Explorer hands the window to the kernels as heading layers,
+read by a running cost's ``cost_to_go(x, y, theta)``.
 """
 
 import math
 
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from hybridgen.geometry import wall_distance_boxes
+from hybridgen.kernels.fields import Lattice
 
 __all__ = ["HeadingField"]
 
@@ -57,6 +58,12 @@ class HeadingField:
         self.ny = int(math.ceil((ymax - ymin) / self.h)) + 1
         self.primitives = self._primitives()
         self.footprints = [self._footprint(2 * math.pi * q / self.k) for q in range(self.k)]
+        self.hard = np.zeros((self.nx, self.ny), dtype=bool)  # cells on a known wall
+        self.free = np.ones((self.k, self.nx, self.ny), dtype=bool)  # poses the grown body fits at
+        self.lattice = Lattice(self.primitives, self.cusp)
+        r = self.footprints[0].shape[0] // 2  # the footprints' (heading, di, dj) offsets from the pose
+        self._offsets = np.array([(q, di - r, dj - r) for q, fp in enumerate(self.footprints)
+                                  for di, dj in zip(*np.nonzero(fp))])
 
     # ---- the lattice ---------------------------------------------------------------------------
     def _primitives(self):
@@ -94,25 +101,29 @@ class HeadingField:
         across = -px * math.sin(theta) + py * math.cos(theta)
         return (along >= back) & (along <= front) & (np.abs(across) <= half)
 
-    def occupied(self, walls, box=None):
-        """Cells within half a cell of a wall of ``walls`` (n x 4, m): bool over the cells
-        ``box`` = (i0, j0, i1, j1) (default all)."""
-        i0, j0, i1, j1 = (0, 0, self.nx, self.ny) if box is None else box
+    def add_walls(self, walls):
+        """Take in newly seen walls (n x 4, m): the cells within half a cell's diagonal of one become
+        walls, and the poses whose grown body covers such a cell are no longer free."""
         reach = 0.5 * self.h * math.sqrt(2)
-        hard = np.zeros((i1 - i0, j1 - j0), dtype=bool)
-        for box, d in wall_distance_boxes(self.bounds[0] + i0 * self.h, self.bounds[1] + j0 * self.h, self.h,
-                                          hard.shape, walls, reach):
-            hard[box] |= d <= reach
-        return hard
-
-    def free(self, hard):
-        """Poses (headings x nx x ny bool) where the grown body covers no cell of ``hard``."""
-        return np.stack([~ndimage.binary_dilation(hard, structure=fp[::-1, ::-1]) if hard.any()
-                         else np.ones_like(hard) for fp in self.footprints])
+        cells = []
+        for box, d in wall_distance_boxes(self.bounds[0], self.bounds[1], self.h, self.hard.shape, walls, reach):
+            ii, jj = np.nonzero((d <= reach) & ~self.hard[box])
+            ii, jj = ii + box[0].start, jj + box[1].start
+            self.hard[ii, jj] = True
+            cells.append(np.c_[ii, jj])
+        if not cells or not sum(map(len, cells)):
+            return
+        cells = np.concatenate(cells)
+        # a pose p is blocked by a wall cell c that its body covers: c = p + o for a footprint offset o
+        q = np.broadcast_to(self._offsets[:, 0], (len(cells), len(self._offsets)))
+        i, j = cells[:, :1] - self._offsets[:, 1], cells[:, 1:] - self._offsets[:, 2]
+        inside = (i >= 0) & (i < self.nx) & (j >= 0) & (j < self.ny)
+        self.free[q[inside], i[inside], j[inside]] = False
 
     # ---- the field -----------------------------------------------------------------------------
-    def compute(self, walls, goal, tolerance, window=None, edge=None):
-        """Give the field ``(values, (x0, y0), step)``: values (2, headings, nx, ny), m, to the goal.
+    def compute(self, goal, tolerance, window=None, edge=None):
+        """Give the field ``(values, (x0, y0), step)`` on the walls added so far: values (2,
+        headings, nx, ny), m, to the goal.
 
         Index 0 of the first axis is the car driving forward, 1 in reverse (a change costs ``cusp``);
         poses that cannot reach the goal, and poses not free, are ``inf``. ``window`` (i0, j0, i1, j1)
@@ -121,69 +132,28 @@ class HeadingField:
         were all round it.
         """
         i0, j0, i1, j1 = (0, 0, self.nx, self.ny) if window is None else window
-        wx, wy = i1 - i0, j1 - j0
-        r = self.footprints[0].shape[0] // 2  # walls this far outside the window still block poses in it
-        box = (max(0, i0 - r), max(0, j0 - r), min(self.nx, i1 + r), min(self.ny, j1 + r))
-        free = self.free(self.occupied(walls, box))[:, i0 - box[0]:i1 - box[0], j0 - box[1]:j1 - box[1]]
-        n = 2 * self.k * wx * wy
-        idx = np.arange(n).reshape(2, self.k, wx, wy)
-        rows, cols, weights = [], [], []
-        for q in range(self.k):
-            for di, dj, dq, length in self.primitives[q]:
-                e = (q + dq) % self.k
-                a = (slice(max(0, -di), wx - max(0, di)), slice(max(0, -dj), wy - max(0, dj)))
-                b = (slice(max(0, di), wx + min(0, di) or None), slice(max(0, dj), wy + min(0, dj) or None))
-                ok = free[q][a] & free[e][b]
-                # Dijkstra runs from the goal, so each edge is stored end pose -> start pose: driving
-                # forward from (q, a) to (e, b), and in reverse the same arc back from (e, b) to (q, a)
-                rows += [idx[0, e][b][ok], idx[1, q][a][ok]]
-                cols += [idx[0, q][a][ok], idx[1, e][b][ok]]
-                weights += [np.full(int(ok.sum()), length)] * 2
-        both = free.ravel()
-        rows += [idx[0].ravel()[both], idx[1].ravel()[both]]  # a stop: the other direction, for `cusp`
-        cols += [idx[1].ravel()[both], idx[0].ravel()[both]]
-        weights += [np.full(int(both.sum()), self.cusp)] * 2
-        sources = self._goal_poses(goal, tolerance, (i0, j0, wx, wy), free)
-        extra = []
-        if edge is not None:
-            border = np.zeros((wx, wy), dtype=bool)
-            border[[0, -1], :] = border[:, [0, -1]] = True
-            cells = border & np.isfinite(edge[i0:i1, j0:j1])
-            for d in range(2):
-                for q in range(self.k):
-                    ok = cells & free[q]
-                    extra.append((idx[d, q][ok], edge[i0:i1, j0:j1][ok]))
-        # one virtual source: to the goal poses at cost 0, to the window's border at its (x, y) cost
-        src = n
-        for targets, cost in [(sources, np.zeros(len(sources)))] + extra:
-            rows.append(np.full(len(targets), src))
-            cols.append(targets)
-            weights.append(np.asarray(cost, dtype=float) + 1e-9)  # a zero weight would be no edge
-        graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                           shape=(n + 1, n + 1)).tocsr()
-        dist = dijkstra(graph, directed=True, indices=src)[:n]
-        values = dist.reshape(2, self.k, wx, wy)
-        values[:, ~free] = np.inf
+        free = self.free[:, i0:i1, j0:j1]
         xmin, ymin = self.bounds[:2]
+        cx = xmin + self.h * np.arange(i0, i1)
+        cy = ymin + self.h * np.arange(j0, j1)
+        seeds = np.full((2,) + free.shape, np.inf)
+        near = np.hypot(cx[:, None] - goal[0], cy[None, :] - goal[1]) <= tolerance
+        if edge is not None:
+            border = np.zeros(near.shape, dtype=bool)
+            border[[0, -1], :] = border[:, [0, -1]] = True
+            seeds[:, :, border] = edge[i0:i1, j0:j1][border]
+        seeds[:, :, near] = 0.0
+        values = self.lattice.field(free, seeds)
         return values, (xmin + i0 * self.h, ymin + j0 * self.h), self.h
 
-    def window(self, walls, goal, tolerance, centre, half, edge):
+    def window(self, goal, tolerance, centre, half, edge):
         """Give the field over the square of half side ``half`` (m) round ``centre`` (x, y), its
         border valued by ``edge``, the (x, y) cost-to-go grid on the same cells (nx x ny, m)."""
         xmin, ymin = self.bounds[:2]
         ci, cj = int(round((centre[0] - xmin) / self.h)), int(round((centre[1] - ymin) / self.h))
         r = int(math.ceil(half / self.h))
         win = (max(0, ci - r), max(0, cj - r), min(self.nx, ci + r + 1), min(self.ny, cj + r + 1))
-        return self.compute(walls, goal, tolerance, window=win, edge=edge)
-
-    def _goal_poses(self, goal, tolerance, window, free):
-        i0, j0, wx, wy = window
-        xmin, ymin = self.bounds[:2]
-        cx = xmin + self.h * (i0 + np.arange(wx))
-        cy = ymin + self.h * (j0 + np.arange(wy))
-        near = np.hypot(cx[:, None] - goal[0], cy[None, :] - goal[1]) <= tolerance
-        ok = np.broadcast_to(near, free.shape) & free
-        return np.nonzero(np.stack([ok, ok]).ravel())[0]
+        return self.compute(goal, tolerance, window=win, edge=edge)
 
     def value(self, field, x, y, theta, reverse=False):
         """Give the field's value (m) at the lattice pose nearest (x, y, theta)."""

@@ -1,0 +1,72 @@
+"""The compiled cost-to-go fields (hybridgen/kernels/fields.py over templates/fields/hg_fields.c)
+against SciPy's Dijkstra on explicitly built graphs (tests/hg_reference.py), and the heading
+lattice's incremental bookkeeping of free poses against a dilation of all walls at once."""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from hybridgen.kernels.fields import Lattice, grid_field
+from hybridgen.model.system import load_model
+from hybridgen.world.heading import HeadingField
+
+from conftest import model_path
+from hg_reference import grid_field_scipy, lattice_field_scipy
+
+
+def _same(got, want):
+    assert (np.isfinite(got) == np.isfinite(want)).all()
+    fin = np.isfinite(want)
+    assert np.abs(got[fin] - want[fin]).max(initial=0.0) <= 1e-9
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_grid_field_is_scipys_dijkstra(seed):
+    rng = np.random.default_rng(seed)
+    nx, ny = rng.integers(2, 70, 2)
+    hard = rng.random((nx, ny)) < 0.2
+    penalty = np.where(rng.random((nx, ny)) < 0.3, 5.0, 1.0)
+    source = int(rng.choice(np.nonzero(~hard.ravel())[0]))
+    got = grid_field(hard, penalty, source, 0.1)
+    _same(got, grid_field_scipy(hard, penalty, source, 0.1))
+    assert np.isfinite(got).sum() > 1 or hard.sum() > 0.5 * hard.size
+
+
+def _moves(rng, k):
+    """Random primitives: per heading one move each turning right, left and straight."""
+    return np.array([[(rng.integers(-3, 4), rng.integers(-3, 4), dq, rng.uniform(0.1, 0.5)) for dq in (-1, 1, 0)]
+                     for _ in range(k)], dtype=float)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_lattice_field_is_scipys_dijkstra(seed):
+    rng = np.random.default_rng(100 + seed)
+    k, wx, wy = int(rng.integers(1, 17)), int(rng.integers(1, 35)), int(rng.integers(1, 35))
+    free = rng.random((k, wx, wy)) < 0.8
+    seeds = np.where(rng.random((2, k, wx, wy)) < 0.01, rng.uniform(0.0, 3.0, (2, k, wx, wy)), np.inf)
+    moves, cusp = _moves(rng, k), (0.0 if seed % 3 == 0 else 0.5)
+    got = Lattice(moves, cusp).field(free, seeds)
+    _same(got, lattice_field_scipy(free, moves, cusp, seeds))
+
+
+def test_the_lattice_refuses_moves_it_cannot_follow():
+    with pytest.raises(ValueError, match="-1, 0 or 1"):
+        Lattice(np.array([[[1, 0, 2, 0.3]]]), 0.5)
+    lattice = Lattice(np.array([[[1, 0, 0, 0.3]]]), 0.5)
+    with pytest.raises(ValueError, match="seeds must be"):
+        lattice.field(np.ones((1, 3, 3), dtype=bool), np.zeros((2, 1, 3, 4)))
+
+
+def test_walls_taken_in_one_by_one_free_the_poses_a_whole_dilation_does():
+    body = load_model(model_path("wheeled_car")).body
+    rng = np.random.default_rng(5)
+    walls = np.c_[rng.uniform(0, 6, (12, 2)), rng.uniform(0, 6, (12, 2))]
+    one_by_one = HeadingField((0, 0, 6, 6), body, 0.8)
+    for w in walls:
+        one_by_one.add_walls(w[None])
+    at_once = HeadingField((0, 0, 6, 6), body, 0.8)
+    at_once.add_walls(walls)
+    assert (one_by_one.hard == at_once.hard).all() and 0 < at_once.hard.sum() < at_once.hard.size
+    for q, fp in enumerate(at_once.footprints):
+        want = ~ndimage.binary_dilation(at_once.hard, structure=fp[::-1, ::-1])
+        assert (one_by_one.free[q] == want).all() and (at_once.free[q] == want).all()
