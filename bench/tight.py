@@ -44,17 +44,18 @@ ROOT = Path(__file__).resolve().parent.parent
 MODELS = {car: ROOT / "examples" / "models" / f"{car}.yaml" for car in sorted(RADIUS)}
 MM_DIR = ROOT.parent / "shared" / "mazes" / "micromouse"
 GENERATED = ("corridor", "wall_end", "alcove")
-# the variants: the cost-to-go read in the running cost, today's (x, y) one or heading-aware; the
-# (x, y) one with the models' terminal cost (the running cost still to come after the horizon, as if
-# the car went on at 1 m/s: w_tail = 1); and the heading-aware and the terminal-cost ones with the
-# real-time issue's 5 ms deadline, where a cost-to-go update follows the command (it is computed
-# while the car drives the dwell, and the next decision reads it)
-COSTS = ("xy", "heading", "tail", "tail_5ms", "heading_5ms")
+# the variants: the cost-to-go read in the running cost, today's (x, y) one or heading-aware; either
+# with the models' terminal cost (the running cost still to come after the horizon, as if the car
+# went on at 1 m/s: w_tail = 1); and those with the real-time issue's 5 ms deadline, where a
+# cost-to-go update follows the command (it is computed while the car drives the dwell, and the
+# next decision reads it)
+COSTS = ("xy", "heading", "tail", "tail_5ms", "heading_5ms", "heading_tail", "heading_tail_5ms")
 TAIL_WEIGHT = 1.0
-DEADLINES = {"tail_5ms": 0.005, "heading_5ms": 0.005}  # s, per variant (none: no deadline)
-# the heading-aware variant of a car: its model file with the running cost reading the 3-D field at
-# the pose (the lattice covers the whole body, so no point ahead of the rear axle is needed)
+DEADLINES = {"tail_5ms": 0.005, "heading_5ms": 0.005, "heading_tail_5ms": 0.005}  # s (none: no deadline)
+# the heading-aware variant of a car: its model file with the running and terminal costs reading the
+# 3-D field at the pose (the lattice covers the whole body, so no point ahead of the rear axle is needed)
 HEADING_COST = "w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y, theta)**2"
+HEADING_TERMINAL = "w_tail*w_path*cost_to_go(x, y, theta)**3/3"
 # the settings of the example exploring scenarios (examples/scenarios/explore_*.yaml)
 EXPLORING = {"parameters": {"w_goal": 0, "w_path": 1}, "controller": {"horizon": 1.0, "t_min": 0.1, "t_max": 0.4},
              "safety": 0.05, "sensing": {"range": 2.5}, "explore": {"resolution": 0.1, "clearance": 0.1}}
@@ -72,11 +73,13 @@ def cases(families, seeds, mm_seeds):
 def heading_model(car, folder):
     """Write the heading-aware variant of ``car``'s model file into ``folder``; give its path."""
     text = MODELS[car].read_text()
-    lines = [ln for ln in text.splitlines() if ln.startswith("cost:")]
-    if len(lines) != 1:
-        raise HybridgenError(f"{MODELS[car]}: expected one line 'cost: ...' to replace")
+    for key, value in (("cost", HEADING_COST), ("terminal", HEADING_TERMINAL)):
+        lines = [ln for ln in text.splitlines() if ln.startswith(f"{key}:")]
+        if len(lines) != 1:
+            raise HybridgenError(f"{MODELS[car]}: expected one line '{key}: ...' to replace")
+        text = text.replace(lines[0], f"{key}: {value}")
     path = folder / f"{car}_heading.yaml"
-    path.write_text(text.replace(lines[0], f"cost: {HEADING_COST}").replace(f"name: {car}", f"name: {car}_heading"))
+    path.write_text(text.replace(f"name: {car}", f"name: {car}_heading"))
     return path
 
 
@@ -98,7 +101,7 @@ def scenario_file(case, car, folder, time_limit, cost="xy", tail_weight=TAIL_WEI
             "limits": {"time": time_limit}, **EXPLORING}
     if cost in DEADLINES:
         data["controller"] = {**EXPLORING["controller"], "deadline": DEADLINES[cost]}
-    if cost.startswith("tail"):
+    if "tail" in cost:
         data["parameters"] = {**EXPLORING["parameters"], "w_tail": tail_weight}
     if cost.startswith("heading"):
         data["explore"] = {**EXPLORING["explore"], "heading": {"radius": RADIUS[car]}}
@@ -261,7 +264,8 @@ def report(res):
              "`hybridgen/world/heading.py` over a 5 m window round the car, read at the pose; *tail* the "
              f"(x, y) one with the models' terminal cost at w_tail = {res.get('tail_weight', TAIL_WEIGHT):g} "
              "(the running cost still to come after the horizon if the car went on along the cost-to-go "
-             "at 1 m/s); *tail_5ms* and *heading_5ms* those within the real-time issue's 5 ms deadline (state "
+             "at 1 m/s); *heading_tail* the heading-aware one with the terminal cost reading it too; "
+             "*tail_5ms*, *heading_5ms* and *heading_tail_5ms* those within the real-time issue's 5 ms deadline (state "
              "in to command out), where the decision plans with the walls just seen and the last cost-to-go, "
              "and the new cost-to-go is computed after the command, while the car drives the dwell (at "
              "least t_min = 0.1 s), for the next decision; the others have no deadline. "
