@@ -100,7 +100,7 @@ bench-deadlines: venv
 # full-map reference (bench/fullmap.py, the bench extra); writes bench/tight.md.
 bench-tight: venv
 	$(PY) -m pip install --quiet -e '.[bench]'
-	$(PY) bench/tight.py --costs xy,heading,tail,tail_5ms,heading_5ms --figures
+	$(PY) bench/tight.py --costs xy,heading,tail,tail_5ms,heading_5ms,heading_tail,heading_tail_5ms --figures
 	$(PY) bench/benchmarks.py --render
 
 # examples/sweeps/physics.yaml (both PyBullet robots, pybullet is in the test extra; resumable in

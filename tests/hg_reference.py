@@ -122,18 +122,30 @@ def grid_field_scipy(hard, penalty, source, step):
     return dijkstra(graph, directed=True, indices=source).reshape(nx, ny)
 
 
-def lattice_field_scipy(free, moves, cusp, seeds):
+def lattice_field_scipy(fit, moves, cusp, seeds, squeeze=0.0):
     """The heading lattice's field by SciPy's Dijkstra on an explicit graph with a virtual source
-    joined to every seeded pose at its seed's cost (the compiled ``hg_lattice_field``'s
+    joined to every seeded free pose at its seed's cost (the compiled ``hg_lattice_field``'s
     definition: forward moves (q, a) -> (q + dq, a + (di, dj)), the same moves backwards in
-    reverse, ``cusp`` between the directions, all between free poses)."""
+    reverse, ``cusp`` between the directions; ``fit`` 2 free, 1 tight, 0 no fit: moves between
+    free poses at their length, out of tight poses into tight or free ones at ``squeeze`` times it)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    k, wx, wy = free.shape
+    k, wx, wy = fit.shape
     n = 2 * k * wx * wy
     idx = np.arange(n).reshape(2, k, wx, wy)
+
+    def factor(start, end):  # per pair of poses: the cost factor of the move start -> end, 0 for none
+        return np.where(start == 2, np.where(end == 2, 1.0, 0.0), np.where((start == 1) & (end > 0), squeeze, 0.0))
+
     rows, cols, weights = [], [], []
+
+    def add(ends, starts, w):  # edges stored end -> start, as Dijkstra runs from the goal
+        ok = w > 0
+        rows.append(ends[ok])
+        cols.append(starts[ok])
+        weights.append(w[ok])
+
     for q in range(k):
         for di, dj, dq, length in moves[q]:
             di, dj, e = int(di), int(dj), (q + int(dq)) % k
@@ -141,16 +153,12 @@ def lattice_field_scipy(free, moves, cusp, seeds):
                 continue  # every such move leaves the window
             a = (slice(max(0, -di), wx - max(0, di)), slice(max(0, -dj), wy - max(0, dj)))
             b = (slice(max(0, di), wx + min(0, di) or None), slice(max(0, dj), wy + min(0, dj) or None))
-            ok = free[q][a] & free[e][b]
-            # edges stored end -> start, as Dijkstra runs from the goal
-            rows += [idx[0, e][b][ok], idx[1, q][a][ok]]
-            cols += [idx[0, q][a][ok], idx[1, e][b][ok]]
-            weights += [np.full(int(ok.sum()), length)] * 2
-    both = free.ravel()
-    rows += [idx[0].ravel()[both], idx[1].ravel()[both]]
-    cols += [idx[1].ravel()[both], idx[0].ravel()[both]]
-    weights += [np.full(int(both.sum()), cusp)] * 2
-    seeded = np.nonzero(np.isfinite(seeds).ravel() & np.concatenate([free.ravel()] * 2))[0]
+            add(idx[0, e][b].ravel(), idx[0, q][a].ravel(), length * factor(fit[q][a], fit[e][b]).ravel())
+            add(idx[1, q][a].ravel(), idx[1, e][b].ravel(), length * factor(fit[e][b], fit[q][a]).ravel())
+    stop = max(cusp, 1e-300) * factor(fit, fit).ravel()  # a free stop still an edge: a weight of 1e-300
+    for d in range(2):
+        add(idx[d].ravel(), idx[1 - d].ravel(), stop)
+    seeded = np.nonzero(np.isfinite(seeds).ravel() & np.concatenate([(fit == 2).ravel()] * 2))[0]
     rows.append(np.full(len(seeded), n))
     cols.append(seeded)
     weights.append(seeds.ravel()[seeded] + 1e-12)  # a zero weight would be no edge

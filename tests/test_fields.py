@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from hybridgen.kernels.fields import Lattice, grid_field
+from hybridgen.kernels.fields import FIT_FREE, FIT_NONE, FIT_TIGHT, Lattice, grid_field
 from hybridgen.model.system import load_model
 from hybridgen.world.heading import HeadingField
 
@@ -42,11 +42,26 @@ def _moves(rng, k):
 def test_the_lattice_field_is_scipys_dijkstra(seed):
     rng = np.random.default_rng(100 + seed)
     k, wx, wy = int(rng.integers(1, 17)), int(rng.integers(1, 35)), int(rng.integers(1, 35))
-    free = rng.random((k, wx, wy)) < 0.8
+    fit = rng.choice(np.array([FIT_NONE, FIT_TIGHT, FIT_FREE], dtype=np.uint8), size=(k, wx, wy), p=[0.1, 0.2, 0.7])
     seeds = np.where(rng.random((2, k, wx, wy)) < 0.01, rng.uniform(0.0, 3.0, (2, k, wx, wy)), np.inf)
-    moves, cusp = _moves(rng, k), (0.0 if seed % 3 == 0 else 0.5)
-    got = Lattice(moves, cusp).field(free, seeds)
-    _same(got, lattice_field_scipy(free, moves, cusp, seeds))
+    moves, cusp, squeeze = _moves(rng, k), (0.0 if seed % 3 == 0 else 0.5), (0.0 if seed % 2 else 2.0)
+    got = Lattice(moves, cusp, squeeze).field(fit, seeds)
+    _same(got, lattice_field_scipy(fit, moves, cusp, seeds, squeeze))
+    tight = np.broadcast_to(fit == FIT_TIGHT, got.shape)
+    assert np.isfinite(got[tight]).any() == (squeeze > 0 and np.isfinite(got).any())
+    assert not np.isfinite(got[np.broadcast_to(fit == FIT_NONE, got.shape)]).any()
+
+
+def test_a_tight_pose_is_valued_by_the_way_out_and_no_free_pose_goes_through_one():
+    # a line of cells, one heading, one move a cell to the right: the goal at the right end; the
+    # cell before it tight, so the free cells left of it cannot reach the goal through it
+    fit = np.array([[[FIT_FREE], [FIT_FREE], [FIT_TIGHT], [FIT_FREE]]], dtype=np.uint8)  # 1 x 4 x 1
+    seeds = np.full((2, 1, 4, 1), np.inf)
+    seeds[:, 0, 3, 0] = 0.0
+    got = Lattice(np.array([[[1, 0, 0, 0.1]]]), 0.5, squeeze=3.0).field(fit, seeds)
+    assert got[0, 0, 2, 0] == pytest.approx(0.3)  # forward out of the tight cell: 3 x 0.1
+    assert got[1, 0, 2, 0] == pytest.approx(0.3 + 1.5)  # reversing there: a stop first, also 3 x
+    assert not np.isfinite(got[:, 0, :2, 0]).any()
 
 
 def test_the_lattice_refuses_moves_it_cannot_follow():
@@ -67,6 +82,11 @@ def test_walls_taken_in_one_by_one_free_the_poses_a_whole_dilation_does():
     at_once = HeadingField((0, 0, 6, 6), body, 0.8)
     at_once.add_walls(walls)
     assert (one_by_one.hard == at_once.hard).all() and 0 < at_once.hard.sum() < at_once.hard.size
+    assert (one_by_one.fit == at_once.fit).all()
     for q, fp in enumerate(at_once.footprints):
         want = ~ndimage.binary_dilation(at_once.hard, structure=fp[::-1, ::-1])
-        assert (one_by_one.free[q] == want).all() and (at_once.free[q] == want).all()
+        assert (one_by_one.free[q] == want).all()
+        # the body shrunk by a cell (the footprint with grow = -h) covers a wall cell: no fit
+        small = at_once._footprint(2 * np.pi * q / at_once.k, -at_once.h, fp.shape[0])
+        none = ndimage.binary_dilation(at_once.hard, structure=small[::-1, ::-1])
+        assert ((at_once.fit[q] == FIT_NONE) == none).all() and none.any() and (none < ~want).any()

@@ -9,7 +9,7 @@ import functools
 
 import numpy as np
 
-__all__ = ["Lattice", "grid_field"]
+__all__ = ["FIT_FREE", "FIT_NONE", "FIT_TIGHT", "Lattice", "grid_field"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -44,11 +44,15 @@ def grid_field(hard, penalty, source, step):
     return dist
 
 
+FIT_NONE, FIT_TIGHT, FIT_FREE = 0, 1, 2  # how the body fits at a pose: hg_fields.h's HG_FIT_*
+
+
 class Lattice:
     """The heading lattice's moves, ready for the C: ``moves`` (k x m x 4) per heading bin the forward
-    primitives (di, dj, dq, length m), dq in {-1, 0, 1}; ``cusp`` (m) a change of direction."""
+    primitives (di, dj, dq, length m), dq in {-1, 0, 1}; ``cusp`` (m) a change of direction; a move
+    out of a tight pose costs ``squeeze`` times its length (0: tight poses get no value)."""
 
-    def __init__(self, moves, cusp):
+    def __init__(self, moves, cusp, squeeze=0.0):
         self.ffi, self.lib = _module().ffi, _module().lib
         moves = np.asarray(moves, dtype=float)
         if moves.ndim != 3 or moves.shape[2] != 4:
@@ -58,22 +62,26 @@ class Lattice:
         self.k = moves.shape[0]
         self._arrays = [np.ascontiguousarray(moves[:, :, c].ravel(), dtype=np.intc) for c in range(3)]
         self._arrays.append(np.ascontiguousarray(moves[:, :, 3].ravel()))
-        self._c = self.ffi.new("hg_lattice *", {"k": self.k, "moves": moves.shape[1], "cusp": float(cusp)})
+        self._c = self.ffi.new("hg_lattice *", {"k": self.k, "moves": moves.shape[1], "cusp": float(cusp),
+                                                     "squeeze": float(squeeze)})
         self._views = [self.ffi.from_buffer(t, a) for t, a in zip(("int[]",) * 3 + ("double[]",), self._arrays)]
         self._c.move_di, self._c.move_dj, self._c.move_dq, self._c.move_len = self._views
 
-    def field(self, free, seeds):
-        """Give the field (2 x k x wx x wy, m; ``inf`` where unreached) of the poses ``free`` (k x wx x
-        wy bool: where the body fits), ending where ``seeds`` (2 x k x wx x wy, m) is finite at that
-        cost (0 at the goal, the (x, y) cost-to-go on a window's border); seeds on poses not free
-        are not taken."""
-        free = np.ascontiguousarray(free, dtype=bool)
-        if free.ndim != 3 or free.shape[0] != self.k:
-            raise ValueError(f"free must be {self.k} x wx x wy, not {free.shape}")
+    def field(self, fit, seeds):
+        """Give the field (2 x k x wx x wy, m; ``inf`` where unreached) of the poses ``fit`` (k x wx x
+        wy: FIT_NONE, FIT_TIGHT or FIT_FREE, how the body fits; a bool array counts True as free),
+        ending where ``seeds`` (2 x k x wx x wy, m) is finite at that cost (0 at the goal, the (x, y)
+        cost-to-go on a window's border); seeds on poses not free are not taken."""
+        fit = np.asarray(fit)
+        fit = np.ascontiguousarray(np.where(fit, FIT_FREE, FIT_NONE) if fit.dtype == bool else fit, dtype=np.uint8)
+        if fit.ndim != 3 or fit.shape[0] != self.k:
+            raise ValueError(f"fit must be {self.k} x wx x wy, not {fit.shape}")
+        if fit.max(initial=0) > FIT_FREE:
+            raise ValueError("fit holds FIT_NONE (0), FIT_TIGHT (1) or FIT_FREE (2)")
         dist = np.array(seeds, dtype=float, order="C")
-        if dist.shape != (2,) + free.shape:
-            raise ValueError(f"seeds must be {(2,) + free.shape}, not {dist.shape}")
-        self._c.wx, self._c.wy = free.shape[1:]
-        self.lib.hg_lattice_field(self._c, self.ffi.from_buffer("unsigned char[]", free.view(np.uint8)),
+        if dist.shape != (2,) + fit.shape:
+            raise ValueError(f"seeds must be {(2,) + fit.shape}, not {dist.shape}")
+        self._c.wx, self._c.wy = fit.shape[1:]
+        self.lib.hg_lattice_field(self._c, self.ffi.from_buffer("unsigned char[]", fit),
                                   self.ffi.from_buffer("double[]", dist), *_scratch(self.ffi, dist.size))
         return dist

@@ -182,11 +182,11 @@ class Explorer:
         (x, y) (m), for ``Environment(field=...)``: values (headings x nx x ny, m) of the better of
         driving on forward or in reverse, its border valued by :meth:`field`.
 
-        A pose the lattice cannot use (the body too near a known wall at that heading, or cut off
+        A pose the lattice gives no value (the body across a known wall at that heading, or cut off
         from the goal) takes the best heading of its cell plus ``cusp``: the search's own poses lie
-        between the lattice's, and read the poses round them, which in a tight passage are mostly
-        of headings the body does not fit at; a cliff there would leave the search no slope to
-        follow. A cell with no usable heading gets the largest finite value plus 1 m."""
+        between the lattice's, and read the poses round them, which in a tight passage are often of
+        headings the body does not fit at; a cliff there would leave the search no slope to
+        follow. A cell with no valued heading gets the largest finite value plus 1 m."""
         if self.window_stale(x, y):
             values, origin, step = self.heading.window(self.goal, self.tolerance, (x, y), self.window_m / 2,
                                                        self.field()[0])

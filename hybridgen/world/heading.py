@@ -7,12 +7,16 @@ searches: a lattice of poses (grid cells times ``headings`` heading bins, times 
 travel) joined by the car's motion primitives (arcs of the least turning radius turning one heading
 bin, and a straight step, forward and reverse, a stop of ``cusp`` metres between the two
 directions, as the models' δ asks), each end pose rounded to the nearest lattice pose. A pose is
-free when the body rectangle at it, grown by ``inflate``, covers no cell on a known wall. The field
-is computed backwards from the goal (every pose within the tolerance, any heading) by Dijkstra, in
-C (:mod:`hybridgen.kernels.fields`).
+free when the body rectangle at it, grown by ``inflate``, covers no cell on a known wall; tight
+when only the body shrunk by a cell covers none (the rounding of poses and walls to cells costs up
+to a cell of clearance, so the search's car, checked exactly, is often at such poses); and the body
+does not fit there otherwise. The field is computed backwards from the goal (every pose within the
+tolerance, any heading) by Dijkstra, in C (:mod:`hybridgen.kernels.fields`), over free poses; a
+tight pose is valued by the way out of it, each move ``squeeze`` times its length, and no free
+pose's value runs through a tight one.
 
-The lattice's free poses are kept up to date incrementally: :meth:`HeadingField.add_walls` marks
-only the poses the new walls block. Over the whole of a large maze the Dijkstra is still too slow
+How the body fits at each pose is kept up to date incrementally: :meth:`HeadingField.add_walls`
+marks only the poses the new walls block. Over the whole of a large maze the Dijkstra is still too slow
 for a decision (``bench/tight.py`` measures it); :meth:`HeadingField.window` computes it over a
 square round the car instead, its edge valued by the (x, y) cost-to-go, which keeps the cost
 bounded whatever the maze's size. The Explorer hands the window to the kernels as heading layers,
@@ -24,7 +28,7 @@ import math
 import numpy as np
 
 from hybridgen.geometry import wall_distance_boxes
-from hybridgen.kernels.fields import Lattice
+from hybridgen.kernels.fields import FIT_FREE, FIT_NONE, FIT_TIGHT, Lattice
 
 __all__ = ["HeadingField"]
 
@@ -48,22 +52,31 @@ class HeadingField:
         Cost (m) of a change between forward and reverse (the stop δ puts between them).
     inflate : float
         Clearance (m) the body keeps from known walls.
+    squeeze : float
+        Cost factor of a move out of a tight pose (0: tight poses get no value).
     """
 
-    def __init__(self, bounds, body, radius, resolution=0.1, headings=16, cusp=0.5, inflate=0.05):
+    def __init__(self, bounds, body, radius, resolution=0.1, headings=16, cusp=0.5, inflate=0.05, squeeze=2.0):
         self.bounds, self.body, self.radius = tuple(bounds), body, float(radius)
         self.h, self.k, self.cusp, self.inflate = float(resolution), int(headings), float(cusp), float(inflate)
         xmin, ymin, xmax, ymax = self.bounds
         self.nx = int(math.ceil((xmax - xmin) / self.h)) + 1
         self.ny = int(math.ceil((ymax - ymin) / self.h)) + 1
         self.primitives = self._primitives()
-        self.footprints = [self._footprint(2 * math.pi * q / self.k) for q in range(self.k)]
+        self.footprints = [self._footprint(2 * math.pi * q / self.k, self.inflate) for q in range(self.k)]
         self.hard = np.zeros((self.nx, self.ny), dtype=bool)  # cells on a known wall
-        self.free = np.ones((self.k, self.nx, self.ny), dtype=bool)  # poses the grown body fits at
-        self.lattice = Lattice(self.primitives, self.cusp)
-        r = self.footprints[0].shape[0] // 2  # the footprints' (heading, di, dj) offsets from the pose
-        self._offsets = np.array([(q, di - r, dj - r) for q, fp in enumerate(self.footprints)
-                                  for di, dj in zip(*np.nonzero(fp))])
+        self.fit = np.full((self.k, self.nx, self.ny), FIT_FREE, dtype=np.uint8)  # how the body fits at a pose
+        self.lattice = Lattice(self.primitives, self.cusp, squeeze)
+        # (heading, di, dj) offsets from the pose of the cells the grown body, and the body shrunk
+        # by a cell, cover
+        size = self.footprints[0].shape[0]
+        shrunk = [self._footprint(2 * math.pi * q / self.k, -self.h, size) for q in range(self.k)]
+        self._offsets = [self._offsets_of(self.footprints), self._offsets_of(shrunk)]
+
+    @property
+    def free(self):
+        """Poses (headings x nx x ny bool) where the grown body covers no wall cell."""
+        return self.fit == FIT_FREE
 
     # ---- the lattice ---------------------------------------------------------------------------
     def _primitives(self):
@@ -85,25 +98,32 @@ class HeadingField:
             out.append([(di, dj, dq, max(length, self.h * math.hypot(di, dj))) for di, dj, dq, length in rounded])
         return out
 
-    def _footprint(self, theta):
-        """Grid offsets (di, dj) whose cell centres the body covers at heading ``theta``, grown by ``inflate``.
+    def _footprint(self, theta, grow, size=None):
+        """Grid offsets (di, dj) whose cell centres the body covers at heading ``theta``, grown by
+        ``grow`` (m): a ``size`` x ``size`` bool array centred on the pose (default: large enough).
 
         With the cells within half a cell's diagonal of a wall counted as on it, a body across a
-        wall always covers one; one that keeps ``inflate`` from every wall covers none (a guide for
-        the search, which checks the body against the walls exactly).
+        wall always covers one; one that keeps ``grow`` plus half a cell's diagonal from every wall
+        covers none (a guide for the search, which checks the body against the walls exactly).
         """
-        b, grow = self.body, self.inflate
+        b = self.body
         back, front, half = -b.rear_offset - grow, b.length - b.rear_offset + grow, b.width / 2 + grow
-        r = int(math.ceil(max(abs(back), front, half) * 1.5 / self.h))
+        r = int(math.ceil(max(abs(back), front, half) * 1.5 / self.h)) if size is None else size // 2
         di, dj = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
         px, py = di * self.h, dj * self.h
         along = px * math.cos(theta) + py * math.sin(theta)
         across = -px * math.sin(theta) + py * math.cos(theta)
         return (along >= back) & (along <= front) & (np.abs(across) <= half)
 
+    @staticmethod
+    def _offsets_of(footprints):
+        r = footprints[0].shape[0] // 2
+        return np.array([(q, di - r, dj - r) for q, fp in enumerate(footprints) for di, dj in zip(*np.nonzero(fp))])
+
     def add_walls(self, walls):
         """Take in newly seen walls (n x 4, m): the cells within half a cell's diagonal of one become
-        walls, and the poses whose grown body covers such a cell are no longer free."""
+        walls; the poses whose grown body covers such a cell are no longer free but tight, and
+        those whose body itself covers one do not fit."""
         reach = 0.5 * self.h * math.sqrt(2)
         cells = []
         for box, d in wall_distance_boxes(self.bounds[0], self.bounds[1], self.h, self.hard.shape, walls, reach):
@@ -114,11 +134,13 @@ class HeadingField:
         if not cells or not sum(map(len, cells)):
             return
         cells = np.concatenate(cells)
-        # a pose p is blocked by a wall cell c that its body covers: c = p + o for a footprint offset o
-        q = np.broadcast_to(self._offsets[:, 0], (len(cells), len(self._offsets)))
-        i, j = cells[:, :1] - self._offsets[:, 1], cells[:, 1:] - self._offsets[:, 2]
-        inside = (i >= 0) & (i < self.nx) & (j >= 0) & (j < self.ny)
-        self.free[q[inside], i[inside], j[inside]] = False
+        # a wall cell c blocks the poses p whose body covers it: c = p + o for a footprint offset o
+        for offsets, level in zip(self._offsets, (FIT_TIGHT, FIT_NONE)):
+            q = np.broadcast_to(offsets[:, 0], (len(cells), len(offsets)))
+            i, j = cells[:, :1] - offsets[:, 1], cells[:, 1:] - offsets[:, 2]
+            inside = (i >= 0) & (i < self.nx) & (j >= 0) & (j < self.ny)
+            q, i, j = q[inside], i[inside], j[inside]
+            self.fit[q, i, j] = np.minimum(self.fit[q, i, j], level)
 
     # ---- the field -----------------------------------------------------------------------------
     def compute(self, goal, tolerance, window=None, edge=None):
@@ -126,24 +148,24 @@ class HeadingField:
         headings, nx, ny), m, to the goal.
 
         Index 0 of the first axis is the car driving forward, 1 in reverse (a change costs ``cusp``);
-        poses that cannot reach the goal, and poses not free, are ``inf``. ``window`` (i0, j0, i1, j1)
+        poses that cannot reach the goal, and poses the body does not fit at, are ``inf``. ``window`` (i0, j0, i1, j1)
         restricts the lattice to those cells; ``edge`` (nx x ny, m) then values the poses on the
         window's border (an exit there costs the (x, y) cost-to-go of its cell), as if the goal
         were all round it.
         """
         i0, j0, i1, j1 = (0, 0, self.nx, self.ny) if window is None else window
-        free = self.free[:, i0:i1, j0:j1]
+        fit = self.fit[:, i0:i1, j0:j1]
         xmin, ymin = self.bounds[:2]
         cx = xmin + self.h * np.arange(i0, i1)
         cy = ymin + self.h * np.arange(j0, j1)
-        seeds = np.full((2,) + free.shape, np.inf)
+        seeds = np.full((2,) + fit.shape, np.inf)
         near = np.hypot(cx[:, None] - goal[0], cy[None, :] - goal[1]) <= tolerance
         if edge is not None:
             border = np.zeros(near.shape, dtype=bool)
             border[[0, -1], :] = border[:, [0, -1]] = True
             seeds[:, :, border] = edge[i0:i1, j0:j1][border]
         seeds[:, :, near] = 0.0
-        values = self.lattice.field(free, seeds)
+        values = self.lattice.field(fit, seeds)
         return values, (xmin + i0 * self.h, ymin + j0 * self.h), self.h
 
     def window(self, goal, tolerance, centre, half, edge):

@@ -122,7 +122,18 @@ int hg_grid_field(int nx, int ny, double h, const unsigned char *hard, const dou
     return reached;
 }
 
-int hg_lattice_field(const hg_lattice *lattice, const unsigned char *free, double *dist, int *heap, int *slot,
+/* the cost factor of a move from a pose to another, by how the body fits at each (HG_FIT_*): 1
+ * between free poses, `squeeze` out of a tight pose into a tight or free one, 0 (no move) from a
+ * free pose into a tight one, and into or out of a pose the body does not fit at */
+static double move_factor(int from, int to, double squeeze)
+{
+    if (from == HG_FIT_FREE) {
+        return to == HG_FIT_FREE ? 1.0 : 0.0;
+    }
+    return from == HG_FIT_TIGHT && to != HG_FIT_NONE ? squeeze : 0.0;
+}
+
+int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double *dist, int *heap, int *slot,
                      double *key)
 {
     const int k = lattice->k, wx = lattice->wx, wy = lattice->wy, moves = lattice->moves;
@@ -137,7 +148,7 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *free, doubl
         slot[v] = HG_UNQUEUED;
     }
     for (v = 0; v < n; v++) {
-        if (!free[v % layer]) {
+        if (fit[v % layer] != HG_FIT_FREE) {
             dist[v] = HUGE_VAL;
         } else if (dist[v] < HUGE_VAL) {
             double seed = dist[v];
@@ -147,25 +158,30 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *free, doubl
     }
     while (q.size > 0) {
         int u = queue_pop(&q), d = u >= layer, rest = u - d * layer, e = rest / cells, cell = rest - e * cells;
-        int i = cell / wy, j = cell - i * wy, dq, m;
+        int i = cell / wy, j = cell - i * wy, here = fit[rest], dq, m;
         reached++;
-        /* a stop between the directions: V(1 - d, q, a) <= cusp + V(d, q, a) */
-        queue_lower(&q, dist, (1 - d) * layer + rest, dist[u] + lattice->cusp);
+        /* a stop between the directions: V(1 - d, q, a) <= cusp + V(d, q, a) (times squeeze where tight) */
+        queue_lower(&q, dist, (1 - d) * layer + rest,
+                    dist[u] + lattice->cusp * move_factor(here, here, lattice->squeeze));
         if (d == 0) {
             /* u = (0, e, b): every forward move (q, a) -> (e, b) with q = e - dq leads here */
             for (dq = -1; dq <= 1; dq++) {
                 int from = e - dq < 0 ? e - dq + k : (e - dq >= k ? e - dq - k : e - dq);
                 for (m = 0; m < moves; m++) {
                     int s = from * moves + m, ai, aj;
+                    double factor;
                     if (lattice->move_dq[s] != dq) {
                         continue;
                     }
                     ai = i - lattice->move_di[s];
                     aj = j - lattice->move_dj[s];
-                    if (ai < 0 || ai >= wx || aj < 0 || aj >= wy || !free[from * cells + ai * wy + aj]) {
+                    if (ai < 0 || ai >= wx || aj < 0 || aj >= wy) {
                         continue;
                     }
-                    queue_lower(&q, dist, from * cells + ai * wy + aj, dist[u] + lattice->move_len[s]);
+                    factor = move_factor(fit[from * cells + ai * wy + aj], here, lattice->squeeze);
+                    if (factor > 0.0) {
+                        queue_lower(&q, dist, from * cells + ai * wy + aj, dist[u] + factor * lattice->move_len[s]);
+                    }
                 }
             }
         } else {
@@ -174,10 +190,14 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *free, doubl
                 int s = e * moves + m, to = e + lattice->move_dq[s];
                 int bi = i + lattice->move_di[s], bj = j + lattice->move_dj[s];
                 to = to < 0 ? to + k : (to >= k ? to - k : to);
-                if (bi < 0 || bi >= wx || bj < 0 || bj >= wy || !free[to * cells + bi * wy + bj]) {
+                double factor;
+                if (bi < 0 || bi >= wx || bj < 0 || bj >= wy) {
                     continue;
                 }
-                queue_lower(&q, dist, layer + to * cells + bi * wy + bj, dist[u] + lattice->move_len[s]);
+                factor = move_factor(fit[to * cells + bi * wy + bj], here, lattice->squeeze);
+                if (factor > 0.0) {
+                    queue_lower(&q, dist, layer + to * cells + bi * wy + bj, dist[u] + factor * lattice->move_len[s]);
+                }
             }
         }
     }

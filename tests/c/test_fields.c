@@ -110,9 +110,26 @@ static void grid_trial(int trial, int nx, int ny, int source)
     compare("grid", trial, n, got, want);
 }
 
-static void lattice_trial(int trial, int k, int wx, int wy, double cusp)
+/* the cost factor of a move from a pose that fits `from` to one that fits `to` (hg_fields.h) */
+static double factor(int from, int to, double squeeze)
 {
-    static unsigned char free_[MAX_NODES];
+    if (from == HG_FIT_FREE) {
+        return to == HG_FIT_FREE ? 1.0 : 0.0;
+    }
+    return (from == HG_FIT_TIGHT && to != HG_FIT_NONE) ? squeeze : 0.0;
+}
+
+/* add the edge v -> w of length l times f to the reference, when f is not 0 (no move) */
+static void edge_if(int v, int w, double l, double f)
+{
+    if (f > 0.0) {
+        edge(v, w, l * f);
+    }
+}
+
+static void lattice_trial(int trial, int k, int wx, int wy, double cusp, double squeeze)
+{
+    static unsigned char fit[MAX_NODES];
     static double got[MAX_NODES], want[MAX_NODES], key[MAX_NODES], mlen[64];
     static int heap[MAX_NODES], slot[MAX_NODES], mdi[64], mdj[64], mdq[64];
     const int moves = 3, cells = wx * wy, layer = k * cells, n = 2 * layer;
@@ -126,12 +143,13 @@ static void lattice_trial(int trial, int k, int wx, int wy, double cusp)
         }
     }
     for (v = 0; v < layer; v++) {
-        free_[v] = uniform() < 0.8;
+        double r = uniform();
+        fit[v] = r < 0.1 ? HG_FIT_NONE : (r < 0.3 ? HG_FIT_TIGHT : HG_FIT_FREE);
     }
     for (v = 0; v < n; v++) {
         deg[v] = 0;
         got[v] = uniform() < 0.01 ? 3.0 * uniform() : HUGE_VAL;
-        want[v] = free_[v % layer] ? got[v] : HUGE_VAL;
+        want[v] = fit[v % layer] == HG_FIT_FREE ? got[v] : HUGE_VAL;
     }
     /* the edges as Dijkstra from the goal runs them: end pose -> start pose */
     for (q = 0; q < k; q++) {
@@ -144,23 +162,21 @@ static void lattice_trial(int trial, int k, int wx, int wy, double cusp)
                         continue;
                     }
                     b = e * cells + bi * wy + bj;
-                    if (free_[a] && free_[b]) {
-                        edge(b, a, mlen[s]);                  /* forward (q, a) -> (e, b) */
-                        edge(layer + a, layer + b, mlen[s]);  /* reverse (e, b) -> (q, a) */
-                    }
+                    edge_if(b, a, mlen[s], factor(fit[a], fit[b], squeeze));                  /* forward (q, a) -> (e, b) */
+                    edge_if(layer + a, layer + b, mlen[s], factor(fit[b], fit[a], squeeze));  /* reverse (e, b) -> (q, a) */
                 }
             }
         }
     }
     for (v = 0; v < layer; v++) {
-        for (d = 0; d < 2 && free_[v]; d++) {
-            edge(d * layer + v, (1 - d) * layer + v, cusp);
+        for (d = 0; d < 2; d++) {
+            edge_if(d * layer + v, (1 - d) * layer + v, cusp, factor(fit[v], fit[v], squeeze));
         }
     }
     slow_dijkstra(n, deg, to, len, want);
     {
-        const hg_lattice lat = {k, wx, wy, moves, mdi, mdj, mdq, mlen, cusp};
-        hg_lattice_field(&lat, free_, got, heap, slot, key);
+        const hg_lattice lat = {k, wx, wy, moves, mdi, mdj, mdq, mlen, cusp, squeeze};
+        hg_lattice_field(&lat, fit, got, heap, slot, key);
     }
     compare("lattice", trial, n, got, want);
 }
@@ -176,7 +192,7 @@ int main(void)
     grid_trial(41, 5, 5, 25);
     for (trial = 0; trial < 40; trial++) {
         int k = 1 + (int)(uniform() * 16.0), wx = 1 + (int)(uniform() * 14.0), wy = 1 + (int)(uniform() * 14.0);
-        lattice_trial(trial, k, wx, wy, trial % 4 == 0 ? 0.0 : 0.5);
+        lattice_trial(trial, k, wx, wy, trial % 4 == 0 ? 0.0 : 0.5, trial % 3 == 0 ? 0.0 : 2.0);
     }
     if (failures == 0) {
         printf("ok: 42 grids, 40 lattices\n");
