@@ -124,10 +124,11 @@ def grid_field_scipy(hard, penalty, source, step):
 
 def lattice_field_scipy(fit, moves, cusp, seeds, squeeze=0.0):
     """The heading lattice's field by SciPy's Dijkstra on an explicit graph with a virtual source
-    joined to every seeded free pose at its seed's cost (the compiled ``hg_lattice_field``'s
+    joined to every seeded pose the body fits at, at its seed's cost (the compiled ``hg_lattice_field``'s
     definition: forward moves (q, a) -> (q + dq, a + (di, dj)), the same moves backwards in
     reverse, ``cusp`` between the directions; ``fit`` 2 free, 1 tight, 0 no fit: moves between
-    free poses at their length, out of tight poses into tight or free ones at ``squeeze`` times it)."""
+    free poses at their length, into or out of a tight pose at ``squeeze`` times it, none where the
+    body does not fit)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
@@ -136,7 +137,7 @@ def lattice_field_scipy(fit, moves, cusp, seeds, squeeze=0.0):
     idx = np.arange(n).reshape(2, k, wx, wy)
 
     def factor(start, end):  # per pair of poses: the cost factor of the move start -> end, 0 for none
-        return np.where(start == 2, np.where(end == 2, 1.0, 0.0), np.where((start == 1) & (end > 0), squeeze, 0.0))
+        return np.where((start == 0) | (end == 0), 0.0, np.where((start == 2) & (end == 2), 1.0, squeeze))
 
     rows, cols, weights = [], [], []
 
@@ -158,7 +159,7 @@ def lattice_field_scipy(fit, moves, cusp, seeds, squeeze=0.0):
     stop = max(cusp, 1e-300) * factor(fit, fit).ravel()  # a free stop still an edge: a weight of 1e-300
     for d in range(2):
         add(idx[d].ravel(), idx[1 - d].ravel(), stop)
-    seeded = np.nonzero(np.isfinite(seeds).ravel() & np.concatenate([(fit == 2).ravel()] * 2))[0]
+    seeded = np.nonzero(np.isfinite(seeds).ravel() & np.concatenate([(fit > 0).ravel()] * 2))[0]
     rows.append(np.full(len(seeded), n))
     cols.append(seeded)
     weights.append(seeds.ravel()[seeded] + 1e-12)  # a zero weight would be no edge

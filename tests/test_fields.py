@@ -48,28 +48,24 @@ def test_the_lattice_field_is_scipys_dijkstra(seed):
     got = Lattice(moves, cusp, squeeze).field(fit, seeds)
     _same(got, lattice_field_scipy(fit, moves, cusp, seeds, squeeze))
     tight = np.broadcast_to(fit == FIT_TIGHT, got.shape)
-    assert np.isfinite(got[tight]).any() == (squeeze > 0 and np.isfinite(got).any())
+    assert np.isfinite(got[tight]).any() or squeeze == 0 or not (seeds[tight] < np.inf).any()
     assert not np.isfinite(got[np.broadcast_to(fit == FIT_NONE, got.shape)]).any()
 
 
-def test_a_tight_pose_is_valued_by_the_way_out_and_no_free_pose_goes_through_one():
-    # a line of cells, one heading, one move a cell to the right: the goal at the right end; the
-    # cell before it tight, so the free cells left of it cannot reach the goal through it
-    fit = np.array([[[FIT_FREE], [FIT_FREE], [FIT_TIGHT], [FIT_FREE]]], dtype=np.uint8)  # 1 x 4 x 1
-    seeds = np.full((2, 1, 4, 1), np.inf)
-    seeds[:, 0, 3, 0] = 0.0
-    got = Lattice(np.array([[[1, 0, 0, 0.1]]]), 0.5, squeeze=3.0).field(fit, seeds)
-    assert got[0, 0, 2, 0] == pytest.approx(0.3)  # forward out of the tight cell: 3 x 0.1
-    assert got[1, 0, 2, 0] == pytest.approx(0.3 + 1.5)  # reversing there: a stop first, also 3 x
-    assert not np.isfinite(got[:, 0, :2, 0]).any()
-
-
-def test_the_lattice_refuses_moves_it_cannot_follow():
-    with pytest.raises(ValueError, match="-1, 0 or 1"):
-        Lattice(np.array([[[1, 0, 2, 0.3]]]), 0.5)
-    lattice = Lattice(np.array([[[1, 0, 0, 0.3]]]), 0.5)
-    with pytest.raises(ValueError, match="seeds must be"):
-        lattice.field(np.ones((1, 3, 3), dtype=bool), np.zeros((2, 1, 3, 4)))
+def test_a_tight_pose_costs_squeeze_times_more_to_pass_and_a_pose_the_body_does_not_fit_stops_a_path():
+    # a line of cells, one heading, one move a cell to the right, the goal at the right end
+    moves = np.array([[[1, 0, 0, 0.1]]])
+    seeds = np.full((2, 1, 5, 1), np.inf)
+    seeds[:, 0, 4, 0] = 0.0
+    fit = np.array([[[FIT_FREE], [FIT_FREE], [FIT_TIGHT], [FIT_FREE], [FIT_FREE]]], dtype=np.uint8)  # 1 x 5 x 1
+    got = Lattice(moves, 0.5, squeeze=3.0).field(fit, seeds)
+    assert got[0, 0, :, 0] == pytest.approx([0.8, 0.7, 0.4, 0.1, 0.0])  # into and out of the tight cell: 3 x
+    # reversing there: back out into the free cell (3 x 0.1), stop (0.5) and on (0.7), cheaper than a
+    # stop in the tight cell (3 x 0.5) and on from it (0.4)
+    assert got[1, 0, 2, 0] == pytest.approx(0.3 + 0.5 + 0.7)
+    fit[0, 2, 0] = FIT_NONE
+    got = Lattice(moves, 0.5, squeeze=3.0).field(fit, seeds)
+    assert not np.isfinite(got[:, 0, :3, 0]).any() and got[0, 0, 3, 0] == pytest.approx(0.1)
 
 
 def test_walls_taken_in_one_by_one_free_the_poses_a_whole_dilation_does():

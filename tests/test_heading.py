@@ -64,7 +64,7 @@ def test_in_a_corridor_too_narrow_to_turn_facing_away_costs_a_reverse(body):
     facing_goal = field.value(values, x, y, math.pi)
     facing_away = field.value(values, x, y, 0.0)  # driving forward now: stop, then back out
     backing = field.value(values, x, y, 0.0, reverse=True)  # already reversing
-    straight = x - goal[0] - 0.3  # straight out to the tolerance circle
+    straight = x - goal[0]  # straight out to the goal (within the tolerance, the rest counts straight on)
     assert facing_goal == pytest.approx(straight, abs=0.25)
     assert backing == pytest.approx(straight, abs=0.25)
     assert facing_away == pytest.approx(backing + cusp, abs=1e-6)

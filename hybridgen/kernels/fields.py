@@ -50,7 +50,7 @@ FIT_NONE, FIT_TIGHT, FIT_FREE = 0, 1, 2  # how the body fits at a pose: hg_field
 class Lattice:
     """The heading lattice's moves, ready for the C: ``moves`` (k x m x 4) per heading bin the forward
     primitives (di, dj, dq, length m), dq in {-1, 0, 1}; ``cusp`` (m) a change of direction; a move
-    out of a tight pose costs ``squeeze`` times its length (0: tight poses get no value)."""
+    into or out of a tight pose costs ``squeeze`` times its length (0: none)."""
 
     def __init__(self, moves, cusp, squeeze=0.0):
         self.ffi, self.lib = _module().ffi, _module().lib
@@ -71,7 +71,7 @@ class Lattice:
         """Give the field (2 x k x wx x wy, m; ``inf`` where unreached) of the poses ``fit`` (k x wx x
         wy: FIT_NONE, FIT_TIGHT or FIT_FREE, how the body fits; a bool array counts True as free),
         ending where ``seeds`` (2 x k x wx x wy, m) is finite at that cost (0 at the goal, the (x, y)
-        cost-to-go on a window's border); seeds on poses not free are not taken."""
+        cost-to-go on a window's border); seeds where the body does not fit are not taken."""
         fit = np.asarray(fit)
         fit = np.ascontiguousarray(np.where(fit, FIT_FREE, FIT_NONE) if fit.dtype == bool else fit, dtype=np.uint8)
         if fit.ndim != 3 or fit.shape[0] != self.k:

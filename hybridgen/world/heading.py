@@ -6,19 +6,21 @@ leads the car into places it cannot turn in. This field is the one Hybrid A* (Do
 searches: a lattice of poses (grid cells times ``headings`` heading bins, times the direction of
 travel) joined by the car's motion primitives (arcs of the least turning radius turning one heading
 bin, and a straight step, forward and reverse, a stop of ``cusp`` metres between the two
-directions, as the models' δ asks), each end pose rounded to the nearest lattice pose. A pose is
-free when the body rectangle at it, grown by ``inflate``, covers no cell on a known wall; tight
-when only the body shrunk by a cell covers none (the rounding of poses and walls to cells costs up
-to a cell of clearance, so the search's car, checked exactly, is often at such poses); and the body
-does not fit there otherwise. The field is computed backwards from the goal (every pose within the
-tolerance, any heading) by Dijkstra, in C (:mod:`hybridgen.kernels.fields`), over free poses; a
-tight pose is valued by the way out of it, each move ``squeeze`` times its length, and no free
-pose's value runs through a tight one.
+directions, as the models' δ asks), each end pose rounded to the nearest lattice pose.
+
+A pose is free when the body rectangle at it, grown by ``inflate``, covers no cell on a known
+wall; tight when only the body shrunk by a cell covers none (rounding poses and walls to cells
+costs up to a cell of clearance, so the search's car, checked exactly, is often at such poses);
+and the body does not fit there otherwise. The field is computed backwards from the goal (every
+pose within the tolerance, any heading, valued by its distance on to the goal) by Dijkstra, in C
+(:mod:`hybridgen.kernels.fields`), over the poses the body fits at; a move into or out of a tight
+pose costs ``squeeze`` times its length, so paths keep their margin where they can, and a car at a
+tight pose still has a slope to follow.
 
 How the body fits at each pose is kept up to date incrementally: :meth:`HeadingField.add_walls`
-marks only the poses the new walls block. Over the whole of a large maze the Dijkstra is still too slow
-for a decision (``bench/tight.py`` measures it); :meth:`HeadingField.window` computes it over a
-square round the car instead, its edge valued by the (x, y) cost-to-go, which keeps the cost
+marks only the poses the new walls block. Over the whole of a large maze the Dijkstra is still too
+slow for a decision (``bench/tight.py`` measures it); :meth:`HeadingField.window` computes it over
+a square round the car instead, its edge valued by the (x, y) cost-to-go, which keeps the cost
 bounded whatever the maze's size. The Explorer hands the window to the kernels as heading layers,
 read by a running cost's ``cost_to_go(x, y, theta)``.
 """
@@ -53,7 +55,7 @@ class HeadingField:
     inflate : float
         Clearance (m) the body keeps from known walls.
     squeeze : float
-        Cost factor of a move out of a tight pose (0: tight poses get no value).
+        Cost factor of a move into or out of a tight pose (0: no such moves).
     """
 
     def __init__(self, bounds, body, radius, resolution=0.1, headings=16, cusp=0.5, inflate=0.05, squeeze=2.0):
@@ -147,7 +149,10 @@ class HeadingField:
         """Give the field ``(values, (x0, y0), step)`` on the walls added so far: values (2,
         headings, nx, ny), m, to the goal.
 
-        Index 0 of the first axis is the car driving forward, 1 in reverse (a change costs ``cusp``);
+        A path may end at any pose within ``tolerance`` of the goal, for its straight distance on to the
+        goal (as the (x, y) cost-to-go, it slopes down to the goal itself: a car at the edge of the
+        tolerance still has a way down). Index 0 of the first axis is the car driving forward, 1 in
+        reverse (a change costs ``cusp``);
         poses that cannot reach the goal, and poses the body does not fit at, are ``inf``. ``window`` (i0, j0, i1, j1)
         restricts the lattice to those cells; ``edge`` (nx x ny, m) then values the poses on the
         window's border (an exit there costs the (x, y) cost-to-go of its cell), as if the goal
@@ -159,12 +164,13 @@ class HeadingField:
         cx = xmin + self.h * np.arange(i0, i1)
         cy = ymin + self.h * np.arange(j0, j1)
         seeds = np.full((2,) + fit.shape, np.inf)
-        near = np.hypot(cx[:, None] - goal[0], cy[None, :] - goal[1]) <= tolerance
+        to_goal = np.hypot(cx[:, None] - goal[0], cy[None, :] - goal[1])
+        near = to_goal <= tolerance
         if edge is not None:
             border = np.zeros(near.shape, dtype=bool)
             border[[0, -1], :] = border[:, [0, -1]] = True
             seeds[:, :, border] = edge[i0:i1, j0:j1][border]
-        seeds[:, :, near] = 0.0
+        seeds[:, :, near] = to_goal[near]  # the straight way on to the goal: the field slopes down to it
         values = self.lattice.field(fit, seeds)
         return values, (xmin + i0 * self.h, ymin + j0 * self.h), self.h
 

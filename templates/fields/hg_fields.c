@@ -123,14 +123,13 @@ int hg_grid_field(int nx, int ny, double h, const unsigned char *hard, const dou
 }
 
 /* the cost factor of a move from a pose to another, by how the body fits at each (HG_FIT_*): 1
- * between free poses, `squeeze` out of a tight pose into a tight or free one, 0 (no move) from a
- * free pose into a tight one, and into or out of a pose the body does not fit at */
+ * between free poses, `squeeze` where either is tight, 0 (no move) where the body does not fit */
 static double move_factor(int from, int to, double squeeze)
 {
-    if (from == HG_FIT_FREE) {
-        return to == HG_FIT_FREE ? 1.0 : 0.0;
+    if (from == HG_FIT_NONE || to == HG_FIT_NONE) {
+        return 0.0;
     }
-    return from == HG_FIT_TIGHT && to != HG_FIT_NONE ? squeeze : 0.0;
+    return from == HG_FIT_FREE && to == HG_FIT_FREE ? 1.0 : squeeze;
 }
 
 int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double *dist, int *heap, int *slot,
@@ -148,7 +147,7 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double
         slot[v] = HG_UNQUEUED;
     }
     for (v = 0; v < n; v++) {
-        if (fit[v % layer] != HG_FIT_FREE) {
+        if (fit[v % layer] == HG_FIT_NONE) {
             dist[v] = HUGE_VAL;
         } else if (dist[v] < HUGE_VAL) {
             double seed = dist[v];
@@ -159,10 +158,12 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double
     while (q.size > 0) {
         int u = queue_pop(&q), d = u >= layer, rest = u - d * layer, e = rest / cells, cell = rest - e * cells;
         int i = cell / wy, j = cell - i * wy, here = fit[rest], dq, m;
+        double stop = move_factor(here, here, lattice->squeeze);
         reached++;
         /* a stop between the directions: V(1 - d, q, a) <= cusp + V(d, q, a) (times squeeze where tight) */
-        queue_lower(&q, dist, (1 - d) * layer + rest,
-                    dist[u] + lattice->cusp * move_factor(here, here, lattice->squeeze));
+        if (stop > 0.0) {
+            queue_lower(&q, dist, (1 - d) * layer + rest, dist[u] + lattice->cusp * stop);
+        }
         if (d == 0) {
             /* u = (0, e, b): every forward move (q, a) -> (e, b) with q = e - dq leads here */
             for (dq = -1; dq <= 1; dq++) {

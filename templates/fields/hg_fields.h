@@ -17,7 +17,7 @@
  * bin q the `moves` forward motion primitives move_*[q * moves + m]: the end cell (i + di, j + dj),
  * the end heading bin (q + dq) mod k with dq in {-1, 0, 1}, and the length (m). Reverse drives the
  * same primitives backwards; a change of direction (the stop between them) costs `cusp` (m). A move
- * or a stop out of a tight pose costs `squeeze` times as much (0: tight poses get no value). */
+ * into or out of a tight pose, or a stop at one, costs `squeeze` times as much (0: none). */
 typedef struct {
     int k, wx, wy, moves;
     const int *move_di, *move_dj, *move_dq;
@@ -37,10 +37,10 @@ int hg_grid_field(int nx, int ny, double h, const unsigned char *hard, const dou
  * d = 0 driving forward, 1 in reverse, fit[(q * wx + i) * wy + j] how the body fits (HG_FIT_*):
  *   V(0, q, a) = min(len + V(0, q + dq, a + (di, dj)), cusp + V(1, q, a))
  *   V(1, q + dq, a + (di, dj)) = min(len + V(1, q, a), ...), and V(1, p) <= cusp + V(0, p),
- * over moves between free poses, and the same times `squeeze` out of tight poses (so a tight pose
- * is valued by the way out of it, and no free pose by a way through one). dist holds on entry the
- * seeds (0 at a goal pose, the (x, y) cost-to-go at a border pose, HUGE_VAL elsewhere; seeds on
- * poses not free are dropped) and on return the field. heap, slot: 2 k wx wy ints and key 2 k wx
+ * over moves between free poses, and the same times `squeeze` into, out of and at tight poses,
+ * none where the body does not fit. dist holds on entry the seeds (the distance on to the goal at
+ * a goal pose, the (x, y) cost-to-go at a border pose, HUGE_VAL elsewhere; seeds where the body
+ * does not fit are dropped) and on return the field. heap, slot: 2 k wx wy ints and key 2 k wx
  * wy doubles of scratch. Gives the number of poses reached. */
 int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double *dist, int *heap, int *slot,
                      double *key);

@@ -63,8 +63,9 @@ static void compare(const char *what, int trial, int n, const double *got, const
 {
     int v;
     for (v = 0; v < n; v++) {
-        int both_inf = !(got[v] < HUGE_VAL) && !(want[v] < HUGE_VAL);
-        if (!both_inf && !(fabs(got[v] - want[v]) <= 1e-12 * (1.0 + fabs(want[v])))) {
+        int got_finite = got[v] < HUGE_VAL, want_finite = want[v] < HUGE_VAL;
+        if (got_finite != want_finite ||
+            (want_finite && !(fabs(got[v] - want[v]) <= 1e-12 * (1.0 + fabs(want[v]))))) {
             printf("FAIL %s trial %d node %d: got %.17g, want %.17g\n", what, trial, v, got[v], want[v]);
             failures++;
             return;
@@ -113,10 +114,10 @@ static void grid_trial(int trial, int nx, int ny, int source)
 /* the cost factor of a move from a pose that fits `from` to one that fits `to` (hg_fields.h) */
 static double factor(int from, int to, double squeeze)
 {
-    if (from == HG_FIT_FREE) {
-        return to == HG_FIT_FREE ? 1.0 : 0.0;
+    if (from == HG_FIT_NONE || to == HG_FIT_NONE) {
+        return 0.0;
     }
-    return (from == HG_FIT_TIGHT && to != HG_FIT_NONE) ? squeeze : 0.0;
+    return (from == HG_FIT_TIGHT || to == HG_FIT_TIGHT) ? squeeze : 1.0;
 }
 
 /* add the edge v -> w of length l times f to the reference, when f is not 0 (no move) */
@@ -148,8 +149,8 @@ static void lattice_trial(int trial, int k, int wx, int wy, double cusp, double 
     }
     for (v = 0; v < n; v++) {
         deg[v] = 0;
-        got[v] = uniform() < 0.01 ? 3.0 * uniform() : HUGE_VAL;
-        want[v] = fit[v % layer] == HG_FIT_FREE ? got[v] : HUGE_VAL;
+        got[v] = uniform() < 0.03 ? 3.0 * uniform() : HUGE_VAL;
+        want[v] = fit[v % layer] != HG_FIT_NONE ? got[v] : HUGE_VAL;
     }
     /* the edges as Dijkstra from the goal runs them: end pose -> start pose */
     for (q = 0; q < k; q++) {
