@@ -56,6 +56,7 @@ DEADLINES = {"tail_5ms": 0.005, "heading_5ms": 0.005, "heading_tail_5ms": 0.005}
 # 3-D field at the pose (the lattice covers the whole body, so no point ahead of the rear axle is needed)
 HEADING_COST = "w_goal*((x - goal_x)**2 + (y - goal_y)**2) + w_path*cost_to_go(x, y, theta)**2"
 HEADING_TERMINAL = "w_tail*w_path*cost_to_go(x, y, theta)**3/3"
+HEADING_WINDOW = 3.0  # m, the side of the heading-aware field's square round the car (the default)
 # the settings of the example exploring scenarios (examples/scenarios/explore_*.yaml)
 EXPLORING = {"parameters": {"w_goal": 0, "w_path": 1}, "controller": {"horizon": 1.0, "t_min": 0.1, "t_max": 0.4},
              "safety": 0.05, "sensing": {"range": 2.5}, "explore": {"resolution": 0.1, "clearance": 0.1}}
@@ -104,7 +105,7 @@ def scenario_file(case, car, folder, time_limit, cost="xy", tail_weight=TAIL_WEI
     if "tail" in cost:
         data["parameters"] = {**EXPLORING["parameters"], "w_tail": tail_weight}
     if cost.startswith("heading"):
-        data["explore"] = {**EXPLORING["explore"], "heading": {"radius": RADIUS[car]}}
+        data["explore"] = {**EXPLORING["explore"], "heading": {"radius": RADIUS[car], "window": HEADING_WINDOW}}
     path = folder / f"{case.name}_{car}_{cost}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
@@ -261,7 +262,8 @@ def report(res):
              "0.05 m) on the families of `hybridgen/world/families.py` (issue 14), both cars, "
              "with the cost-to-go of the walls seen in the running cost. The variants: *xy* is today's "
              "(x, y) distance for a disc, read at the body's centre; *heading* the heading-aware one of "
-             "`hybridgen/world/heading.py` over a 5 m window round the car, read at the pose; *tail* the "
+             f"`hybridgen/world/heading.py` over a {res.get('heading_window', 5.0):g} m window round the car, "
+             "read at the pose; *tail* the "
              f"(x, y) one with the models' terminal cost at w_tail = {res.get('tail_weight', TAIL_WEIGHT):g} "
              "(the running cost still to come after the horizon if the car went on along the cost-to-go "
              "at 1 m/s); *heading_tail* the heading-aware one with the terminal cost reading it too; "
@@ -387,6 +389,7 @@ def main(argv=None):
     res = {"command": "python bench/tight.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:])),
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "machine": _machine(),
            "time_limit": args.time_limit, "budget_s": args.budget, "costs": costs, "tail_weight": TAIL_WEIGHT,
+           "heading_window": HEADING_WINDOW,
            "descriptions": {c.name: c.description for c in todo}, "runs": [], "references": []}
     res["gaps"] = _scheduling_gaps(args.gaps) if args.gaps > 0 else None
     try:

@@ -226,7 +226,7 @@ def _scenario(src, path):
                                "a heading-aware cost-to-go needs the heading as its third argument")
             explore["heading"] = {
                 "radius": number(heading["radius"], keys + ("radius",), positive=True),
-                "window": number(heading.get("window", 5.0), keys + ("window",), positive=True),
+                "window": number(heading.get("window", 3.0), keys + ("window",), positive=True),
                 "cusp": number(heading.get("cusp", 0.5), keys + ("cusp",), nonnegative=True)}
 
     plant = None if data.get("plant") is None else _engine(r, data["plant"], base, model, safety, noise)
