@@ -163,6 +163,11 @@ def lattice_field_scipy(fit, moves, cusp, seeds, squeeze=0.0):
     rows.append(np.full(len(seeded), n))
     cols.append(seeded)
     weights.append(seeds.ravel()[seeded] + 1e-12)  # a zero weight would be no edge
-    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(n + 1, n + 1)).tocsr()
+    # two moves between the same poses (k <= 2 folds the turns together) keep the shorter: a sparse
+    # matrix would add them
+    rows, cols, weights = (np.concatenate(a) for a in (rows, cols, weights))
+    order = np.lexsort((weights, cols, rows))
+    rows, cols, weights = rows[order], cols[order], weights[order]
+    first = np.r_[True, (np.diff(rows) != 0) | (np.diff(cols) != 0)]
+    graph = coo_matrix((weights[first], (rows[first], cols[first])), shape=(n + 1, n + 1)).tocsr()
     return dijkstra(graph, directed=True, indices=n)[:n].reshape(2, k, wx, wy) - 1e-12

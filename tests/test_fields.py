@@ -29,7 +29,7 @@ def test_the_grid_field_is_scipys_dijkstra(seed):
     source = int(rng.choice(np.nonzero(~hard.ravel())[0]))
     got = grid_field(hard, penalty, source, 0.1)
     _same(got, grid_field_scipy(hard, penalty, source, 0.1))
-    assert np.isfinite(got).sum() > 1 or hard.sum() > 0.5 * hard.size
+    assert np.isfinite(got).sum() > 1
 
 
 def _moves(rng, k):
@@ -38,17 +38,18 @@ def _moves(rng, k):
                      for _ in range(k)], dtype=float)
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(8))
 def test_the_lattice_field_is_scipys_dijkstra(seed):
     rng = np.random.default_rng(100 + seed)
-    k, wx, wy = int(rng.integers(1, 17)), int(rng.integers(1, 35)), int(rng.integers(1, 35))
+    k = (1, 2)[seed] if seed < 2 else int(rng.integers(3, 17))  # one and two bins fold the turns together
+    wx, wy = int(rng.integers(1, 35)), int(rng.integers(1, 35))
     fit = rng.choice(np.array([FIT_NONE, FIT_TIGHT, FIT_FREE], dtype=np.uint8), size=(k, wx, wy), p=[0.1, 0.2, 0.7])
     seeds = np.where(rng.random((2, k, wx, wy)) < 0.01, rng.uniform(0.0, 3.0, (2, k, wx, wy)), np.inf)
     moves, cusp, squeeze = _moves(rng, k), (0.0 if seed % 3 == 0 else 0.5), (0.0 if seed % 2 else 2.0)
     got = Lattice(moves, cusp, squeeze).field(fit, seeds)
     _same(got, lattice_field_scipy(fit, moves, cusp, seeds, squeeze))
-    tight = np.broadcast_to(fit == FIT_TIGHT, got.shape)
-    assert np.isfinite(got[tight]).any() or squeeze == 0 or not (seeds[tight] < np.inf).any()
+    reached_tight = np.isfinite(got) & np.broadcast_to(fit == FIT_TIGHT, got.shape) & ~np.isfinite(seeds)
+    assert reached_tight.any() == (squeeze > 0)  # tight poses are reached only through squeezed moves
     assert not np.isfinite(got[np.broadcast_to(fit == FIT_NONE, got.shape)]).any()
 
 
@@ -86,3 +87,11 @@ def test_walls_taken_in_one_by_one_free_the_poses_a_whole_dilation_does():
         small = at_once._footprint(2 * np.pi * q / at_once.k, -at_once.h, fp.shape[0])
         none = ndimage.binary_dilation(at_once.hard, structure=small[::-1, ::-1])
         assert ((at_once.fit[q] == FIT_NONE) == none).all() and none.any() and (none < ~want).any()
+
+
+def test_a_body_narrower_than_two_cells_still_does_not_fit_across_a_wall():
+    body = load_model(model_path("wheeled_car")).body  # 0.4 m wide: shrunk by a 0.25 m cell, nothing is left
+    field = HeadingField((0, 0, 4, 4), body, 0.8, resolution=0.25)
+    field.add_walls(np.array([[2.0, 0.0, 2.0, 4.0]]))
+    i, j = 8, 8  # the cell at (2, 2), on the wall
+    assert (field.fit[:, i, j] == FIT_NONE).all() and (field.fit[:, 1, 8] == FIT_FREE).all()

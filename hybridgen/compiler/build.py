@@ -121,9 +121,10 @@ def build_key(model_path, extra_flags=(), real="double", max_segments=None):
 
 
 def _fields_key():
-    """The cache key of the fields module: its C, the flags, the compiler and the build's environment."""
+    """The cache key of the fields module: its C, this file (the recipe), the flags, the compiler and
+    the build's environment."""
     h = hashlib.sha256(f"hybridgen {__version__} fields\n".encode())
-    for f in sorted(FIELDS_DIR.iterdir()):
+    for f in [*sorted(f for f in FIELDS_DIR.iterdir() if f.is_file()), Path(__file__)]:
         h.update(f.name.encode() + b"\0" + f.read_bytes())
     h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS).encode())
     h.update(_compiler_id().encode())

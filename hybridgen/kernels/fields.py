@@ -33,6 +33,8 @@ def grid_field(hard, penalty, source, step):
     mod = _module()
     hard = np.ascontiguousarray(hard, dtype=np.uint8)
     penalty = np.ascontiguousarray(penalty, dtype=float)
+    if hard.ndim != 2:
+        raise ValueError(f"hard must be an nx x ny grid, not of shape {hard.shape}")
     nx, ny = hard.shape
     if penalty.shape != hard.shape:
         raise ValueError(f"penalty has shape {penalty.shape}, the grid {hard.shape}")
@@ -59,6 +61,10 @@ class Lattice:
             raise ValueError(f"moves must be k x m x 4 (di, dj, dq, length), not {moves.shape}")
         if not np.isin(moves[:, :, 2], (-1, 0, 1)).all():
             raise ValueError("a move turns by -1, 0 or 1 heading bins")
+        if not (np.equal(moves[:, :, :2], np.round(moves[:, :, :2])).all() and (moves[:, :, 3] >= 0).all()):
+            raise ValueError("a move goes a whole number of cells, for a length >= 0")
+        if not (cusp >= 0 and squeeze >= 0):
+            raise ValueError(f"cusp and squeeze must be >= 0, got {cusp} and {squeeze}")
         self.k = moves.shape[0]
         self._arrays = [np.ascontiguousarray(moves[:, :, c].ravel(), dtype=np.intc) for c in range(3)]
         self._arrays.append(np.ascontiguousarray(moves[:, :, 3].ravel()))
@@ -77,7 +83,7 @@ class Lattice:
         if fit.ndim != 3 or fit.shape[0] != self.k:
             raise ValueError(f"fit must be {self.k} x wx x wy, not {fit.shape}")
         if fit.max(initial=0) > FIT_FREE:
-            raise ValueError("fit holds FIT_NONE (0), FIT_TIGHT (1) or FIT_FREE (2)")
+            raise ValueError(f"fit must hold FIT_NONE (0), FIT_TIGHT (1) or FIT_FREE (2), not {fit.max()}")
         dist = np.array(seeds, dtype=float, order="C")
         if dist.shape != (2,) + fit.shape:
             raise ValueError(f"seeds must be {(2,) + fit.shape}, not {dist.shape}")

@@ -73,6 +73,8 @@ class HeadingField:
         # by a cell, cover
         size = self.footprints[0].shape[0]
         shrunk = [self._footprint(2 * math.pi * q / self.k, -self.h, size) for q in range(self.k)]
+        for fp in shrunk:  # a body narrower than two cells shrinks to nothing: keep its pose's cell
+            fp[size // 2, size // 2] = True
         self._offsets = [self._offsets_of(self.footprints), self._offsets_of(shrunk)]
 
     @property
@@ -125,7 +127,7 @@ class HeadingField:
     def add_walls(self, walls):
         """Take in newly seen walls (n x 4, m): the cells within half a cell's diagonal of one become
         walls; the poses whose grown body covers such a cell are no longer free but tight, and
-        those whose body itself covers one do not fit."""
+        those whose body shrunk by a cell (at least the pose's own cell) covers one do not fit."""
         reach = 0.5 * self.h * math.sqrt(2)
         cells = []
         for box, d in wall_distance_boxes(self.bounds[0], self.bounds[1], self.h, self.hard.shape, walls, reach):
@@ -170,7 +172,9 @@ class HeadingField:
             border = np.zeros(near.shape, dtype=bool)
             border[[0, -1], :] = border[:, [0, -1]] = True
             seeds[:, :, border] = edge[i0:i1, j0:j1][border]
-        seeds[:, :, near] = to_goal[near]  # the straight way on to the goal: the field slopes down to it
+        # the straight way on to the goal, or out by the border where that is shorter: the field
+        # slopes down to the goal
+        seeds[:, :, near] = np.minimum(seeds[:, :, near], to_goal[near])
         values = self.lattice.field(fit, seeds)
         return values, (xmin + i0 * self.h, ymin + j0 * self.h), self.h
 

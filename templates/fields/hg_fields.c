@@ -190,8 +190,8 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double
             for (m = 0; m < moves; m++) {
                 int s = e * moves + m, to = e + lattice->move_dq[s];
                 int bi = i + lattice->move_di[s], bj = j + lattice->move_dj[s];
-                to = to < 0 ? to + k : (to >= k ? to - k : to);
                 double factor;
+                to = to < 0 ? to + k : (to >= k ? to - k : to);
                 if (bi < 0 || bi >= wx || bj < 0 || bj >= wy) {
                     continue;
                 }
