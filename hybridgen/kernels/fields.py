@@ -55,7 +55,8 @@ class Lattice:
     into or out of a tight pose costs ``squeeze`` times its length (0: none)."""
 
     def __init__(self, moves, cusp, squeeze=0.0):
-        self.ffi, self.lib = _module().ffi, _module().lib
+        mod = _module()
+        self.ffi, self.lib = mod.ffi, mod.lib
         moves = np.asarray(moves, dtype=float)
         if moves.ndim != 3 or moves.shape[2] != 4:
             raise ValueError(f"moves must be k x m x 4 (di, dj, dq, length), not {moves.shape}")

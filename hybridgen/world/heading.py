@@ -151,14 +151,13 @@ class HeadingField:
         """Give the field ``(values, (x0, y0), step)`` on the walls added so far: values (2,
         headings, nx, ny), m, to the goal.
 
-        A path may end at any pose within ``tolerance`` of the goal, for its straight distance on to the
-        goal (as the (x, y) cost-to-go, it slopes down to the goal itself: a car at the edge of the
-        tolerance still has a way down). Index 0 of the first axis is the car driving forward, 1 in
-        reverse (a change costs ``cusp``);
-        poses that cannot reach the goal, and poses the body does not fit at, are ``inf``. ``window`` (i0, j0, i1, j1)
-        restricts the lattice to those cells; ``edge`` (nx x ny, m) then values the poses on the
-        window's border (an exit there costs the (x, y) cost-to-go of its cell), as if the goal
-        were all round it.
+        A path may end at any pose within ``tolerance`` of the goal, for its straight distance on to
+        the goal (as the (x, y) cost-to-go, it slopes down to the goal itself: a car at the edge of
+        the tolerance still has a way down). Index 0 of the first axis is the car driving forward, 1
+        in reverse (a change costs ``cusp``); poses that cannot reach the goal, and poses the body
+        does not fit at, are ``inf``. ``window`` (i0, j0, i1, j1) restricts the lattice to those
+        cells; ``edge`` (nx x ny, m) then values the poses on the window's border (an exit there
+        costs the (x, y) cost-to-go of its cell), as if the goal were all round it.
         """
         i0, j0, i1, j1 = (0, 0, self.nx, self.ny) if window is None else window
         fit = self.fit[:, i0:i1, j0:j1]
