@@ -111,25 +111,26 @@ def build_key(model_path, extra_flags=(), real="double", max_segments=None):
     sources = sorted(f for f in TEMPLATE_DIR.iterdir() if f.is_file())
     for part in SHAPING:
         sources += [_PACKAGE_DIR / part] if part.endswith(".py") else sorted((_PACKAGE_DIR / part).glob("*.py"))
+    _hash_build(h, sources, extra_flags)
+    return h.hexdigest()
+
+
+def _hash_build(h, sources, extra_flags=()):
+    """Add to the hash ``h`` what every build depends on: the ``sources`` (paths, name and bytes),
+    the compiler flags, the compiler's version and the build's environment variables."""
     for f in sources:
         h.update(f.name.encode() + b"\0" + f.read_bytes())
     h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS + list(extra_flags)).encode())
     h.update(_compiler_id().encode())
     for var in BUILD_ENV:
         h.update(f"\n{var}={os.environ.get(var, '')}".encode())
-    return h.hexdigest()
 
 
 def _fields_key():
     """The cache key of the fields module: its C, this file (the recipe), the flags, the compiler and
     the build's environment."""
     h = hashlib.sha256(f"hybridgen {__version__} fields\n".encode())
-    for f in [*sorted(f for f in FIELDS_DIR.iterdir() if f.is_file()), Path(__file__)]:
-        h.update(f.name.encode() + b"\0" + f.read_bytes())
-    h.update(" ".join(MODULE_FLAGS + STRICT_FLAGS).encode())
-    h.update(_compiler_id().encode())
-    for var in BUILD_ENV:
-        h.update(f"\n{var}={os.environ.get(var, '')}".encode())
+    _hash_build(h, [*sorted(f for f in FIELDS_DIR.iterdir() if f.is_file()), Path(__file__)])
     return h.hexdigest()
 
 

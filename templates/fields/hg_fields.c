@@ -122,6 +122,12 @@ int hg_grid_field(int nx, int ny, double h, const unsigned char *hard, const dou
     return reached;
 }
 
+/* the heading bin q mod k, for q in [-k, 2k) */
+static int wrap_bin(int q, int k)
+{
+    return q < 0 ? q + k : (q >= k ? q - k : q);
+}
+
 /* the cost factor of a move from a pose to another, by how the body fits at each (HG_FIT_*): 1
  * between free poses, `squeeze` where either is tight, 0 (no move) where the body does not fit */
 static double move_factor(int from, int to, double squeeze)
@@ -167,7 +173,7 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double
         if (d == 0) {
             /* u = (0, e, b): every forward move (q, a) -> (e, b) with q = e - dq leads here */
             for (dq = -1; dq <= 1; dq++) {
-                int from = e - dq < 0 ? e - dq + k : (e - dq >= k ? e - dq - k : e - dq);
+                int from = wrap_bin(e - dq, k);
                 for (m = 0; m < moves; m++) {
                     int s = from * moves + m, ai, aj;
                     double factor;
@@ -188,10 +194,9 @@ int hg_lattice_field(const hg_lattice *lattice, const unsigned char *fit, double
         } else {
             /* u = (1, e, a): reversing along a move of e from (e, a) to (e + dq, b) leads back here */
             for (m = 0; m < moves; m++) {
-                int s = e * moves + m, to = e + lattice->move_dq[s];
+                int s = e * moves + m, to = wrap_bin(e + lattice->move_dq[s], k);
                 int bi = i + lattice->move_di[s], bj = j + lattice->move_dj[s];
                 double factor;
-                to = to < 0 ? to + k : (to >= k ? to - k : to);
                 if (bi < 0 || bi >= wx || bj < 0 || bj >= wy) {
                     continue;
                 }
